@@ -39,47 +39,81 @@ def modal_form(model: LinearModel) -> ModalForm:
                      D0[..., :, :2], D0[..., :, 2:])
 
 
-def _modal_response(mf: ModalForm, f, delay=None, outputs=None, dtype=np.complex128) -> np.ndarray:
-    """Responses to the front and rear road inputs from the modal form, in one product.
+def _pair_sum(mf: ModalForm, f, outputs=None, dtype=np.float64) -> np.ndarray:
+    """Responses to the front and rear road inputs by real second-order sections, in one product.
 
     ``H_i = C0 V diag(1/(s − λ)) V⁻¹ (B_u,i + s·B_u̇,i) + D_u,i + s·D_u̇,i`` with s = j2πf.
-    Using ``s/(s − λ) = 1 + λ/(s − λ)``, the velocity input folds into per-mode constants,
-    ``H_i = Σ_k CV_k (WBu_k + λ_k WBd_k)/(s − λ_k) + (CV·WBd + D_u) + s·D_u̇``; the two
-    constant terms ride along as pseudo-modes with "poles" 1 and s, so each frequency
-    costs one reciprocal per mode and one product with the stacked residues of both
-    inputs. ``dtype=np.complex64`` halves the memory traffic of large batches (RMS values
-    agree with double precision to ~1e-6).
+    Using ``s/(s − λ) = 1 + λ/(s − λ)`` the velocity input folds into per-mode residues
+    ``r_k = CV_k (WBu_k + λ_k WBd_k)`` plus the constants ``CV·WBd + D_u`` and ``s·D_u̇``.
+    The modes are then summed in pairs (each conjugate pair, and the real eigenvalues two by
+    two — a real ``A0`` of even size has an even number of them):
+    ``r₁/(s − λ₁) + r₂/(s − λ₂) = (a·s + b)/(s² + c·s + d)`` with *real*
+    ``a = r₁ + r₂``, ``b = −(r₁λ₂ + r₂λ₁)``, ``c = −(λ₁ + λ₂)``, ``d = λ₁λ₂``
+    (partial fractions, e.g. Ewins, *Modal Testing*, 2000, §2.4). On s = jω the basis
+    ``1/q, s/q, 1, s`` is complex but the residues are real, so the sum over modes is one
+    real matrix product over (re, im) — half the flops of a complex product, and the
+    frequency axis stays innermost for every elementwise pass.
 
-    Returns ``H_f + delay·H_r`` (…, nf, ny) when ``delay`` (…, nf, 1) is given, else
-    ``(H_f, H_r)`` stacked on a last axis (…, nf, ny, 2).
+    Returns
+    -------
+    ndarray
+        Real array (…, 2, ny, 2, nf): [input (front, rear), output, (re, im), frequency],
+        per metre of road elevation. ``dtype=np.float32`` halves the memory traffic of large
+        batches (RMS values agree with double precision to ~1e-6).
     """
     CV, Du, Dd = mf.CV, mf.Du, mf.Dd
     if outputs is not None:
         CV, Du, Dd = CV[..., outputs, :], Du[..., outputs, :], Dd[..., outputs, :]
     lam = mf.eigenvalues
     alpha = mf.WBu + lam[..., :, None] * mf.WBd                        # (…, 2n, 2)
-    const = CV @ mf.WBd + Du                                           # (…, ny, 2)
-    # Residues (…, 2·ny, 2n + 2): rows = outputs for input 0 then input 1.
-    resid = np.concatenate([np.concatenate([CV * alpha[..., None, :, i], const[..., i:i + 1], Dd[..., i:i + 1]], -1)
-                            for i in range(2)], axis=-2).astype(dtype)
+    const = (CV @ mf.WBd + Du).real                                    # (…, ny, 2)
+    # LAPACK's geev returns each conjugate pair adjacently with exactly zero imaginary part
+    # for real eigenvalues; a stable sort on |Im λ| keeps the pairs together and groups the reals.
+    order = np.argsort(np.abs(lam.imag), axis=-1, kind="stable")
+    lam = np.take_along_axis(lam, order, -1)
+    CV = np.take_along_axis(CV, order[..., None, :], -1)
+    alpha = np.take_along_axis(alpha, order[..., :, None], -2)
+    l1, l2 = lam[..., 0::2, None, None], lam[..., 1::2, None, None]      # (…, n, 1, 1)
+    r = np.moveaxis(CV[..., :, :, None] * alpha[..., None, :, :], -3, -2)   # (…, 2n, ny, 2)
+    r1, r2 = r[..., 0::2, :, :], r[..., 1::2, :, :]                      # (…, n, ny, 2)
+    a = (r1 + r2).real
+    b = (-(r1 * l2 + r2 * l1)).real
+    c = (-(l1 + l2)).real[..., 0, 0]                                     # (…, n)
+    d = (l1 * l2).real[..., 0, 0]
+    n, ny, batch = c.shape[-1], CV.shape[-2], c.shape[:-1]
     f = np.asarray(f, dtype=float)
-    n2 = lam.shape[-1]
-    basis = np.empty(lam.shape[:-1] + (f.size, n2 + 2), dtype=dtype)  # (…, nf, 2n + 2)
-    s = (2j * np.pi * f).astype(dtype)
-    modal = basis[..., :n2]
-    np.subtract(s[:, None], lam[..., None, :].astype(dtype), out=modal)
-    np.reciprocal(modal, out=modal)     # np.reciprocal: complex division is several times slower
-    basis[..., n2] = 1.0
-    basis[..., n2 + 1] = s
-    # einsum(optimize) beats batched complex matmul by ≈ 4× for these small stacked shapes.
-    T = np.einsum("...fk,...yk->...fy", basis, resid, optimize=True)   # (…, nf, 2·ny)
-    ny = CV.shape[-2]
-    if delay is None:
-        return np.stack([T[..., :ny], T[..., ny:]], axis=-1)
-    rear = T[..., ny:]
-    np.multiply(rear, np.asarray(delay).astype(dtype), out=rear)     # in place: T is ours
-    # A fresh C-ordered result (einsum may hand back a transposed layout).
-    return np.add(T[..., :ny], rear, out=np.empty(T.shape[:-1] + (ny,), dtype=T.dtype))
+    w = (2 * np.pi * f).astype(dtype)
+    nf = w.size
+    # Basis (…, 2n + 2, 2, nf): rows [1/q (n), s/q (n), 1, s], columns (re, im) × frequency.
+    # q = (d − ω²) + j·cω =: X + jY, 1/q = (X − jY)/|q|², s/q = (ωY + jωX)/|q|².
+    basis = np.empty(batch + (2 * n + 2, 2, nf), dtype=dtype)
+    X, Y = basis[..., :n, 0, :], basis[..., n:2 * n, 0, :]
+    np.subtract(d[..., None].astype(dtype), w * w, out=X)
+    np.multiply(c[..., None].astype(dtype), w, out=Y)
+    q2 = X * X
+    q2 += Y * Y
+    np.reciprocal(q2, out=q2)
+    X *= q2
+    Y *= q2
+    np.negative(Y, out=basis[..., :n, 1, :])
+    np.multiply(X, w, out=basis[..., n:2 * n, 1, :])
+    Y *= w
+    basis[..., 2 * n, 0, :], basis[..., 2 * n, 1, :] = 1.0, 0.0
+    basis[..., 2 * n + 1, 0, :], basis[..., 2 * n + 1, 1, :] = 0.0, w
+    # Real residues (…, 2·ny, 2n + 2): rows = outputs for the front input, then the rear.
+    resid = np.empty(batch + (2, ny, 2 * n + 2), dtype=dtype)
+    resid[..., :n] = np.moveaxis(b, (-3, -2, -1), (-1, -2, -3))
+    resid[..., n:2 * n] = np.moveaxis(a, (-3, -2, -1), (-1, -2, -3))
+    resid[..., 2 * n] = np.moveaxis(const, -1, -2)
+    resid[..., 2 * n + 1] = np.moveaxis(Dd.real, -1, -2)
+    T = np.matmul(resid.reshape(batch + (2 * ny, 2 * n + 2)), basis.reshape(batch + (2 * n + 2, 2 * nf)))
+    return T.reshape(batch + (2, ny, 2, nf))
+
+
+def _complex(T: np.ndarray) -> np.ndarray:
+    """(…, 2, ny, 2, nf) real (re, im) → complex (…, nf, ny, 2) [freq, output, input]."""
+    H = T[..., 0, :] + 1j * T[..., 1, :]                               # (…, 2, ny, nf)
+    return np.ascontiguousarray(np.moveaxis(H, (-3, -2, -1), (-1, -2, -3)))
 
 
 def frequency_response(model: "LinearModel | ModalForm", f, outputs=None) -> np.ndarray:
@@ -101,15 +135,40 @@ def frequency_response(model: "LinearModel | ModalForm", f, outputs=None) -> np.
         per metre (e.g. (m/s²)/m).
     """
     mf = model if isinstance(model, ModalForm) else modal_form(model)
-    return _modal_response(mf, f, None, outputs)
+    return _complex(_pair_sum(mf, f, outputs))
 
 
-def road_response(model: "LinearModel | ModalForm", f, tau_s, outputs=None, dtype=np.complex128) -> np.ndarray:
+def road_response(model: "LinearModel | ModalForm", f, tau_s, outputs=None) -> np.ndarray:
     """Response to the profile under the front wheel, the rear seeing it ``τ`` later.
 
-    ``h = H_f + H_r·e^{-j2πfτ}`` (…, nf, ny), evaluated as one weighted modal sum (half
-    the work of forming ``H_f`` and ``H_r`` separately). ``tau_s`` [s] broadcasts over the batch.
+    ``h = H_f + H_r·e^{-j2πfτ}`` (…, nf, ny) complex, per metre of road elevation.
+    ``tau_s`` [s] broadcasts over the batch.
     """
     mf = model if isinstance(model, ModalForm) else modal_form(model)
+    H = _complex(_pair_sum(mf, f, outputs))                                        # (…, nf, ny, 2)
     d = exact_delay(np.asarray(f)[:, None], np.asarray(tau_s)[..., None, None])   # (…, nf, 1)
-    return _modal_response(mf, f, d, outputs, dtype)
+    return H[..., 0] + H[..., 1] * d
+
+
+def road_power(model: "LinearModel | ModalForm", f, tau_s, outputs=None, dtype=np.float32) -> np.ndarray:
+    """``|H_f + H_r·e^{-j2πfτ}|²`` (…, ny, nf) [(output unit)²/m²] in real arithmetic.
+
+    The squared magnitude of :func:`road_response`, laid out output × frequency, without
+    forming complex arrays: the fast path of batched sweeps (``dtype=np.float32``).
+    """
+    mf = model if isinstance(model, ModalForm) else modal_form(model)
+    T = _pair_sum(mf, f, outputs, dtype)
+    phi = np.asarray(2 * np.pi * np.asarray(f, dtype=float) * np.asarray(tau_s)[..., None], dtype=dtype)
+    co, si = np.cos(phi)[..., None, :], np.sin(phi)[..., None, :]              # (…, 1, nf)
+    fr, fi, rr, ri = T[..., 0, :, 0, :], T[..., 0, :, 1, :], T[..., 1, :, 0, :], T[..., 1, :, 1, :]
+    # e^{-jφ}·(rr + j·ri) = (rr cos φ + ri sin φ) + j(ri cos φ − rr sin φ)
+    hr = rr * co
+    hr += ri * si
+    hr += fr
+    hi = ri * co
+    hi -= rr * si
+    hi += fi
+    hr *= hr
+    hi *= hi
+    hr += hi
+    return hr
