@@ -10,20 +10,14 @@ import pytest
 
 from freqscoot.diagnosis import CAUSES, diagnose
 from freqscoot.diagnosis.generator import hidden_effect_run, paper_case_run
-from freqscoot.diagnosis.scoring import grade, run_seed
+from freqscoot.diagnosis.scoring import (ROAD_CAUSES, grade, issue_error_after_db, issue_gain_ceiling_db,
+                                         issue_gain_db, run_seed)
 
 SEEDS = range(10)
-#: Causes whose full-band gain (df/f-weighted mean over 1-100 Hz, all channels) reaches
-#: 3 dB for the generator's whole range. For the others the effect is confined to part of
-#: the band or to some channels; their 3 dB requirement is on the finding band.
-FULL_BAND_3DB = {"road_cutoff", "tire_enveloping", "road_waviness"}
-#: Causes whose finding-band gain stays below 3 dB on more than one seed although the
-#: fit is converged (fitted parameter within ~1 % of the truth, error after at the
-#: 0.17-0.28 dB floor of clean runs): the effect itself is smaller than 3 dB over the
-#: band where it is resolvable. Counts measured over seeds 0-9 (README table).
-FINDING_SHORT = {"stiffness_mismatch": "3/10", "damping_mismatch": "8/10", "sensor_noise": "8/10",
-                 "tire_enveloping": "8/10 (full band 10/10)"}
-
+#: Error after an extension [dB] up to which its fit counts as converged: what is left is the
+#: Welch estimate's scatter, 0.16-0.31 dB on clean runs (test_diagnosis_noisefree) and up to
+#: 0.54 dB over bins a fitted noise floor dominates (measured over these seeds).
+CONVERGED_DB = 0.6
 
 @pytest.fixture(scope="module")
 def results():
@@ -47,23 +41,37 @@ def test_frequency_within_5_percent(results, cause):
 
 
 @pytest.mark.parametrize("cause", list(CAUSES))
-def test_gain_3db_finding_band(results, cause):
-    """Issue #4: the finding's gain (error before − after over the finding band) >= 3 dB in >= 9/10."""
-    ok = sum(r["gain_db_finding_band"] is not None and r["gain_db_finding_band"] >= 3.0 for r in results[cause])
-    if ok < 9 and cause in FINDING_SHORT:
-        pytest.xfail(f"{cause}: finding-band gain >= 3 dB in {ok}/10 (expected {FINDING_SHORT[cause]}; "
-                     "fit converged, effect < 3 dB where resolvable, see README)")
-    assert ok >= 9, f"{cause}: finding-band gain >= 3 dB in {ok}/10: {[r['gain_db_finding_band'] for r in results[cause]]}"
+def test_gain_3db(results, cause):
+    """Issue #4: gain >= 3 dB in >= 9/10 seeds; the gain judged on is fixed per cause in advance
+    (:data:`~freqscoot.diagnosis.scoring.ROAD_CAUSES`: full band for road-spectrum causes, the
+    finding band for the rest).
+
+    Where fewer than 9 seeds reach 3 dB the test still fails unless *both* hold on every
+    seed: the fit is converged (error after at the estimator floor) and the seeds short of
+    3 dB are short because the error *before* — the ceiling of any gain — is itself below
+    3 dB + the floor. Only then is it an expected failure: the effect at that size is
+    smaller than the criterion, which no model extension can change (README, issue #4 note).
+    """
+    rows = results[cause]
+    gains = [issue_gain_db(cause, r) for r in rows]
+    ok = sum(g is not None and g >= 3.0 for g in gains)
+    if ok < 9:
+        after = [issue_error_after_db(cause, r) for r in rows]
+        ceiling = [issue_gain_ceiling_db(cause, r) for r in rows]
+        converged = all(a is not None and a <= CONVERGED_DB for a in after)
+        short_by_size = all(c is not None and c < 3.0 + CONVERGED_DB
+                            for g, c in zip(gains, ceiling) if g is None or g < 3.0)
+        if converged and short_by_size:
+            pytest.xfail(f"{cause}: gain >= 3 dB in {ok}/10; error before (the ceiling) >= 3 dB in "
+                         f"{sum(c >= 3.0 for c in ceiling)}/10, fits converged (after <= {max(after):.2f} dB)")
+    assert ok >= 9, f"{cause}: gain >= 3 dB in {ok}/10: {gains}"
 
 
 @pytest.mark.parametrize("cause", list(CAUSES))
 def test_gain_full_band(results, cause):
-    """Every accepted extension improves the overall error; broad-band causes by >= 3 dB."""
+    """Every accepted extension improves the overall error."""
     gains = [r["gain_db"] for r in results[cause] if r["gain_db"] is not None]
     assert all(g > 0.2 for g in gains), f"{cause}: an accepted extension gained <= 0.2 dB: {gains}"
-    if cause in FULL_BAND_3DB:
-        ok = sum(g >= 3.0 for g in gains)
-        assert ok >= 9, f"{cause}: gain >= 3 dB in {ok}/10"
 
 
 def test_no_effect_no_finding(results):

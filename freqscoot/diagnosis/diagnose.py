@@ -149,7 +149,10 @@ def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, chann
     ``|Δ − shift|`` exceeds :func:`finding_band_threshold_db`, on the finding's channels.
     There the df/f-weighted mean of ``|e_before| − |e_after|`` is returned, e the clipped
     ``10·log10(Ŝ/S_model)`` of the error figure. ``fraction`` is the share of the finding's
-    channel-bins in the band; ``gain_db`` is None if the band is empty.
+    channel-bins in the band; ``gain_db`` is None if the band is empty. ``error_before_db``
+    and ``error_after_db`` are the two errors over the band: the "before" error is the
+    ceiling of any extension's gain there (the "after" error cannot go below zero, and a
+    converged fit leaves the estimator's own scatter, ≈ 0.2 dB for ν ≈ 108).
     """
     thr = finding_band_threshold_db(ctx.spectra.dof)
     Mb, Ma = ctx.evaluate(before), ctx.evaluate(after)
@@ -163,15 +166,17 @@ def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, chann
     d = np.clip(10 * np.log10(np.maximum(Ma, 1e-300) / np.maximum(Mb, 1e-300)), -CLIP_DB, CLIP_DB)
     w = np.gradient(ctx.f) / ctx.f
     shift = _weighted_median(d.ravel(), np.broadcast_to(w, d.shape).ravel())
-    num = den = tot = 0.0
+    nb = na = den = tot = 0.0
     for c in channels:
         i = ctx.channels.index(c)
         sel = np.abs(d[i] - shift) > thr
-        num += np.sum(w[sel] * (eb[i, sel] - ea[i, sel]))
+        nb += np.sum(w[sel] * eb[i, sel])
+        na += np.sum(w[sel] * ea[i, sel])
         den += np.sum(w[sel])
         tot += np.sum(w)
-    return {"gain_db": float(num / den) if den > 0 else None, "fraction": float(den / tot) if tot > 0 else 0.0,
-            "threshold_db": thr, "road_level_shift_db": shift}
+    mean = (lambda x: float(x / den)) if den > 0 else (lambda x: None)
+    return {"gain_db": mean(nb - na), "error_before_db": mean(nb), "error_after_db": mean(na),
+            "fraction": float(den / tot) if tot > 0 else 0.0, "threshold_db": thr, "road_level_shift_db": shift}
 
 
 def _halves(run, band, resolution_hz, cache):
@@ -265,6 +270,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         ev.update({"delta_chi2": d, "bic_gain": score, "n_params": cand.n_params,
                    "holdout_delta_chi2": ho, "gain_db_per_channel": gains, "gain_db_affected_band": local,
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],
+                   "finding_band_error_before_db": fb["error_before_db"],
+                   "finding_band_error_after_db": fb["error_after_db"],
                    "finding_band_threshold_db": fb["threshold_db"], "road_level_shift_db": fb["road_level_shift_db"]})
         findings.append({"cause": cand.cause, "channels": list(cand.channels), "frequency_hz": cand.frequency_hz,
                          "evidence": ev, "description": DESCRIPTIONS[cand.cause]})

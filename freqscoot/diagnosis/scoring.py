@@ -10,6 +10,27 @@ import numpy as np
 from .diagnose import diagnose
 from .generator import hidden_effect_run
 
+#: Causes that change the road input every channel shares (its spectrum's level, slope or
+#: extent). The finding band removes the shared road-level shift by construction, so for
+#: these the issue's gain figure is the full-band ``gain_db``; for every other cause the
+#: effect sits at some frequencies or channels and the figure is ``gain_db_finding_band``.
+ROAD_CAUSES = frozenset({"road_cutoff", "road_waviness", "tire_enveloping"})
+
+
+def issue_gain_db(cause: str, row: dict) -> float | None:
+    """The gain [dB] the issue's "gain ≥ 3 dB" is judged on, for one graded row (see ROAD_CAUSES)."""
+    return row["gain_db"] if cause in ROAD_CAUSES else row["gain_db_finding_band"]
+
+
+def issue_gain_ceiling_db(cause: str, row: dict) -> float | None:
+    """The error before the extension over the same band [dB]: no extension can gain more."""
+    return row["error_before_db"] if cause in ROAD_CAUSES else row["finding_band_error_before_db"]
+
+
+def issue_error_after_db(cause: str, row: dict) -> float | None:
+    """The error after the extension over the same band [dB] (the estimator floor once converged)."""
+    return row["error_after_db"] if cause in ROAD_CAUSES else row["finding_band_error_after_db"]
+
 
 def grade(truth: tuple, result: dict) -> list[dict]:
     """One row per hidden effect: hit, relative frequency error [-] (or None), gains [dB]."""
@@ -24,6 +45,9 @@ def grade(truth: tuple, result: dict) -> list[dict]:
                      "gain_db": e["gain_db"] if e else None,
                      "gain_db_affected_band": f["evidence"]["gain_db_affected_band"] if f else None,
                      "gain_db_finding_band": f["evidence"]["gain_db_finding_band"] if f else None,
+                     "finding_band_error_before_db": f["evidence"]["finding_band_error_before_db"] if f else None,
+                     "finding_band_error_after_db": f["evidence"]["finding_band_error_after_db"] if f else None,
+                     "error_before_db": result["error_db"]["before"], "error_after_db": result["error_db"]["after"],
                      "extra_findings": [g["cause"] for g in result["findings"] if g["cause"] not in
                                         {x["cause"] for x in truth}]})
     return rows
@@ -46,18 +70,24 @@ def detection_table(causes, seeds, **kw) -> list[dict]:
         g = [r["gain_db"] for r in rows if r["gain_db"] is not None]
         gl = [r["gain_db_affected_band"] for r in rows if r["gain_db_affected_band"] is not None]
         gf = [r["gain_db_finding_band"] for r in rows if r["gain_db_finding_band"] is not None]
+        gi = [issue_gain_db(cause, r) for r in rows if issue_gain_db(cause, r) is not None]
+        ceil = [issue_gain_ceiling_db(cause, r) for r in rows if issue_gain_ceiling_db(cause, r) is not None]
         table.append({"cause": cause, "n": len(rows), "hit_rate": float(np.mean([r["hit"] for r in rows])),
                       "median_frequency_error_pct": 100 * float(np.median(fe)) if fe else None,
                       "median_gain_db": float(np.median(g)) if g else None,
                       "median_gain_db_affected_band": float(np.median(gl)) if gl else None,
                       "median_gain_db_finding_band": float(np.median(gf)) if gf else None,
                       "finding_band_3db": int(sum(x >= 3.0 for x in gf)),
+                      "issue_gain_band": "full" if cause in ROAD_CAUSES else "finding",
+                      "issue_gain_3db": int(sum(x >= 3.0 for x in gi)),
+                      "ceiling_3db": int(sum(x >= 3.0 for x in ceil)),
                       "min_gain_db": float(np.min(g)) if g else None})
     clean = [run_seed(s, None, **kw)[1] for s in seeds]
     table.append({"cause": "none", "n": len(clean), "hit_rate": float(np.mean([not r["findings"] for r in clean])),
                   "median_frequency_error_pct": None, "median_gain_db": None,
                   "median_gain_db_affected_band": None, "median_gain_db_finding_band": None,
-                  "finding_band_3db": None, "min_gain_db": None})
+                  "finding_band_3db": None, "issue_gain_band": None, "issue_gain_3db": None, "ceiling_3db": None,
+                  "min_gain_db": None})
     return table
 
 
@@ -65,11 +95,13 @@ def markdown_table(table) -> str:
     def fmt(x, spec):
         return "–" if x is None else format(x, spec)
     lines = ["| cause | seeds | hit rate | median freq. error [%] | median gain, full band [dB] | min gain, full band [dB] | "
-             "median gain, finding band [dB] | finding band ≥ 3 dB |",
-             "|---|---|---|---|---|---|---|---|"]
+             "median gain, finding band [dB] | gain judged on | gain ≥ 3 dB | error before ≥ 3 dB (ceiling) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in table:
-        n3 = "–" if r.get("finding_band_3db") is None else f"{r['finding_band_3db']}/{r['n']}"
+        def n_of(key):
+            return "–" if r.get(key) is None else f"{r[key]}/{r['n']}"
         lines.append(f"| {r['cause']} | {r['n']} | {r['hit_rate']:.0%} | {fmt(r['median_frequency_error_pct'], '.2f')} | "
                      f"{fmt(r['median_gain_db'], '.2f')} | {fmt(r['min_gain_db'], '.2f')} | "
-                     f"{fmt(r.get('median_gain_db_finding_band'), '.2f')} | {n3} |")
+                     f"{fmt(r.get('median_gain_db_finding_band'), '.2f')} | {r.get('issue_gain_band') or '–'} band | "
+                     f"{n_of('issue_gain_3db')} | {n_of('ceiling_3db')} |")
     return "\n".join(lines)
