@@ -25,10 +25,12 @@ Hidden effects (one or more per run)
 ------------------------------------
 The ranges are realistic (sources below) and are *not* widened to make the gains pass:
 several effects move the full-band error by less than 3 dB (stiffness and damping
-mismatches, lines, a mode at one channel), which is why the acceptance figure is the
-gain over the finding band (:mod:`freqscoot.diagnosis.diagnose`). Even there a
-stiffness scale of × 0.3-0.5 / × 2.2-3.5 changes the resolvable band by less than 3 dB
-on most seeds.
+mismatches, lines, a mode at one channel), which is why the acceptance figure of the
+non-road causes is the gain over the finding band (:mod:`freqscoot.diagnosis.diagnose`,
+:data:`freqscoot.diagnosis.scoring.ROAD_CAUSES`). Even there a stiffness scale of
+× 0.3-0.5 / × 2.2-3.5 leaves the error *before* — the ceiling of any gain — below 3 dB
+on most seeds: the model's rear-wheel mode moves only as k_tire^0.16 (two thirds of its
+strain energy is in the rider's deck impedance).
 
 * ``sensor_noise``: floor raised on 1-4 channels to 3-12 dB below the channel's median
   model PSD in the band (a noisy or saturating DAQ channel, EMI from the hub motor).

@@ -102,6 +102,6 @@ def markdown_table(table) -> str:
             return "–" if r.get(key) is None else f"{r[key]}/{r['n']}"
         lines.append(f"| {r['cause']} | {r['n']} | {r['hit_rate']:.0%} | {fmt(r['median_frequency_error_pct'], '.2f')} | "
                      f"{fmt(r['median_gain_db'], '.2f')} | {fmt(r['min_gain_db'], '.2f')} | "
-                     f"{fmt(r.get('median_gain_db_finding_band'), '.2f')} | {r.get('issue_gain_band') or '–'} band | "
+                     f"{fmt(r.get('median_gain_db_finding_band'), '.2f')} | {(r['issue_gain_band'] + ' band') if r.get('issue_gain_band') else '–'} | "
                      f"{n_of('issue_gain_3db')} | {n_of('ceiling_3db')} |")
     return "\n".join(lines)
