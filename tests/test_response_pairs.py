@@ -9,13 +9,17 @@ from freqscoot.model.response import ModalForm, _complex, _pair_sum, road_power,
 F = np.geomspace(0.3, 300.0, 97)
 
 
-def _system(seed: int, n_complex: int, n_real_pairs: int):
-    """Random stable real (A, B_u, B_u̇, C, D_u, D_u̇) with the requested pole mix."""
+def _system(seed: int, n_complex: int, n_real_pairs: int, same_wd: bool = False):
+    """Random stable real (A, B_u, B_u̇, C, D_u, D_u̇) with the requested pole mix;
+    ``same_wd``: every complex pair has the same damped frequency (equal |Im λ|)."""
     rng = np.random.default_rng(seed)
     blocks = []
+    wd = rng.uniform(2, 1500)
     for _ in range(n_complex):
         wn, zeta = rng.uniform(2, 1500), rng.uniform(0.005, 0.9)
         s, w = -zeta * wn, wn * np.sqrt(1 - zeta ** 2)
+        if same_wd:
+            s, w = -rng.uniform(0.5, 200), wd
         blocks.append(np.array([[s, w], [-w, s]]))
     for _ in range(2 * n_real_pairs):
         blocks.append(np.array([[-rng.uniform(1, 2000)]]))
@@ -72,3 +76,16 @@ def test_road_power_is_the_squared_road_response_in_single_precision():
     # τ = 0: the two inputs simply add.
     H = _complex(_pair_sum(mf, F))
     assert np.allclose(h[0], H[..., 0] + H[..., 1])
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_pair_sum_does_not_depend_on_the_solver_s_eigenvalue_order(seed):
+    """Conjugates need not arrive adjacent: any permutation of the modes gives the same response,
+    also when several pairs share one damped frequency (|Im λ| ties)."""
+    sys_ = _system(seed % 1000, 3, 2, same_wd=seed % 2 == 0)
+    mf = _modal(*sys_)
+    p = np.random.default_rng(seed).permutation(mf.eigenvalues.size)
+    shuffled = ModalForm(mf.eigenvalues[p], mf.vectors[:, p], mf.CV[:, p], mf.WBu[p], mf.WBd[p], mf.Du, mf.Dd)
+    H0, H1 = _complex(_pair_sum(mf, F)), _complex(_pair_sum(shuffled, F))
+    assert np.max(np.abs(H1 - H0)) <= 1e-9 * np.max(np.abs(H0))

@@ -67,9 +67,10 @@ def _pair_sum(mf: ModalForm, f, outputs=None, dtype=np.float64) -> np.ndarray:
     lam = mf.eigenvalues
     alpha = mf.WBu + lam[..., :, None] * mf.WBd                        # (…, 2n, 2)
     const = (CV @ mf.WBd + Du).real                                    # (…, ny, 2)
-    # LAPACK's geev returns each conjugate pair adjacently with exactly zero imaginary part
-    # for real eigenvalues; a stable sort on |Im λ| keeps the pairs together and groups the reals.
-    order = np.argsort(np.abs(lam.imag), axis=-1, kind="stable")
+    # Order by (|Im λ|, Re λ): the members of a conjugate pair (exact conjugates from LAPACK's
+    # geev) become neighbours whatever order the solver returned, and the real eigenvalues
+    # (|Im λ| = 0) come first, two by two.
+    order = np.lexsort((lam.real, np.abs(lam.imag)), axis=-1)
     lam = np.take_along_axis(lam, order, -1)
     CV = np.take_along_axis(CV, order[..., None, :], -1)
     alpha = np.take_along_axis(alpha, order[..., :, None], -2)
