@@ -80,13 +80,14 @@ def lhs_points(n: int, seed: int = 1) -> dict:
     return spec.points()
 
 
-def bench_batched(n: int, repeat: int = 3) -> tuple[float, dict]:
+def bench_batched(n: int, repeat: int = 3, chunk: int | None = None) -> tuple[float, dict]:
     pts = lhs_points(n)
-    evaluate(CASE, {k: v[:256] for k, v in pts.items()}, return_psd=True)            # warm-up
+    kw = {} if chunk is None else {"chunk": chunk}
+    evaluate(CASE, {k: v[:256] for k, v in pts.items()}, return_psd=True, **kw)            # warm-up
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        r = evaluate(CASE, pts, return_psd=True)
+        r = evaluate(CASE, pts, return_psd=True, **kw)
         best = min(best, time.perf_counter() - t0)
     return n / best, r
 
@@ -139,11 +140,13 @@ def main():
     ap.add_argument("--dask", type=int, default=32768, help="configurations of the Dask run (0: skip)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--million", type=int, default=0, help="configurations of the streamed CSV sweep (0: skip)")
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="configurations per batched linear-algebra call (default: evaluate's)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     f = DEFAULT_METRIC_FREQUENCIES
     res = {}
-    res["batched_configs_per_s"], batched = bench_batched(args.batch)
+    res["batched_configs_per_s"], batched = bench_batched(args.batch, chunk=args.chunk)
 
     pts = {k: v[:args.loop] for k, v in lhs_points(args.batch).items()}
     t0 = time.perf_counter()

@@ -172,7 +172,7 @@ def _mode_frequencies(model, mf) -> dict:
 
 
 def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: float = 1.0,
-             chunk: int = 128, return_psd: bool = False) -> dict:
+             chunk: int = 64, return_psd: bool = False) -> dict:
     """Comfort, road-holding and modal metrics for a batch of configurations.
 
     Parameters
@@ -187,7 +187,9 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     riding_time_h : float
         Daily riding time for A(8) [h].
     chunk : int
-        Configurations per batched linear-algebra call (bounds memory).
+        Configurations per batched linear-algebra call. It bounds memory, and the default
+        keeps the frequency sweep's temporaries (≈ 3 MB) near a core's L2 cache: 64 ran
+        10-35 % faster than 128 here (``benchmarks/bench_sweeps.py --chunk N``).
     return_psd : bool
         Also return ``"psd"`` (B, 4, nf) float32 of the four points [(m/s²)²/Hz] and
         ``"frequency_hz"``.
