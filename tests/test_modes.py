@@ -1,8 +1,10 @@
 """The paper's eigenfrequencies (Section 4) for both shipped cases, and calibration."""
 
+import numpy as np
 import pytest
 
 import freqscoot as fs
+from freqscoot.model.assembly import assemble
 from freqscoot.model.calibrate import PLAUSIBLE, calibrate, parse_free, parse_target
 from freqscoot.paper import PAPER_MODES, rear_wheel_gap
 
@@ -41,6 +43,25 @@ def test_rear_wheel_at_1p5_bar_drops_but_not_to_45_hz_on_table_1_data():
     # Reaching 45 Hz would take a rear load of a small fraction of the weight: implausible
     # for a rider standing on the deck (the model carries ≈ 60 % on the rear).
     assert gap["load_needed_n"] < 0.25 * gap["total_weight_n"] < gap["load_model_n"]
+
+
+@pytest.mark.parametrize("case", fs.CASES)
+def test_strain_energy_fractions_and_the_rear_wheel_split(case):
+    """Each mode's strain energy sums to 1 over the elements. The rear-wheel mode is as much
+    rider-on-deck as tire (why its frequency barely follows the tire, README / issue #4):
+    the tire share near 1/3, the deck impedance about 2/3, so d ln f / d ln k_tire ≈ 0.16
+    (Rayleigh: d ln ω² / d ln k_e is element e's strain-energy share)."""
+    for m in fs.modes(case):
+        assert sum(m.strain_energy.values()) == pytest.approx(1.0, abs=1e-5)
+    rw = _by_label(case)["rear_wheel"].strain_energy
+    assert 0.25 < rw["tire_rear"] < 0.45 and 0.55 < rw["deck_rider"] < 0.75
+    # The sensitivity that split implies, checked by finite difference on the linear stiffness.
+    cfg = fs.load_config(case)
+    f0 = _by_label(case)["rear_wheel"].frequency_hz
+    f1 = {m.label: m.frequency_hz for m in fs.modes(cfg.replace(**{"tires.stiffness_scale_rear": 1.02}))}["rear_wheel"]
+    k0 = assemble(cfg.flat()).static.stiffness_rear_n_m
+    k1 = assemble(cfg.replace(**{"tires.stiffness_scale_rear": 1.02}).flat()).static.stiffness_rear_n_m
+    assert np.log(f1 / f0) / np.log(k1 / k0) == pytest.approx(0.5 * rw["tire_rear"], rel=0.15)
 
 
 def test_pitch_mode_is_rider_pitch_with_frame_participation():

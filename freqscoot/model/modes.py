@@ -39,6 +39,7 @@ class Mode:
     label: str
     shape: dict                #: DOF -> complex amplitude, normalised to max |·| = 1
     kinetic_energy: dict       #: DOF -> fraction of the mode's kinetic energy [-]
+    strain_energy: dict        #: element -> fraction of the mode's strain energy ``k·|b·φ|²`` [-]
 
     def as_dict(self) -> dict:
         return {"frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio, "label": self.label}
@@ -62,19 +63,20 @@ def mode_list(model: LinearModel) -> list[Mode]:
         phi = V[:n, i]
         ke = masses * np.abs(phi) ** 2
         ke = ke / ke.sum()
-        label = _label(ke, phi, model)
+        strain = model.element_k * np.abs(model.element_b @ phi) ** 2
+        label = _label(ke, strain, model)
         seen[label] = seen.get(label, 0) + 1
         if seen[label] > 1:
             label = f"{label}_{seen[label]}"
         shape = phi / phi[np.argmax(np.abs(phi))]
         modes.append(Mode(float(np.abs(lam[i]) / (2 * np.pi)), float(-lam[i].real / np.abs(lam[i])),
-                          label, dict(zip(dofs, shape)), dict(zip(dofs, ke.round(6).tolist()))))
+                          label, dict(zip(dofs, shape)), dict(zip(dofs, ke.round(6).tolist())),
+                          dict(zip(model.elements, (strain / strain.sum()).round(6).tolist()))))
     return modes
 
 
-def _label(ke: np.ndarray, phi: np.ndarray, model: LinearModel) -> str:
+def _label(ke: np.ndarray, strain: np.ndarray, model: LinearModel) -> str:
     if ke[0] + ke[1] >= 0.5:
-        strain = model.element_k * np.abs(model.element_b @ phi) ** 2
         names = model.elements
         front = sum(strain[i] for i, nm in enumerate(names) if nm in _FRONT)
         rear = sum(strain[i] for i, nm in enumerate(names) if nm in _REAR)
