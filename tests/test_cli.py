@@ -67,7 +67,8 @@ def test_modes_json_sorted_with_paper_labels():
     modes = json.loads(r.stdout)["modes"]
     f = [m["frequency_hz"] for m in modes]
     assert f == sorted(f) and {"pitch", "front_wheel", "rear_wheel"} <= {m["label"] for m in modes}
-    assert set(modes[0]) == {"frequency_hz", "damping_ratio", "label"}
+    assert set(modes[0]) == {"frequency_hz", "damping_ratio", "label", "strain_energy"}
+    assert all(abs(sum(m["strain_energy"].values()) - 1) < 1e-4 for m in modes)
 
 
 def test_psd_csv_columns_and_values(tmp_path):
