@@ -64,8 +64,12 @@ def findings_text(result: dict) -> str:
     out.append("")
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
         params = ", ".join(f"{p} = {v:.4g}" for p, v in ex["parameters"].items() if isinstance(v, (int, float)))
+        ev = fd["evidence"]
+        band = "" if ev.get("finding_band_error_before_db") is None else (
+            f" Where it changes the model ({ev['finding_band_fraction']:.0%} of the channel-bins) the error went"
+            f" from {ev['finding_band_error_before_db']:.2f} to {ev['finding_band_error_after_db']:.2f} dB.")
         text = f"{k}. {fd['cause']}: {fd['description']}. Extension {ex['name']}" + (f" ({params})" if params else "") + \
-            f"; Δχ² = {fd['evidence']['delta_chi2']:.0f}, BIC gain {fd['evidence']['bic_gain']:.0f}."
+            f"; Δχ² = {ev['delta_chi2']:.0f}, BIC gain {ev['bic_gain']:.0f}." + band
         out += textwrap.wrap(text, 95) + [""]
     return "\n".join(out)
 
