@@ -29,7 +29,8 @@ def _system(seed: int, n_complex: int, n_real_pairs: int, same_wd: bool = False)
     for b in blocks:
         J[i:i + b.shape[0], i:i + b.shape[0]] = b
         i += b.shape[0]
-    P = rng.normal(size=(m, m)) + 3 * np.eye(m)
+    # A well-conditioned similarity (cond ≤ 4), so the reference solve is itself accurate.
+    P = np.linalg.qr(rng.normal(size=(m, m)))[0] * rng.uniform(0.5, 2.0, size=m)
     A = P @ J @ np.linalg.inv(P)
     ny = 3
     return (A, rng.normal(size=(m, 2)), rng.normal(size=(m, 2)), rng.normal(size=(ny, m)),
@@ -59,7 +60,7 @@ def test_pair_sum_equals_direct_solve(seed, n_complex, n_real_pairs):
     H = _complex(_pair_sum(_modal(*sys_), F))
     ref = _direct(*sys_)
     scale = np.max(np.abs(ref), axis=0, keepdims=True)
-    assert np.max(np.abs(H - ref) / scale) < 1e-7
+    assert np.max(np.abs(H - ref) / scale) < 1e-9
 
 
 def test_road_power_is_the_squared_road_response_in_single_precision():
