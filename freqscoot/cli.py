@@ -10,6 +10,7 @@ import argparse
 import importlib
 import io
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -27,7 +28,7 @@ def _config_path(value: str):
     return p if p.suffix.lower() == ".toml" else None
 
 
-def _write_csv(path, header: list[str], columns: list[np.ndarray]) -> None:
+def _write_csv(path, header: list[str], columns: list[np.ndarray], field: str = "output") -> None:
     """CSV with 9 significant digits; the first (abscissa) column gets 15 so that long,
     fast-sampled time axes stay uniform to far below a sample interval."""
     from .files import atomic_open
@@ -35,7 +36,7 @@ def _write_csv(path, header: list[str], columns: list[np.ndarray]) -> None:
     buf = io.StringIO()
     fmt = ["%.15g"] + ["%.9g"] * (len(columns) - 1)
     np.savetxt(buf, np.column_stack(columns), delimiter=",", header=",".join(header), comments="", fmt=fmt)
-    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
+    with atomic_open(path, "w", encoding="utf-8", newline="", field=field) as fh:
         fh.write(buf.getvalue())
 
 
@@ -68,7 +69,7 @@ def cmd_psd(args) -> None:
     check_not_input("--csv", args.csv, [_config_path(args.config)])
     f = default_frequencies(args.fmin, args.fmax, args.df)
     r = psd(args.config, f, road_class=args.road_class, lambda_min_m=args.lambda_min, outputs=POINTS)
-    _write_csv(args.csv, ["frequency_hz", *POINTS], [f] + [r[p] for p in POINTS])
+    _write_csv(args.csv, ["frequency_hz", *POINTS], [f] + [r[p] for p in POINTS], "--csv")
     print(f"wrote {args.csv}: {f.size} frequencies, PSDs in (m/s²)²/Hz", file=sys.stderr)
 
 
@@ -85,10 +86,10 @@ def cmd_simulate(args) -> None:
     check_not_input("--out (sidecar)", sidecar, [_config_path(args.config)])
     res = simulate(args.config, args.duration, args.fs, args.seed, road_class=args.road_class,
                    lambda_min_m=args.lambda_min, nonlinear=args.nonlinear)
-    _write_csv(out, ["time_s", *POINTS], [res.time_s] + [res.outputs[p] for p in POINTS])
+    _write_csv(out, ["time_s", *POINTS], [res.time_s] + [res.outputs[p] for p in POINTS], "--out")
     meta = dict(res.meta)
     meta["contact_loss_fraction"] = res.contact_loss_fraction
-    write_text(sidecar, tomli_w.dumps(meta))
+    write_text(sidecar, tomli_w.dumps(meta), field="--out")
     print(f"wrote {out} and {sidecar}: {res.time_s.size} samples at {args.fs:g} Hz, accelerations in m/s²",
           file=sys.stderr)
 
@@ -100,9 +101,7 @@ def cmd_report(args) -> None:
 
     configs = args.config or list(CASES)
     check_not_input("--out", args.out, [_config_path(c) for c in configs])
-    path = build_report(configs, args.out, seed=args.seed,
-                        progress=lambda s: print(s, file=sys.stderr, flush=True))
-    print(f"wrote {path}", file=sys.stderr)
+    build_report(configs, args.out, seed=args.seed, progress=lambda s: print(s, file=sys.stderr, flush=True))
 
 
 def cmd_metrics(args) -> None:
@@ -132,7 +131,7 @@ def cmd_calibrate(args) -> None:
     targets = dict(parse_target(t) for t in args.target)
     free = dict(parse_free(s) for s in args.free)
     res = calibrate(args.config, targets, free)
-    write_text(args.out, res.config.to_toml())
+    write_text(args.out, res.config.to_toml(), field="--out")
     for label, f in targets.items():
         got = res.achieved[label]
         print(f"{label:<12} target {f:8.3f} Hz  model {got:8.3f} Hz  {'met' if res.met[label] else 'NOT MET'}")
@@ -149,16 +148,23 @@ def _road_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lambda-min", metavar="M", type=float, help="shortest road wavelength [m] (default: configuration's)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the house style): what is wrong, and where help is."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    ap = argparse.ArgumentParser(prog="freqscoot", description="Frequency-domain vertical dynamics of kick e-scooters "
+    ap = _Parser(prog="freqscoot", description="Frequency-domain vertical dynamics of kick e-scooters "
                                  "and riders (Asperti, Vignati, Braghin). SI units unless a name says otherwise.")
     ap.add_argument("--version", action="version", version=f"freqscoot {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND", parser_class=_Parser)
 
     p = sub.add_parser("config", help="show configurations")
-    csub = p.add_subparsers(dest="config_command", required=True, metavar="ACTION")
+    csub = p.add_subparsers(dest="config_command", required=True, metavar="ACTION", parser_class=_Parser)
     q = csub.add_parser("show", help="print the resolved configuration (a valid --config TOML file)")
     q.add_argument("case", metavar="CASE", help=CASE_HELP)
     q.add_argument("--json", action="store_true", help="JSON instead of TOML (same structure)")
@@ -227,8 +233,17 @@ def main(argv=None) -> int:
     except FreqscootError as exc:
         print(f"freqscoot: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader went away (`| head`): nothing more to say. Python docs' recipe, so the
+        # interpreter's own flush at exit does not raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:
         print(f"freqscoot: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except MemoryError as exc:
+        print(f"freqscoot: error: out of memory ({exc or 'allocation failed'}); ask for less "
+              "(a shorter --duration, a lower --fs, a smaller sweep or chunk)", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("freqscoot: interrupted", file=sys.stderr)

@@ -253,7 +253,9 @@ def _read_toml(path: Path) -> dict:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
-        raise FreqscootError("config", str(path), f"file not found; or use a case name: {', '.join(CASES)}") from None
+        raise FreqscootError("config", str(path), f"file not found; or use a case name: {', '.join(SHIPPED)}") from None
+    except IsADirectoryError:
+        raise FreqscootError("config", str(path), f"is a directory: give a TOML file or a case name ({', '.join(SHIPPED)})") from None
     except tomllib.TOMLDecodeError as exc:
         raise FreqscootError("config", str(path), f"is not valid TOML ({exc})") from None
 

@@ -8,6 +8,7 @@ a half-written file, and a reader never sees one.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -30,15 +31,45 @@ def check_not_input(field: str, out: "str | Path", inputs: Iterable["str | Path 
     return out
 
 
+def _umask() -> int:
+    # No getter exists; set-and-restore is the portable way to read it.
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
-def atomic_open(path: "str | Path", mode: str = "w", **kwargs):
-    """Open a temporary file next to ``path``; on success it replaces ``path`` atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+def atomic_open(path: "str | Path", mode: str = "w", *, field: str = "output", **kwargs):
+    """Open a temporary file next to ``path``; on success it replaces ``path`` atomically.
+
+    A symbolic link is followed, so the file it points to is replaced and the link kept;
+    a replaced file keeps its permissions, a new one gets the usual ``0o666 & ~umask``.
+    A target that exists but is not a regular file (``/dev/stdout``, a named pipe, a
+    device) cannot be replaced and is not: it is written directly. A directory that cannot
+    be created or written raises :class:`FreqscootError` naming ``field``.
+    """
+    try:
+        st = os.stat(path)                                  # follows links
+    except OSError:                                         # missing, or a parent is not a directory
+        st = None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise FreqscootError(field, str(path), "is a directory; give a file name")
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        with open(path, mode, **kwargs) as fh:
+            yield fh
+        return
+    given = path
+    path = Path(os.path.realpath(path))
+    perms = stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise FreqscootError(field, str(given), f"cannot be written ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh
+        os.chmod(tmp, perms)                                # mkstemp makes 0o600
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -48,8 +79,8 @@ def atomic_open(path: "str | Path", mode: str = "w", **kwargs):
         raise
 
 
-def write_text(path: "str | Path", text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (UTF-8)."""
-    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
+def write_text(path: "str | Path", text: str, *, field: str = "output") -> Path:
+    """Write ``text`` to ``path`` atomically (UTF-8); errors name ``field``."""
+    with atomic_open(path, "w", encoding="utf-8", newline="", field=field) as fh:
         fh.write(text)
     return Path(path)

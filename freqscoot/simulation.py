@@ -161,7 +161,8 @@ def simulate(config, duration_s: float, fs: float, seed: int, *, road_class: str
         loss = None
     keep = road.time_s >= -1e-12
     out = {name: y[i, keep] for i, name in enumerate(model.outputs)}
-    road_kept = RoadInputs(road.time_s[keep], road.u[:, keep], road.du[:, keep])
+    # Kept samples start at t = 0; k/fs, not the warm-up-shifted axis, so times print exactly.
+    road_kept = RoadInputs(np.arange(int(keep.sum())) / fs, road.u[:, keep], road.du[:, keep])
     if loss is None:
         # Linear model: the tire would unload where the dynamic load exceeds the static one.
         st = model.static

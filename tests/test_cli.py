@@ -167,3 +167,42 @@ def test_metrics_json_keys():
     assert {"dlc", "contact_loss_probability"} <= set(j["front"]) and {"dlc", "contact_loss_probability"} <= set(j["rear"])
     r = run("metrics", "--config", "paper-2.5bar-23kmh", "--riding-time", "-1")
     assert r.returncode == 2 and "--riding-time" in r.stderr
+
+
+@pytest.mark.parametrize("args,field", [
+    (["psd", "--config", "paper-2.5bar-23kmh", "--fmin", "abc", "--csv", "x.csv"], "--fmin"),
+    (["bogus"], "SUBCOMMAND"),
+    (["simulate", "--config", "paper-2.5bar-23kmh"], "--duration"),
+])
+def test_usage_errors_are_one_line(tmp_path, args, field):
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and field in r.stderr and "--help" in r.stderr
+
+
+def test_directory_as_config_and_as_output(tmp_path):
+    r = run("modes", "--config", str(tmp_path))
+    assert r.returncode == 2 and r.stderr.startswith("freqscoot: error: config = ") and "directory" in r.stderr
+    r = run("psd", "--config", "paper-2.5bar-23kmh", "--csv", str(tmp_path))
+    assert r.returncode == 2 and "directory" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_out_of_memory_is_one_line(monkeypatch):
+    import freqscoot.cli as cli
+
+    def boom(args):
+        raise MemoryError("Unable to allocate 476. GiB")
+
+    monkeypatch.setattr(cli, "cmd_modes", boom)
+    r = run("modes", "--config", "paper-2.5bar-23kmh")
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "out of memory" in r.stderr and "--duration" in r.stderr
+
+
+def test_closed_pipe_is_quiet():
+    """`freqscoot config show CASE | head -1`: no traceback when the reader goes away."""
+    p = subprocess.Popen(CLI + ["config", "show", "paper-2.5bar-23kmh"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         bufsize=0)
+    p.stdout.read(10)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    p.wait(timeout=60)
+    assert "Traceback" not in err and "Error" not in err

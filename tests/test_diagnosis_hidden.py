@@ -10,7 +10,7 @@ import pytest
 
 from freqscoot.diagnosis import CAUSES, diagnose
 from freqscoot.diagnosis.generator import hidden_effect_run, paper_case_run
-from freqscoot.diagnosis.scoring import (ROAD_CAUSES, grade, issue_error_after_db, issue_gain_ceiling_db,
+from freqscoot.diagnosis.scoring import (grade, issue_error_after_db, issue_gain_ceiling_db,
                                          issue_gain_db, run_seed)
 
 SEEDS = range(10)

@@ -37,7 +37,7 @@ def cmd_diagnose(args) -> None:
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
     d = diagnose(run, args.config, band=band, resolution_hz=args.resolution or RESOLUTION_HZ)
     result = d.to_dict()
-    write_text(args.json, json.dumps(result, indent=2) + "\n")
+    write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
     if args.report:
         from .report import write_report
         write_report(d, args.report)

@@ -240,7 +240,7 @@ def write_run(synthetic: SyntheticRun, path) -> tuple:
     side = out.with_suffix(".toml")
     check_not_input("path", out, [])
     r = synthetic.run
-    _write_csv(out, ["time_s", *r.channels], [r.time_s] + list(r.channels.values()))
+    _write_csv(out, ["time_s", *r.channels], [r.time_s] + list(r.channels.values()), "path")
     write_text(side, tomli_w.dumps(r.metadata))
     return out, side
 

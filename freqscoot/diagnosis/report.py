@@ -77,7 +77,7 @@ def findings_text(result: dict) -> str:
 def write_report(diagnosis, path) -> None:
     """Write the PDF report of ``diagnosis`` to ``path`` atomically."""
     result = diagnosis.to_dict()
-    with atomic_open(path, "wb") as fh:
+    with atomic_open(path, "wb", field="--report") as fh:
         with PdfPages(fh, metadata={"Title": "freqscoot diagnosis"}) as pdf:
             fig = plt.figure(figsize=_A4)
             fig.text(0.06, 0.96, "freqscoot diagnosis: what the model gets wrong", fontsize=14, va="top")

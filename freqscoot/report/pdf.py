@@ -19,7 +19,6 @@ from __future__ import annotations
 import datetime as _dt
 import numbers
 import os
-import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -32,6 +31,7 @@ from ..analysis import POINTS, modes
 from ..config import CASES, Config, load_config, parameter_table
 from ..model.delay import pade_error
 from ..errors import FreqscootError, check_positive
+from ..files import atomic_open
 from ..linearity import linearity_check
 from ..paper import (PAPER_CUTOFF_HZ, PAPER_MODES, PAPER_WHEELBASE_FILTER_HZ, rear_wheel_gap, road_cutoff_hz,
                      wheelbase_filter_hz)
@@ -334,13 +334,6 @@ def _same_file(a: Path, b: Path) -> bool:
         return a.resolve() == b.resolve()
 
 
-def _umask() -> int:
-    # No getter exists; set-and-restore is the portable way to read it.
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0, fs: float = 2000.0,
                  progress=None, linearity_classes=("A", "B", "C", "D", "E"),
                  linearity_duration_s: float = 30.0, linearity_speed_factors=(1.0, 1.5)) -> Path:
@@ -405,19 +398,12 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
         raise FreqscootError("out_path", str(out), "is one of the input TOML files; choose another output name")
     if out.is_dir():
         raise FreqscootError("out_path", str(out), "is a directory; give a file name such as report.pdf")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
-    except OSError as exc:
-        raise FreqscootError("out_path", str(out), f"cannot be written ({exc.strerror or exc})") from None
-    os.close(fd)
-    tmp = Path(tmp_name)
     settings = {"seed": seed, "duration_s": duration_s, "fs": fs, "linearity_classes": linearity_classes,
                 "linearity_duration_s": linearity_duration_s, "linearity_speed_factors": linearity_speed_factors,
                 "date": _dt.date.today().isoformat()}
-    try:
-        n_pages = 0
-        with PdfPages(tmp, metadata={"Title": "freqscoot report", "Creator": f"freqscoot {_version()}"}) as pdf:
+    n_pages = 0
+    with atomic_open(out, "wb", field="out_path") as fh:
+        with PdfPages(fh, metadata={"Title": "freqscoot report", "Creator": f"freqscoot {_version()}"}) as pdf:
             def emit(figs):
                 nonlocal n_pages
                 for fig in figs if isinstance(figs, list) else [figs]:
@@ -452,10 +438,5 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
             for c in cfgs:
                 say(f"report: comfort and road holding ({case_title(c)})")
                 emit(metrics_page(c))
-        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes it 0600; give the usual file mode
-        os.replace(tmp, out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     say(f"report: wrote {out} ({n_pages} pages, {time.perf_counter() - t0:.1f} s)")
     return out

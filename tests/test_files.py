@@ -1,0 +1,55 @@
+"""Atomic outputs: replace in one step, keep links and permissions, never replace a non-file."""
+
+import os
+import stat
+
+import pytest
+
+from freqscoot.errors import FreqscootError
+from freqscoot.files import atomic_open, write_text
+
+
+def test_new_file_gets_the_umask_mode_and_no_temporary_is_left(tmp_path):
+    p = write_text(tmp_path / "sub" / "a.txt", "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert p.read_text() == "x" and stat.S_IMODE(p.stat().st_mode) == 0o666 & ~mask
+    assert [q.name for q in p.parent.iterdir()] == ["a.txt"]
+
+
+def test_replacing_keeps_the_mode_and_follows_a_link(tmp_path):
+    real = tmp_path / "real.csv"
+    real.write_text("old")
+    real.chmod(0o640)
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    write_text(link, "new")
+    assert link.is_symlink() and real.read_text() == "new" and stat.S_IMODE(real.stat().st_mode) == 0o640
+
+
+def test_a_device_is_written_not_replaced():
+    before = os.stat(os.devnull)
+    write_text(os.devnull, "discarded")
+    after = os.stat(os.devnull)
+    assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
+
+
+def test_failure_leaves_the_old_file(tmp_path):
+    p = tmp_path / "a.txt"
+    p.write_text("keep")
+    with pytest.raises(RuntimeError):
+        with atomic_open(p) as fh:
+            fh.write("half")
+            raise RuntimeError("crash")
+    assert p.read_text() == "keep" and [q.name for q in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_unwritable_targets_name_the_field(tmp_path):
+    with pytest.raises(FreqscootError, match="--out = .*is a directory"):
+        with atomic_open(tmp_path, field="--out"):
+            pass
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(FreqscootError, match="--out = .*cannot be written"):
+        with atomic_open(blocker / "x.csv", field="--out"):
+            pass
