@@ -39,7 +39,26 @@ def test_json_contract_and_report(run_csv, tmp_path):
     for e in res["extensions"]:
         assert set(e) >= {"name", "cause", "parameters", "gain_db"}
     assert "unmodelled_mode" in [f["cause"] for f in res["findings"]]
+    assert res["config"] == "paper-2.5bar-23kmh" and isinstance(res["data_notes"], list)
     assert pdf.read_bytes()[:4] == b"%PDF"
+
+
+def test_data_notes_reach_the_json_and_stderr(run_csv, tmp_path, capsys):
+    """A gravity offset is removed *and said* (issue #4 item 2), not only inside read_run."""
+    csv, _ = run_csv
+    lines = csv.read_text().splitlines()
+    col = lines[0].split(",").index("deck")
+    shifted = [lines[0]] + [",".join(str(float(v) + 9.81) if i == col else v for i, v in enumerate(r.split(",")))
+                            for r in lines[1:]]
+    g = tmp_path / "grav.csv"
+    g.write_text("\n".join(shifted) + "\n")
+    g.with_suffix(".toml").write_text(csv.with_suffix(".toml").read_text())
+    out = tmp_path / "g.json"
+    args = _parse([str(g), "--json", str(out)])
+    args.func(args)
+    notes = json.loads(out.read_text())["data_notes"]
+    assert any("deck" in n and "offset" in n for n in notes)
+    assert "note: deck" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv, field", [
@@ -47,6 +66,7 @@ def test_json_contract_and_report(run_csv, tmp_path):
     (["{csv}", "--json", "{csv}"], "--json"),
     (["{tmp}/missing.csv", "--json", "{tmp}/o.json"], "path"),
     (["{csv}", "--json", "{tmp}/o.json", "--report", "{meta}"], "--report"),
+    (["{csv}", "--json", "{tmp}/o.json", "--resolution", "0"], "--resolution"),
 ])
 def test_bad_input_one_line(run_csv, tmp_path, argv, field):
     csv, _ = run_csv

@@ -185,6 +185,21 @@ def test_missing_sidecar(tmp_path):
     assert err.value.field == "meta"
 
 
+@pytest.mark.parametrize("typo,meant", [("unit", "units"), ("sample_rate", "sample_rate_hz"), ("speed_kph", "speed_kmh")])
+def test_misspelt_sidecar_key_is_named(tmp_path, typo, meant):
+    # Misspelt in place of the key it stands for (if both are there, the other is metadata).
+    meta = {k: v for k, v in SIM_META.items() if k != meant}
+    meta[typo] = "g" if typo == "unit" else float(SIM_META.get(meant, 1000.0))
+    with pytest.raises(FreqscootError, match=f"did you mean '{meant}'") as err:
+        read_run(write_run(tmp_path, sim_columns(), meta))
+    assert err.value.field == typo
+
+
+def test_other_sidecar_keys_are_kept(tmp_path):
+    run = read_run(write_run(tmp_path, sim_columns(), {**SIM_META, "case": "x", "seed": 3, "road_class": "B"}))
+    assert run.metadata["seed"] == 3 and run.metadata["road_class"] == "B"
+
+
 def test_invalid_toml(tmp_path):
     data = write_run(tmp_path, sim_columns(), meta=None)
     data.with_suffix(".toml").write_text("speed_kmh = = 3\n")

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import FreqscootError
+from ..errors import FreqscootError, check_positive
 
 
 def cmd_diagnose(args) -> None:
@@ -35,12 +35,18 @@ def cmd_diagnose(args) -> None:
         load_config(args.config)                     # unknown case / bad file: one-line error now
     run = read_run(run_path, meta)
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
-    d = diagnose(run, args.config, band=band, resolution_hz=args.resolution or RESOLUTION_HZ)
+    resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    d = diagnose(run, args.config, band=band, resolution_hz=resolution)
     result = d.to_dict()
     write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
     if args.report:
         from .report import write_report
         write_report(d, args.report)
+    for note in result["data_notes"]:
+        print(f"note: {note}", file=sys.stderr)
+    print(f"model: {result['config']} at {result['operating_point']['speed_kmh']:g} km/h, "
+          f"{result['operating_point']['tire_pressure_bar']:g} bar, {result['operating_point']['rider_mass_kg']:g} kg; "
+          f"band {result['band_hz'][0]:g}-{result['band_hz'][1]:g} Hz", file=sys.stderr)
     for fd in result["findings"]:
         fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
         print(f"{fd['cause']}{fr} ({', '.join(fd['channels'])})", file=sys.stderr)

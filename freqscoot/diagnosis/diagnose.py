@@ -61,6 +61,7 @@ class Diagnosis:
     findings: list
     extensions: list
     steps: list = field(default_factory=list)   #: [(Candidate, error dict after)] in acceptance order
+    data_notes: tuple = ()                        #: what reading and checking the run did (offsets removed, …)
 
     @property
     def causes(self) -> list:
@@ -78,6 +79,8 @@ class Diagnosis:
             "findings": self.findings,
             "extensions": self.extensions,
             "band_hz": list(self.context.spectra.band),
+            "config": str(self.state_before.config.source),
+            "data_notes": list(self.data_notes),
             "operating_point": {"speed_kmh": float(self.state_before.config["speed_kmh"]),
                                 "tire_pressure_bar": float(self.state_before.config["tire_pressure_bar"]),
                                 "rider_mass_kg": float(self.state_before.config["rider_mass_kg"])},
@@ -280,4 +283,4 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         steps.append((cand, new_err))
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
-    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps)
+    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, tuple(getattr(run, "notes", ())))

@@ -54,7 +54,10 @@ def findings_text(result: dict) -> str:
     road = result["road"]
     err = result["error_db"]
     out = [f"Road: class {road['class']}, G_d(n0) = {road['gd_n0']:.3g} m³, waviness w = {road['waviness']:.2f}",
-           f"Error: {err['before']:.2f} dB before, {err['after']:.2f} dB after (gain {result['gain_db']:.2f} dB)", ""]
+           f"Error: {err['before']:.2f} dB before, {err['after']:.2f} dB after (gain {result['gain_db']:.2f} dB)",
+           f"Model: {result.get('config', '?')}; band {result['band_hz'][0]:g}-{result['band_hz'][1]:g} Hz"]
+    out += [f"Data: {n}" for n in result.get("data_notes", [])]
+    out.append("")
     out.append(f"{'#':<3}{'cause':<22}{'frequency [Hz]':>15}  {'gain [dB]':>9}  channels")
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
         fr = "–" if fd["frequency_hz"] is None else f"{fd['frequency_hz']:.2f}"

@@ -73,6 +73,9 @@ LOCATIONS = ("front_hub", "rear_hub", "deck", "handlebar")
 TIME_COLUMNS = ("time_s", "time", "t")
 #: Sidecar keys every run must have (the operating point the model is evaluated at).
 REQUIRED_KEYS = ("speed_kmh", "tire_pressure_bar", "rider_mass_kg")
+#: Sidecar keys the reader acts on; any other key is kept as metadata, unless it is so close
+#: to one of these that it is almost surely a misspelling (``unit`` for ``units``).
+READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels")
 
 # Spellings accepted for the two supported units, with their factor to m/s^2.
 _UNIT_FACTORS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "g": STANDARD_GRAVITY}
@@ -163,7 +166,8 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise FreqscootError(
-            "meta", str(path), "sidecar TOML not found; write RUN.toml next to the data file or pass meta="
+            "meta", str(path), "sidecar TOML not found; write RUN.toml next to the data file "
+            "or name it (--meta on the command line, meta= in Python)"
         )
     try:
         with path.open("rb") as fh:
@@ -260,6 +264,17 @@ def _read_tdms(path: Path) -> _Table:
 
 
 _READERS: dict[str, Callable[[Path], _Table]] = {".csv": _read_csv, ".mat": _read_mat, ".tdms": _read_tdms}
+
+
+def _check_misspelt_keys(sidecar: dict, meta_path: Path) -> None:
+    import difflib
+
+    for key in sidecar:
+        if key in READ_KEYS:
+            continue
+        close = difflib.get_close_matches(key, READ_KEYS, n=1, cutoff=0.8)
+        if close and close[0] not in sidecar:
+            raise FreqscootError(key, sidecar[key], f"unknown key in sidecar {meta_path.name} (did you mean '{close[0]}'?)")
 
 
 def _required_number(sidecar: dict, key: str, meta_path: Path) -> float:
@@ -379,6 +394,7 @@ def read_run(
         raise FreqscootError("path", str(data_path), "data file not found")
     meta_path = Path(meta) if meta is not None else data_path.with_suffix(".toml")
     sidecar = read_sidecar(meta_path)
+    _check_misspelt_keys(sidecar, meta_path)
     operating_point = {key: _required_number(sidecar, key, meta_path) for key in REQUIRED_KEYS}
     declared_rate = sidecar.get("sample_rate_hz")
     if declared_rate is not None:
