@@ -95,7 +95,8 @@ def _validity(cfg: Config, overrides: Mapping, n: int):
         x = np.broadcast_to(np.asarray(v, dtype=float), (n,))
         spec = SCHEMA[path]
         lo_ok = x > spec.lo if spec.lo_open else x >= spec.lo
-        mark(~(np.isfinite(x) & lo_ok & (x <= spec.hi)), f"{path} outside [{spec.lo:g}, {spec.hi:g}] {spec.unit}")
+        mark(~(np.isfinite(x) & lo_ok & (x <= spec.hi)),
+             f"{path} outside {'(' if spec.lo_open else '['}{spec.lo:g}, {spec.hi:g}] {spec.unit}")
         par[path] = x
     full = {k: par.get(k, v) for k, v in flat.items()}
     for path, v in par.items():

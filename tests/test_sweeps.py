@@ -239,7 +239,7 @@ def test_cli_grid_sweep(tmp_path, capsys):
     rc = main(["sweep", "--config", BASE, "--grid", "speed_kmh=-5:25:4", "--grid", "road_class=A:B",
                "--no-progress", "--out", str(out)])
     err = capsys.readouterr().err
-    assert rc == 0 and "2 of 8 configurations invalid (speed_kmh outside [0, 200] km/h: 2)" in err
+    assert rc == 0 and "2 of 8 configurations invalid (speed_kmh outside (0, 200] km/h: 2)" in err
     ds = load_sweep(out)
     assert ds["deck.wk_rms"].dims == ("speed_kmh", "road_class")
     assert json.loads(ds.attrs["sweep_spec"])["grid"][1] == ["road_class", ["A", "B"]]
@@ -270,6 +270,16 @@ def test_cli_bad_input_one_line(argv, needle, tmp_path, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0] and err[0].startswith("freqscoot: error:")
+
+
+@pytest.mark.parametrize("extra, out, needle", [
+    (["--psd"], "o.csv", "NetCDF only"),
+    (["--dask-local", "0"], "o.nc", "--dask-local"),
+])
+def test_cli_checks_options_before_any_work(extra, out, needle, tmp_path, capsys):
+    assert main(["sweep", "--config", BASE, "--grid", "speed_kmh=1:5:2", *extra, "--out", str(tmp_path / out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and not list(tmp_path.iterdir())
 
 
 def test_cli_rejects_bad_output(tmp_path, capsys):

@@ -133,7 +133,7 @@ def check_finite_samples(name: str, x: np.ndarray) -> list[str]:
         first = int(np.argmax(bad))
         raise FreqscootError(
             name,
-            f"{x[first]} at sample {first}",
+            f"{x[first]} at sample {first} (counted from 0)",
             f"samples must be finite numbers ({int(bad.sum())} NaN/Inf/missing/non-numeric in total)",
         )
     return []
@@ -163,7 +163,7 @@ def check_monotonic_time(time_s: np.ndarray, name: str = "time_s") -> list[str]:
         what = "duplicate timestamp" if dt[i] == 0 else "timestamp goes backwards"
         raise FreqscootError(
             name,
-            f"{float(time_s[i + 1]):.9g} s at sample {i + 1} after {float(time_s[i]):.9g} s",
+            f"{float(time_s[i + 1]):.9g} s at sample {i + 1} (counted from 0) after {float(time_s[i]):.9g} s",
             f"time must increase strictly ({what}; {int(bad.sum())} such interval(s))",
         )
     return []
@@ -205,7 +205,7 @@ def check_uniform_sampling(
         j = int(np.argmax(np.abs(dt - interval)))
         raise FreqscootError(
             name,
-            f"{float(time_s[i]):.9g} s at sample {i}",
+            f"{float(time_s[i]):.9g} s at sample {i} (counted from 0)",
             f"sampling must be uniform: {offset[i]:.3g} interval(s) off the grid (allowed {max_jitter:g}); "
             f"most irregular interval {dt[j]:.6g} s at sample {j + 1}, mean {interval:.6g} s -- "
             "dropped samples or a jittery clock; resample first",

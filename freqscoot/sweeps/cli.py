@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..errors import FreqscootError
+
 
 _CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspension-isolation) or TOML file"
 
@@ -52,6 +54,10 @@ def cmd_sweep(args) -> None:
                       psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE)
     if spec.method == "sobol":
         check_not_input("--out (Sobol' indices)", _sobol_path(out), [cfg_file])
+    if args.psd and out.suffix.lower() != ".nc":
+        raise FreqscootError("--out", str(out), "PSDs are written to NetCDF only; use a .nc output with --psd")
+    if args.dask_local is not None and args.dask_local < 1:
+        raise FreqscootError("--dask-local", args.dask_local, "must be an integer >= 1 (number of workers)")
     progress = False if args.no_progress else None
     # Only a Sobol' analysis needs the result in memory; otherwise CSV output streams.
     load = spec.method == "sobol"
@@ -61,6 +67,8 @@ def cmd_sweep(args) -> None:
         from .distributed import dask_client
 
         with dask_client(args.scheduler, args.dask_local) as client:
+            n_workers = len(client.scheduler_info().get("workers", {}))
+            print(f"sweep: on Dask, scheduler {client.scheduler.address}, {n_workers} worker(s)", file=sys.stderr)
             ds = run_sweep(spec, out, client=client, progress=progress, load=load)
     else:
         ds = run_sweep(spec, out, progress=progress, load=load)

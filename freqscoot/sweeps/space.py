@@ -375,11 +375,14 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
     if ritems and not method:
         raise FreqscootError("--range", ritems[0][0], "needs --lhs N or --sobol N")
     if not gtuple and not method:
-        raise FreqscootError("sweep", None, "nothing to sweep: give --grid NAME=START:STOP:NUM, or --lhs/--sobol with --range")
+        raise FreqscootError("--grid/--lhs/--sobol", "none given",
+                             "nothing to sweep: give --grid NAME=START:STOP:NUM, or --lhs/--sobol with --range")
     names = [p for p, _ in gtuple] + [r[0] for r in ritems]
     dup = sorted({p for p in names if names.count(p) > 1})
     if dup:
-        raise FreqscootError(dup[0], "sweep", "is swept twice; give each parameter once")
+        where = ([f"--grid {p}={v[0]}..{v[-1]} ({len(v)} values)" for p, v in gtuple if p == dup[0]]
+                 + [f"--range {r[0]}={r[1]:g}:{r[2]:g}" for r in ritems if r[0] == dup[0]])
+        raise FreqscootError(dup[0], " and ".join(where), "is swept twice; give each parameter once")
     _section_check(cfg, names)
     check_range("riding_time_h", riding_time_h, 0.0, 24.0, "h")
     chunk_size = _check_count("chunk_size", chunk_size)
