@@ -116,7 +116,8 @@ def cmd_metrics(args) -> None:
     d, h = doc["deck"], doc["handlebar"]
     print(f"deck      Wk-weighted RMS {d['wk_rms']:.3f} m/s²  ({d['comfort']}); A(8) for {args.riding_time:g} h/day "
           f"{d['a8']:.3f} m/s², {d['exposure']}")
-    print(f"handlebar Wh-weighted RMS {h['wh_rms']:.3f} m/s²; A(8) {h['a8']:.3f} m/s², {h['exposure']}")
+    print(f"handlebar Wh-weighted RMS {h['wh_rms']:.3f} m/s²; A(8) for {args.riding_time:g} h/day "
+          f"{h['a8']:.3f} m/s², {h['exposure']}")
     for end in ("front", "rear"):
         e = doc[end]
         print(f"{end:<9} DLC {e['dlc']:.3f}; P(contact loss) {e['contact_loss_probability']:.2e}; "

@@ -294,7 +294,9 @@ def metrics_json(config, *, riding_time_h: float = 1.0) -> dict:
                  "deflection_rms_m": g["rear.deflection_rms_m"], "hub_rms": g["rear_hub.rms"]},
         "modes_hz": {"pitch": g["mode.pitch_hz"], "front_wheel": g["mode.front_wheel_hz"],
                      "rear_wheel": g["mode.rear_wheel_hz"]},
-        "units": {"wk_rms": "m/s²", "wh_rms": "m/s²", "a8": "m/s²", "dlc": "-", "deflection_rms_m": "m"},
+        "units": {"wk_rms": "m/s²", "wh_rms": "m/s²", "rms": "m/s²", "hub_rms": "m/s²", "a8": "m/s²",
+                  "riding_time_h": "h", "dlc": "-", "contact_loss_probability": "-", "deflection_rms_m": "m",
+                  "modes_hz": "Hz"},
     }
 
 
