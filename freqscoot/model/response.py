@@ -49,7 +49,7 @@ def _pair_sum(mf: ModalForm, f, outputs=None, dtype=np.float64) -> np.ndarray:
     two — a real ``A0`` of even size has an even number of them):
     ``r₁/(s − λ₁) + r₂/(s − λ₂) = (a·s + b)/(s² + c·s + d)`` with *real*
     ``a = r₁ + r₂``, ``b = −(r₁λ₂ + r₂λ₁)``, ``c = −(λ₁ + λ₂)``, ``d = λ₁λ₂``
-    (partial fractions, e.g. Ewins, *Modal Testing*, 2000, §2.4). On s = jω the basis
+    (the two partial fractions over a common denominator). On s = jω the basis
     ``1/q, s/q, 1, s`` is complex but the residues are real, so the sum over modes is one
     real matrix product over (re, im) — half the flops of a complex product, and the
     frequency axis stays innermost for every elementwise pass.
