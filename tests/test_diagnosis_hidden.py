@@ -10,8 +10,7 @@ import pytest
 
 from freqscoot.diagnosis import CAUSES, diagnose
 from freqscoot.diagnosis.generator import hidden_effect_run, paper_case_run
-from freqscoot.diagnosis.scoring import (grade, issue_error_after_db, issue_gain_ceiling_db,
-                                         issue_gain_db, run_seed)
+from freqscoot.diagnosis.scoring import grade, issue_band_errors, run_seed
 
 SEEDS = range(10)
 #: Error after an extension [dB] up to which its fit counts as converged: what is left is the
@@ -52,12 +51,12 @@ def test_gain_3db(results, cause):
     3 dB + the floor. Only then is it an expected failure: the effect at that size is
     smaller than the criterion, which no model extension can change (README, issue #4 note).
     """
-    rows = results[cause]
-    gains = [issue_gain_db(cause, r) for r in rows]
+    judged = [issue_band_errors(cause, r) for r in results[cause]]
+    gains = [j["gain_db"] for j in judged]
     ok = sum(g is not None and g >= 3.0 for g in gains)
     if ok < 9:
-        after = [issue_error_after_db(cause, r) for r in rows]
-        ceiling = [issue_gain_ceiling_db(cause, r) for r in rows]
+        after = [j["error_after_db"] for j in judged]
+        ceiling = [j["error_before_db"] for j in judged]
         converged = all(a is not None and a <= CONVERGED_DB for a in after)
         short_by_size = all(c is not None and c < 3.0 + CONVERGED_DB
                             for g, c in zip(gains, ceiling) if g is None or g < 3.0)

@@ -17,19 +17,13 @@ from .generator import hidden_effect_run
 ROAD_CAUSES = frozenset({"road_cutoff", "road_waviness", "tire_enveloping"})
 
 
-def issue_gain_db(cause: str, row: dict) -> float | None:
-    """The gain [dB] the issue's "gain ≥ 3 dB" is judged on, for one graded row (see ROAD_CAUSES)."""
-    return row["gain_db"] if cause in ROAD_CAUSES else row["gain_db_finding_band"]
-
-
-def issue_gain_ceiling_db(cause: str, row: dict) -> float | None:
-    """The error before the extension over the same band [dB]: no extension can gain more."""
-    return row["error_before_db"] if cause in ROAD_CAUSES else row["finding_band_error_before_db"]
-
-
-def issue_error_after_db(cause: str, row: dict) -> float | None:
-    """The error after the extension over the same band [dB] (the estimator floor once converged)."""
-    return row["error_after_db"] if cause in ROAD_CAUSES else row["finding_band_error_after_db"]
+def issue_band_errors(cause: str, row: dict) -> dict:
+    """The figures the issue's "gain ≥ 3 dB" is judged on, for one graded row (see ROAD_CAUSES):
+    ``gain_db``, and the errors before and after over the same band [dB]. The error before
+    is the ceiling of any gain; the error after is the estimator floor once a fit converged."""
+    keys = (("gain_db", "error_before_db", "error_after_db") if cause in ROAD_CAUSES else
+            ("gain_db_finding_band", "finding_band_error_before_db", "finding_band_error_after_db"))
+    return dict(zip(("gain_db", "error_before_db", "error_after_db"), (row[k] for k in keys)))
 
 
 def grade(truth: tuple, result: dict) -> list[dict]:
@@ -70,8 +64,9 @@ def detection_table(causes, seeds, **kw) -> list[dict]:
         g = [r["gain_db"] for r in rows if r["gain_db"] is not None]
         gl = [r["gain_db_affected_band"] for r in rows if r["gain_db_affected_band"] is not None]
         gf = [r["gain_db_finding_band"] for r in rows if r["gain_db_finding_band"] is not None]
-        gi = [issue_gain_db(cause, r) for r in rows if issue_gain_db(cause, r) is not None]
-        ceil = [issue_gain_ceiling_db(cause, r) for r in rows if issue_gain_ceiling_db(cause, r) is not None]
+        judged = [issue_band_errors(cause, r) for r in rows]
+        gi = [j["gain_db"] for j in judged if j["gain_db"] is not None]
+        ceil = [j["error_before_db"] for j in judged if j["error_before_db"] is not None]
         table.append({"cause": cause, "n": len(rows), "hit_rate": float(np.mean([r["hit"] for r in rows])),
                       "median_frequency_error_pct": 100 * float(np.median(fe)) if fe else None,
                       "median_gain_db": float(np.median(g)) if g else None,

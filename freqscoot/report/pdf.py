@@ -396,8 +396,6 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
     out = Path(out_path)
     if any(_same_file(out, p) for p in _input_tomls(configs, cfgs)):
         raise FreqscootError("out_path", str(out), "is one of the input TOML files; choose another output name")
-    if out.is_dir():
-        raise FreqscootError("out_path", str(out), "is a directory; give a file name such as report.pdf")
     settings = {"seed": seed, "duration_s": duration_s, "fs": fs, "linearity_classes": linearity_classes,
                 "linearity_duration_s": linearity_duration_s, "linearity_speed_factors": linearity_speed_factors,
                 "date": _dt.date.today().isoformat()}

@@ -5,8 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..errors import FreqscootError
-
 
 _CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspension-isolation) or TOML file"
 
@@ -47,17 +45,16 @@ def cmd_sweep(args) -> None:
     from .run import check_output, invalid_summary, run_sweep
     from .space import DEFAULT_CHUNK_SIZE, sobol_indices, sweep_spec
 
-    out = check_output(args.out)
+    out = check_output(args.out, psd=args.psd)
     cfg_file = Path(args.config) if Path(args.config).suffix.lower() == ".toml" else None
     check_not_input("--out", out, [cfg_file])
     spec = sweep_spec(args.config, args.grid, ranges=args.range, lhs=args.lhs, sobol=args.sobol, seed=args.seed,
                       psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE)
     if spec.method == "sobol":
         check_not_input("--out (Sobol' indices)", _sobol_path(out), [cfg_file])
-    if args.psd and out.suffix.lower() != ".nc":
-        raise FreqscootError("--out", str(out), "PSDs are written to NetCDF only; use a .nc output with --psd")
-    if args.dask_local is not None and args.dask_local < 1:
-        raise FreqscootError("--dask-local", args.dask_local, "must be an integer >= 1 (number of workers)")
+    if args.dask_local is not None:
+        from .distributed import check_workers
+        check_workers(args.dask_local)
     progress = False if args.no_progress else None
     # Only a Sobol' analysis needs the result in memory; otherwise CSV output streams.
     load = spec.method == "sobol"

@@ -33,6 +33,13 @@ def _import_distributed():
     return distributed
 
 
+def check_workers(local) -> int:
+    """The number of local workers, or a one-line error if it is not an integer >= 1."""
+    if isinstance(local, bool) or int(local) != local or local < 1:
+        raise FreqscootError("--dask-local", local, "must be an integer >= 1 (number of workers)")
+    return int(local)
+
+
 @contextmanager
 def dask_client(scheduler: str | None = None, local: int | None = None, *, processes: bool = True,
                 timeout: str = "10s"):
@@ -46,9 +53,7 @@ def dask_client(scheduler: str | None = None, local: int | None = None, *, proce
     if (scheduler is None) == (local is None):
         raise FreqscootError("--scheduler/--dask-local", None, "give exactly one of --scheduler ADDR and --dask-local N")
     if local is not None:
-        if isinstance(local, bool) or int(local) != local or local < 1:
-            raise FreqscootError("--dask-local", local, "must be an integer >= 1 (number of workers)")
-        with distributed.LocalCluster(n_workers=int(local), threads_per_worker=1, processes=processes,
+        with distributed.LocalCluster(n_workers=check_workers(local), threads_per_worker=1, processes=processes,
                                       dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
             yield client
         return

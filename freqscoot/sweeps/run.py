@@ -299,23 +299,23 @@ def read_csv(path: "str | Path"):
 
 # -- files -------------------------------------------------------------------------------------
 
-def check_output(out: "str | Path") -> Path:
-    """``out`` as a Path if it ends in .nc or .csv, else a one-line error."""
+def check_output(out: "str | Path", *, psd: bool = False) -> Path:
+    """``out`` as a Path if it ends in .nc or .csv (.nc only when it holds PSDs), else a one-line error."""
     out = Path(out)
     if out.suffix.lower() not in OUTPUT_SUFFIXES:
         raise FreqscootError("--out", str(out), "must end in .nc (NetCDF) or .csv (long format)")
+    if psd and out.suffix.lower() != ".nc":
+        raise FreqscootError("--out", str(out), "PSDs are written to NetCDF only; use a .nc output with --psd")
     return out
 
 
 def save_sweep(ds, out: "str | Path") -> Path:
     """Write a sweep Dataset to ``.nc`` (NetCDF3, scipy backend) or ``.csv`` (long format), atomically."""
-    out = check_output(out)
+    out = check_output(out, psd="psd" in ds)
     if out.suffix.lower() == ".nc":
         with atomic_open(out, "wb") as fh:
             ds.to_netcdf(fh, engine="scipy")
         return out
-    if "psd" in ds:
-        raise FreqscootError("--out", str(out), "PSDs are written to NetCDF only; use a .nc output with --psd")
     spec = SweepSpec.from_json(ds.attrs["sweep_spec"])
     flat = {k: ds[k].values.reshape(-1) for k in (*METRICS, *STATE_VARS)}
     flat["invalid_reason"] = flat["invalid_reason"].astype(str)
@@ -377,9 +377,7 @@ def run_sweep(spec: SweepSpec, out: "str | Path | None" = None, *, client=None, 
     """
     import xarray as xr
 
-    out = None if out is None else check_output(out)
-    if out is not None and out.suffix.lower() == ".csv" and spec.psd:
-        raise FreqscootError("--out", str(out), "PSDs are written to NetCDF only; use a .nc output with --psd")
+    out = None if out is None else check_output(out, psd=spec.psd)
     store = ChunkStore(spec, None if out is None else parts_dir(out))
     done = store.done()
     todo = [i for i in range(spec.n_chunks) if i not in done]
