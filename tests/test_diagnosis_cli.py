@@ -78,6 +78,6 @@ def test_bad_input_one_line(run_csv, tmp_path, argv, field):
 
 
 def test_no_channel_mapped(tmp_path):
-    from freqscoot.diagnosis.compare import measured_spectra
+    from freqscoot.diagnosis.spectra import measured_spectra
     with pytest.raises(FreqscootError, match="no channel"):
         measured_spectra({"seat": [0.0] * 4000}, 1000.0)

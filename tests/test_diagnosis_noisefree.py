@@ -13,7 +13,8 @@ import pytest
 from freqscoot.cli import _write_csv
 from freqscoot.diagnosis import diagnose
 from freqscoot.diagnosis.causes import noise_floor_minimum
-from freqscoot.diagnosis.compare import Context, measured_spectra
+from freqscoot.diagnosis.road_level import Context
+from freqscoot.diagnosis.spectra import measured_spectra
 from freqscoot.measured import read_run
 from freqscoot.simulation import simulate
 from freqscoot.analysis import POINTS
@@ -45,7 +46,7 @@ def test_model_predicts_sidelobe_leakage_above_cutoff(tmp_path):
     """Above v/λ_min the model Welch spectrum is the leakage floor the data shows (within ~3 dB), not zero."""
     case = "paper-1.5bar-17kmh"
     run = _noise_free_run(tmp_path, case, 4)
-    from freqscoot.diagnosis.compare import operating_config
+    from freqscoot.diagnosis.road_level import operating_config
     ctx = Context(measured_spectra(run.channels, run.sample_rate_hz))
     st = ctx.initial_state(operating_config(case, run))
     M = ctx.evaluate(st)

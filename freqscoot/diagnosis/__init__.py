@@ -7,7 +7,8 @@
 """
 
 from .causes import CAUSES, DESCRIPTIONS, Candidate
-from .compare import BAND_HZ, CLIP_DB, RESOLUTION_HZ, Comparison, Context, compare, error_db, operating_config
+from .road_level import Comparison, Context, compare, error_db, operating_config
+from .spectra import BAND_HZ, CLIP_DB, RESOLUTION_HZ
 from .diagnose import Diagnosis, diagnose
 
 __all__ = ["CAUSES", "DESCRIPTIONS", "Candidate", "BAND_HZ", "CLIP_DB", "RESOLUTION_HZ", "Comparison", "Context",

@@ -18,7 +18,7 @@ def cmd_diagnose(args) -> None:
     from ..config import CASES, load_config
     from ..files import check_not_input, write_text
     from ..measured import read_run
-    from .compare import BAND_HZ, RESOLUTION_HZ
+    from .spectra import BAND_HZ, RESOLUTION_HZ
     from .diagnose import diagnose
 
     run_path = Path(args.run)

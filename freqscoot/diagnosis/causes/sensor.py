@@ -1,0 +1,65 @@
+"""Sensor cause: a white noise floor per channel (``sensor_noise``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..expected import ModelState
+from ..road_level import Context
+from ..spectra import _CLIP
+from .base import _DB, Candidate, _helped
+
+#: Lowest floor [m/s²/√Hz] that can be an accelerometer's (or its acquisition's) noise:
+#: 0.1 µg/√Hz. MEMS sensors are 20-300 µg/√Hz (ADXL355: 22.5), general-purpose IEPE
+#: sensors 1-10 µg/√Hz, and a 24-bit DAQ at 100 mV/g quantises at ~0.15 µg/√Hz (1 kHz).
+MIN_NOISE_DENSITY = 0.1e-6 * 9.80665
+#: Lowest floor relative to the channel's peak PSD in the band [-]: 120 dB down is the
+#: dynamic range of a 24-bit acquisition chain; below it lies numerical round-off (a CSV
+#: with 9 significant digits: ~1e-18 of the signal power; float32: ~1e-14) and the
+#: estimator's own leakage, not sensor noise.
+MIN_NOISE_RELATIVE = 1e-12
+
+
+def noise_floor_minimum(S: np.ndarray) -> float:
+    """Smallest sensor-noise floor [(m/s²)²/Hz] the diagnosis may report on a channel with Welch PSD ``S``.
+
+    ``max(MIN_NOISE_DENSITY², MIN_NOISE_RELATIVE · max S)``: a flat floor below both is an
+    acquisition/round-off floor no test engineer would call sensor noise.
+    """
+    return float(max(MIN_NOISE_DENSITY ** 2, MIN_NOISE_RELATIVE * np.max(S)))
+
+
+def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
+    """A white floor per channel where the model keeps falling.
+
+    Candidate floors span from :func:`noise_floor_minimum` (or 1 % of the lowest bin, if
+    higher) to the channel's median level; a channel whose median is below the minimum
+    gets no floor.
+    """
+    noise = dict(state.noise)
+    st = state
+    for _ in range(2):   # alternate floor and road level once: they trade off little
+        B = st.gd_n0 * ctx.broadband_unit(st)
+        A0 = ctx.additive(st.with_(noise={}))
+        for i, c in enumerate(ctx.channels):
+            S = ctx.spectra.psd[i]
+            lo, hi = np.log(max(np.min(S) * 0.01, noise_floor_minimum(S))), np.log(np.median(S))
+            if lo >= hi:
+                continue
+            grid = lo + np.linspace(0, 1, 60) * (hi - lo)
+            M = B[i][None, :] + A0[i][None, :] + np.exp(grid)[:, None]
+            r = np.clip(ctx.lnS[i][None, :] - np.log(np.maximum(M, 1e-300)), -_CLIP, _CLIP)
+            j = int(np.argmin(np.sum(ctx.weight[i] * r ** 2, axis=1)))
+            noise[c] = float(np.exp(grid[j]))
+        st = ctx.fit_level(st.with_(noise=dict(noise)))
+    # Keep the floor only where it pays for its parameter on its own channel.
+    keep = {c: noise[c] for c in _helped(ctx, state.with_(log_gd=st.log_gd), st)}
+    if not keep:
+        return None
+    new = ctx.fit_level(state.with_(noise={**state.noise, **keep}))
+    M = ctx.evaluate(state.with_(noise={}))
+    share = {c: float(np.mean(keep[c] > ctx.evaluate(new)[i] * 0.5)) for i, c in enumerate(ctx.channels) if c in keep}
+    return Candidate("sensor_noise", "noise_floor", new, {"floor_m2_s4_per_hz": keep}, tuple(keep), None, len(keep),
+                     {"floor_db_re_1_m2_s4_per_hz": {c: float(_DB * np.log(v)) for c, v in keep.items()},
+                      "band_fraction_floor_dominated": share,
+                      "model_min_db": {c: float(_DB * np.log(M[i].min() + 1e-300)) for i, c in enumerate(ctx.channels) if c in keep}})
