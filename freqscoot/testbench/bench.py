@@ -457,21 +457,24 @@ def _truth(st, par, eff, cfg, v, v_log, pressure, rc, gd, res, fw_true, a_patch,
 
 
 def write_bench_run(bench: BenchRun, path) -> tuple:
-    """Write ``RUN.csv`` + ``RUN.toml`` (what ``freqscoot diagnose`` reads) + ``RUN.truth.json``.
+    """Write ``RUN.csv`` + ``RUN.toml`` (what ``freqscoot diagnose`` reads), ``RUN.truth.json`` and
+    ``RUN.model.toml`` (the model case to compare with: ``freqscoot diagnose RUN.csv --config
+    RUN.model.toml``).
 
     Extra triaxial/gyro axes become extra CSV columns (the reader ignores them with a note).
-    Returns the three paths.
+    Returns the four paths.
     """
     from ..cli import _write_csv
 
     out = Path(path)
     if out.suffix.lower() != ".csv":
         raise FreqscootError("path", str(out), "must end in .csv (RUN.toml and RUN.truth.json are written beside it)")
-    side, truth = out.with_suffix(".toml"), out.with_suffix(".truth.json")
+    side, truth, model = out.with_suffix(".toml"), out.with_suffix(".truth.json"), out.with_suffix(".model.toml")
     check_not_input("path", out, [])
     r = bench.run
     names = ["time_s", *r.channels, *bench.axes]
     _write_csv(out, names, [r.time_s, *r.channels.values(), *bench.axes.values()], "path")
     write_text(side, tomli_w.dumps(r.metadata))
     write_text(truth, json.dumps(bench.truth.to_dict(), indent=1))
-    return out, side, truth
+    write_text(model, bench.config.to_toml())
+    return out, side, truth, model

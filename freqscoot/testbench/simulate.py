@@ -157,19 +157,20 @@ def respond(st: Structure, fs_sim: float, N: int, U: dict, forces_extra, lines=N
         Fl = np.zeros((len(FORCES), fl.size), dtype=complex)
         Fl[j] = (kc[lines["wheel"]][0] + 1j * wl * kc[lines["wheel"]][1]) * cl
         C = VR @ ((WB @ Fl) / (1j * wl[None, :] - lam[:, None]))                  # (7, M) displacement phasors
-        disp = np.zeros((7, N))
-        acc = np.zeros((7, N))
-        runout = np.zeros(N)
-        runout_rate = np.zeros(N)
-        rate_w = np.zeros((2, N))
-        for m in range(fl.size):        # one order at a time: an (M, N) phasor table would not fit
-            e = np.exp(1j * wl[m] * t)
-            ce = C[:, m:m + 1] * e
-            disp += ce.real
-            acc -= wl[m] ** 2 * ce.real
-            runout += (cl[m] * e).real
-            runout_rate += (1j * wl[m] * cl[m] * e).real
-            rate_w += (1j * wl[m] * ce[5:7]).real
+        # Every line quantity is a trigonometric polynomial of the wheel angle φ = 2π f_w t (the
+        # orders are exact multiples of f_w): tabulate it over one turn by an inverse FFT and
+        # interpolate at φ(t) (a 2^16-point table: interpolation error below 1e-5 of the signal).
+        order = np.rint(fl / fl[0]).astype(int)
+        coef = np.concatenate([C, -(wl ** 2) * C, cl[None], (1j * wl * cl)[None], 1j * wl * C[5:7]])
+        K = 2 ** 16
+        X = np.zeros((coef.shape[0], K // 2 + 1), dtype=complex)
+        X[:, order] = coef * (K / 2)
+        table = np.fft.irfft(X, n=K, axis=1)
+        grid = np.arange(K) * (2 * np.pi / K)
+        phi = np.mod(2 * np.pi * fl[0] * t, 2 * np.pi)
+        vals = np.array([np.interp(phi, grid, row, period=2 * np.pi) for row in table])
+        disp, acc = vals[:7], vals[7:14]
+        runout, runout_rate, rate_w = vals[14], vals[15], vals[16:18]
         acc_line = acc[:4]
         pitch_line, pitch_acc_line = disp[4], acc[4]
         d_line = -disp[5:7]
