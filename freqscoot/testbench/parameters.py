@@ -67,7 +67,7 @@ RANGES: dict[str, Range] = {
     "handlebar_node_mass_kg": Range(1.0, 2.0, "kg", "assumption: bar, grips, display and upper stem"),
     "deck_bending_hz": Range(300.0, 450.0, "Hz",
                              "assumption: stiff aluminium deck node alone; loaded by the rider's feet its "
-                             "first bending lands at 120-180 Hz, above the analysed band unless the "
+                             "first bending lands at 200-450 Hz, above the analysed band unless the "
                              "`unmodelled_mode` effect softens it"),
     "stem_bending_hz": Range(150.0, 250.0, "Hz", "assumption: as the deck; the folding joint softens it "
                              "under `unmodelled_mode`"),
