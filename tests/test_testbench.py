@@ -10,6 +10,7 @@ response. Plus determinism per seed and the CSV/TOML round trip.
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.signal import lsim, welch
 from scipy.stats import chi2
 
@@ -239,3 +240,50 @@ def test_band_noise_rms():
     f = np.fft.rfftfreq(20000, 1 / 200.0)
     x = np.fft.irfft(band_noise(f, 2.5, 0.3, 3.0, np.random.default_rng(0)))
     assert np.std(x) == pytest.approx(2.5, rel=1e-12)
+
+
+def test_nonlinear_tire_steady_state_matches_ode_integration():
+    # Rough road (class C), soft tire (1.5 bar): the tire law's curvature changes the hub
+    # response by ~9 %. The harmonic-balance steady state must match an independent stiff ODE
+    # integration of the nonlinear equations (LSODA), the linearisation must not.
+    par = _par(5, ankle_damping_Nms_rad=400.0)     # damp the 1 Hz pitch so 3 periods reach steady state
+    st = build(par, 1.5)
+    fs, N, v = 1000.0, 1000, 6.0
+    f = np.fft.rfftfreq(N, 1 / fs)
+    Y = road_spectrum(f, v, N / fs, 16e-6 * 4 ** 2, np.random.default_rng(0), cutoff_hz=30.0)
+    Y[f > 150] = 0                                   # few harmonics: a cheap exact road for the ODE
+    U = {"front": Y, "rear": Y * np.exp(-2j * np.pi * f * par["wheelbase_m"] / v)}
+    zero = np.zeros((2, f.size))
+    nl, lin = (respond(st, fs, N, U, zero, nonlinear=x) for x in (True, False))
+    sel = (f > 0) & (f <= 150)
+    fk, Uk = f[sel], {w: U[w][sel] * 2 / N for w in U}
+    Minv = np.linalg.inv(st.M)
+    n = st.n
+    iw = [DOFS.index("wheel_front"), DOFS.index("wheel_rear")]
+
+    def rhs(t, x):
+        q, qd = x[:n], x[n:]
+        ph = np.exp(2j * np.pi * t * fk)
+        F = np.zeros(n)
+        for k, w in enumerate(("front", "rear")):
+            tl = st.tires[w]
+            u, du = (ph @ Uk[w]).real, (ph @ (2j * np.pi * fk * Uk[w])).real
+            d, rate = tl.static_deflection + u - q[iw[k]], du - qd[iw[k]]
+            force = max(tl.force(d) + tl.damping * rate, 0.0) if d > 0 else 0.0
+            # K and C hold the tire's linear part: add it back so the wheel feels the true force.
+            F[iw[k]] += force - tl.static_load + tl.stiffness * q[iw[k]] + tl.damping * qd[iw[k]]
+        return np.concatenate([qd, Minv @ (F - st.K @ q - st.C @ qd)])
+
+    periods = 3
+    t_eval = np.arange(N) / fs + (periods - 1) * N / fs
+    sol = solve_ivp(rhs, (0, periods * N / fs), np.zeros(2 * n), method="LSODA", rtol=1e-6, atol=1e-9,
+                    t_eval=t_eval)
+    z = st.rows["front_hub"] @ sol.y[:n]
+    z = z - z.mean()
+
+    def disp(r):
+        return np.fft.irfft(np.fft.rfft(r.accel["front_hub"]) / np.where(f > 0, -(2 * np.pi * f) ** 2, np.inf), n=N)
+
+    err_nl = np.std(disp(nl) - z) / np.std(z)
+    err_lin = np.std(disp(lin) - z) / np.std(z)
+    assert err_nl < 1e-4 < 0.01 < err_lin

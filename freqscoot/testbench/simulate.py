@@ -105,7 +105,7 @@ class Response:
 
 
 def respond(st: Structure, fs_sim: float, N: int, U: dict, forces_extra, lines=None, *, nonlinear: bool = True,
-            tol_n: float = 1e-4, max_iter: int = 60) -> Response:
+            tol_rel: float = 1e-7, max_iter: int = 200) -> Response:
     """Response of the structure to road spectra, extra force spectra and wheel run-out lines.
 
     Parameters
@@ -121,8 +121,8 @@ def respond(st: Structure, fs_sim: float, N: int, U: dict, forces_extra, lines=N
         ``{"wheel": "front"|"rear", "freqs": (M,), "amps": (M,) [m], "phases": (M,) [rad]}``.
     nonlinear : bool
         Solve the nonlinear tire (else linearised tires).
-    tol_n : float
-        Fixed-point tolerance on the residual force [N].
+    tol_rel : float
+        Fixed-point tolerance on the change of the residual force, relative to the static load [-].
     """
     f = np.fft.rfftfreq(N, 1.0 / fs_sim)
     w = 2 * np.pi * f
@@ -197,7 +197,7 @@ def respond(st: Structure, fs_sim: float, N: int, U: dict, forces_extra, lines=N
                 Rn[k] = np.where(d > 0, np.maximum(tl.force(d) + tl.damping * rate[k], 0.0), 0.0) - lin
             change = np.max(np.abs(Rn - Rt))
             Rt = Rn
-            if change < tol_n:
+            if change < tol_rel * max(st.tires[x].static_load for x in wheels):
                 break
         else:
             raise FreqscootError("road", "too rough", f"nonlinear tire did not converge in {max_iter} iterations "
