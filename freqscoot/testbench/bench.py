@@ -437,6 +437,10 @@ def _truth(st, par, eff, cfg, v, v_log, pressure, rc, gd, res, fw_true, a_patch,
                     par["handlebar_load_frac"]),
         Calibration("rider.ankle_stiffness_Nm_rad", float(cfg["rider.ankle_stiffness_Nm_rad"]),
                     par["ankle_stiffness_Nm_rad"], "bench ankle also carries gravity's −m·g·h"),
+        Calibration("rider.pitch_inertia_kgm2", float(cfg["rider.pitch_inertia_kgm2"]),
+                    float(geom["rider_pitch_inertia_kgm2"]), "bench: upper-body branch about the ankles, m₁·h²"),
+        Calibration("hand_arm.hand_mass_kg", float(cfg["hand_arm.hand_mass_kg"]), geom["hands_mass_kg"],
+                    "bench chain: hands, then arms of " f"{geom['arms_mass_kg']:.3g} kg on forearm and shoulder"),
     ]
     for w in ("front", "rear"):
         cal.append(Calibration(f"tires.damping_{w}_Ns_m", float(cfg[f"tires.damping_{w}_Ns_m"]),

@@ -102,7 +102,8 @@ def grade(truth, diagnosis: dict) -> dict:
         ``frequency_hz_found``, ``frequency_error`` [-], ``channels_true``, ``channels_found``,
         ``gain_db`` (the issue's figure: full band for road causes, the finding band
         otherwise), ``gain_db_extension``, ``size``, ``size_unit``, ``size_scale``),
-        ``false_narrow`` (causes), ``extra_findings`` (causes), ``gain_db``,
+        ``false_narrow`` (causes), ``false_narrow_at_background`` (those within 5 % of a background
+        frequency such as the rider's pitch mode), ``extra_findings`` (causes), ``gain_db``,
         ``error_before_db``, ``error_after_db``, ``parameters`` (:func:`fitted_parameters`).
     """
     t = _truth_dict(truth)
@@ -124,7 +125,12 @@ def grade(truth, diagnosis: dict) -> dict:
                      "gain_db_extension": exts.get(e["cause"], {}).get("gain_db"),
                      "size": e["size"], "size_unit": e["size_unit"], "size_scale": e["size_scale"]})
     false_narrow = [g["cause"] for g in findings if g["cause"] in NARROW and g["cause"] not in held]
-    return {"named": rows, "false_narrow": false_narrow,
+    # Narrow findings that sit within 5 % of a background frequency (the rider's pitch mode):
+    # still false (the bench names what a run holds), but said, as the likely reason.
+    bg = [e["frequency_hz"] for e in t["background"] if e["frequency_hz"]]
+    at_bg = [g["cause"] for g in findings if g["cause"] in NARROW and g["cause"] not in held and g.get("frequency_hz")
+             and any(abs(g["frequency_hz"] / b - 1) <= 0.05 for b in bg)]
+    return {"named": rows, "false_narrow": false_narrow, "false_narrow_at_background": at_bg,
             "extra_findings": [g["cause"] for g in findings if g["cause"] not in held],
             "gain_db": diagnosis.get("gain_db"), "error_before_db": diagnosis.get("error_db", {}).get("before"),
             "error_after_db": diagnosis.get("error_db", {}).get("after"),

@@ -284,6 +284,7 @@ def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_
                 "x_feet_m": a_ff * x_ff + (1 - a_ff) * x_rf, "load_front_n": load_f, "load_rear_n": load_r,
                 "scooter_mass_kg": m_frame + m_deck_node + m_bar_node + par["wheel_front_mass_kg"]
                 + par["wheel_rear_mass_kg"], "rider_mass_kg": Mr, "hands_mass_kg": m_hands,
+                "arms_mass_kg": m_arms, "rider_pitch_inertia_kgm2": I_rider,
                 "scooter_cg_x_m": (m_frame * x_cg + m_deck_node * x_deck + m_bar_node * x_bar
                                    + par["wheel_front_mass_kg"] * p)
                 / (m_frame + m_deck_node + m_bar_node + par["wheel_front_mass_kg"] + par["wheel_rear_mass_kg"]),
