@@ -6,7 +6,10 @@ is one physical number (below, with its unit); :func:`effect_size` maps a size s
 and ``s → 0`` the effect vanishing, so detection can be charted against size. Without
 ``sizes`` the scale is drawn uniformly in [0.5, 1] (clearly present).
 
-The physical forms are the bench's, not the diagnosis's fitted forms:
+The physical forms are the bench's, not the diagnosis's fitted forms. The wheel rotates at
+``v_true / (2π·R_e)`` with the effective rolling radius ``R_e ≈ R − δ₀/3`` of a loaded
+pneumatic tire (the textbook estimate, Pacejka, Tire and Vehicle Dynamics, 3rd ed. 2012,
+effective rolling radius), not at the logged ``v/(πD)``:
 
 =====================  =======================================================  ==========================
 cause                  physical form on the bench                                size (unit, s = 1)
