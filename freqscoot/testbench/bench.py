@@ -71,7 +71,8 @@ class Truth:
     wheel_hop: dict               #: front/rear -> {frequency_hz, damping_ratio, tire_strain_fraction,
     #:                               model_frequency_hz, model_damping_ratio}
     modes: tuple                  #: bench modes below 200 Hz: {frequency_hz, damping_ratio, element}
-    operating: dict               #: true and logged speed [km/h], pressure [bar], rider mass [kg], road
+    operating: dict               #: true and logged speed [km/h], pressure [bar], rider mass [kg], road,
+    #:                               ADC clipped fraction per channel
     contact_loss_fraction: dict   #: front/rear [-]
     parameters: dict = field(repr=False)  #: every drawn bench parameter (SI)
 
@@ -288,7 +289,7 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
     # Sensors.
     noise_extra = eff.get("sensor_noise", (None, {"channels": []}))[1]
     channels, axes = {}, {}
-    sensor_tilts = {}
+    sensor_tilts, clipped = {}, {}
     for k, loc in enumerate(SENSORS):
         h = st.geometry["heights_m"][loc]
         acc = np.stack([a_x - h * res.pitch_acc, a_y - h * roll_acc, res.accel[loc]], axis=1)
@@ -310,6 +311,7 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
                       mount_zeta=par[f"mount_zeta.{loc}"], cross_axis=cx[sel, sel],
                       f_aa=par[f"antialias_frac.{loc}"] * fs, adc_bits=int(par["adc_bits"]),
                       range_m_s2=par["range_g"] * G, rng=_stream(seed, 10 + k))
+        clipped[loc] = float(np.mean(np.abs(out) >= par["range_g"] * G * (1 - 1e-12)))
         vert = project_vertical(out) if triaxial else out[:, 0]
         if triaxial:
             for j, ax in enumerate("xyz"):
@@ -339,6 +341,7 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
                                                      rider_mass_kg=meta["rider_mass_kg"], lambda_min_m=0.02)
     truth = _truth(st, par, eff, cfg, v, v_log, pressure, rc, gd, res, fw_true, a_patch, length_factor, fs,
                    sensor_tilts, steer_rms, dv_rms, triaxial)
+    truth.operating["clipped_fraction"] = clipped
     return BenchRun(run, truth, cfg, axes)
 
 
