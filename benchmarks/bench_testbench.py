@@ -4,7 +4,7 @@ Runs ``freqscoot.diagnosis.diagnose`` on bench runs with no named effect and wit
 named effect, grades them (:mod:`freqscoot.testbench.grading`) and prints
 
 1. the issue's table: cause × hit rate × runs with a false narrow finding × median
-   frequency error × median gain × median diagnosis time;
+   frequency error × median gain × median diagnosis CPU time;
 2. detection and gain against effect size: per cause, the same over size scales s;
 3. the bench's own run time for a 120 s, 2 kHz, four-channel run (``--time-bench``).
 
@@ -38,9 +38,9 @@ def one(seed, cause, scale, args):
     b = bench_run(seed, () if cause is None else (cause,), None if scale is None else scale,
                   duration_s=args.duration, fs=args.fs, speed_kmh=args.speed, tire_pressure_bar=args.pressure,
                   triaxial=args.triaxial)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     d = diagnose(b.run, b.config).to_dict()
-    dt = time.perf_counter() - t0
+    dt = time.process_time() - t0              # CPU time: the machine may be shared
     g = grade(b.truth, d)
     g["time_s"] = dt
     g["seed"] = seed
@@ -70,7 +70,7 @@ def fmt(x, spec):
 
 def table(summaries, first="cause"):
     out = [f"| {first} | runs | hit rate | runs with false narrow finding | median freq. error [%] | "
-           "median gain [dB] | median time [s] | false narrow causes |", "|---|---|---|---|---|---|---|---|"]
+           "median gain [dB] | median CPU time [s] | false narrow causes |", "|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         out.append(f"| {s['cause']} | {s['n']} | {s['hit_rate']:.0%} | {s['false_narrow_runs']}/{s['n']} | "
                    f"{fmt(s['median_frequency_error_pct'], '.1f')} | {fmt(s['median_gain_db'], '.2f')} | "
@@ -97,16 +97,20 @@ def main(argv=None):
 
     if args.time_bench:
         bench_run(0, duration_s=10, fs=1000)                       # warm-up (imports, caches)
-        ts = []
+        ts, cpu = [], []
         for s in range(3):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             bench_run(s, duration_s=120.0, fs=2000.0)
             ts.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
+            cpu.append(time.process_time() - c0)
+        t0, c0 = time.perf_counter(), time.process_time()
         bench_run(0, ("periodic_excitation", "orientation_leak"), duration_s=120.0, fs=2000.0, triaxial=True, gyro=True)
-        t_all = time.perf_counter() - t0
-        print(f"bench_run 120 s / 2 kHz / 4 channels: {', '.join(f'{t:.2f}' for t in ts)} s "
-              f"(median {np.median(ts):.2f} s); with lines + triaxial + gyro: {t_all:.2f} s", flush=True)
+        t_all, c_all = time.perf_counter() - t0, time.process_time() - c0
+        # CPU time is what the run costs; wall time also holds waiting on a shared machine.
+        print(f"bench_run 120 s / 2 kHz / 4 channels: wall {', '.join(f'{t:.2f}' for t in ts)} s, "
+              f"CPU {', '.join(f'{t:.2f}' for t in cpu)} s; with lines + triaxial + gyro: wall {t_all:.2f} s, "
+              f"CPU {c_all:.2f} s (load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)", flush=True)
+        result["bench_cpu_s"] = cpu
         result["bench_time_s"] = ts
         result["bench_time_all_s"] = t_all
 
