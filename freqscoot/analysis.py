@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import Config, load_config
+from .enveloping import wheel_gains
 from .errors import FreqscootError
 from .model.assembly import OUTPUT_UNITS, POINTS, LinearModel, assemble
 from .model.modes import Mode, mode_list
@@ -126,7 +127,12 @@ def psd(config, f=None, *, road_class: str | None = None, lambda_min_m: float | 
         Also return the cross-spectral matrix of ``outputs``.
     road_psd : array_like, optional
         Temporal road displacement PSD under the front wheel on ``f`` [m²/Hz], replacing
-        the ISO 8608 one (e.g. a measured or filtered road); shape (nf,).
+        the ISO 8608 one (e.g. a measured or filtered road); shape (nf,). It is taken as the
+        input both tires feel: the configuration's enveloping filter is not applied to it.
+
+    Under ``short_wavelength = "enveloping"`` each tire feels the road averaged over its
+    own contact patch (:mod:`freqscoot.enveloping`); ``road_psd`` of the result is then the
+    filtered PSD under the front tire.
     """
     cfg = load_config(config)
     f = default_frequencies() if f is None else check_frequency_grid(f)
@@ -137,16 +143,19 @@ def psd(config, f=None, *, road_class: str | None = None, lambda_min_m: float | 
         raise FreqscootError("outputs", unknown[0], f"must be among {', '.join(model.outputs)}")
     idx = [model.outputs.index(o) for o in outputs]
     gd, w, lmin, lmax = road_parameters(cfg, road_class, lambda_min_m)
+    gains = None
     if road_psd is None:
         G = road_psd_at(f, model.speed_m_s, gd, w, lmin, lmax)
+        gains = wheel_gains(cfg, model.static, f, model.speed_m_s)
     else:
         G = np.asarray(road_psd, dtype=float)
         if G.shape != f.shape or np.any(~np.isfinite(G)) or np.any(G < 0):
             raise FreqscootError("road_psd", f"shape {G.shape}", f"must be finite, >= 0, shape {f.shape}")
-    h = road_response(model, f, model.delay_s, idx)
+    h = road_response(model, f, model.delay_s, idx, gains)
     S = output_psd(h, G)
+    felt = G if gains is None else G * gains[0] ** 2         # the road PSD the front tire feels
     return OutputPSD(f, {o: S[:, i] for i, o in enumerate(outputs)}, {o: OUTPUT_UNITS[o] for o in outputs},
-                     tuple(outputs), G, cross_spectral_matrix(h, G) if cross else None)
+                     tuple(outputs), felt, cross_spectral_matrix(h, G) if cross else None)
 
 
 __all__ = ["default_frequencies", "linear_model", "state_space", "modes", "psd", "OutputPSD", "POINTS"]

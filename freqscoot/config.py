@@ -57,8 +57,14 @@ SCHEMA: dict[str, Param] = {
     "wheel_diameter_m": _p("m", 0.1, 0.8, "assumption: 8.5-inch tire (0.216 m), the common "
                            "commuter e-scooter size", "wheel outer diameter D"),
     "road_class": _p("-", 0, 0, "paper Section 4: A-class road (ISO 8608)", "ISO 8608 class A-H"),
-    "lambda_min_m": _p("m", 0, _INF, "paper Section 4: λ_min = 0.1 m", "shortest road wavelength",
-                       lo_open=True),
+    "lambda_min_m": _p("m", 0, _INF, "paper Section 4: λ_min = 0.1 m (paper cases, with short_wavelength = "
+                       "'cutoff'); under 'enveloping' a numerical limit only, kept well below the contact length",
+                       "shortest road wavelength", lo_open=True),
+    "enveloping_length_m": _p("m", 0, 1, "optional; default: each tire's contact length 2·sqrt(2Rδ − δ²) at "
+                              "its static deflection (freqscoot.enveloping)", "contact length of the "
+                              "enveloping filter, both tires (overrides the computed ones)"),
+    "enveloping_scale": _p("-", 0, 10, "optional; default 1 (sensitivity factor, metrics --sensitivity)",
+                           "factor on the enveloping contact length(s)"),
     "lambda_max_m": _p("m", 0, _INF, "assumption: 100 m, far below the 1 Hz band edge v/λ",
                        "longest road wavelength", lo_open=True),
     "road_waviness": _p("-", 0.5, 4.0, "ISO 8608 simplified profile w = 2", "road exponent w"),
@@ -120,8 +126,12 @@ for _where, _what in (("deck", "deck plate / mat the rider stands on"), ("handle
     SCHEMA[f"isolation_{_where}.stiffness_N_m"] = _p("N/m", 0, 1e7, _OPT, f"{_what} layer stiffness", lo_open=True)
     SCHEMA[f"isolation_{_where}.damping_Ns_m"] = _p("N·s/m", 0, 1e5, _OPT, f"{_what} layer damping")
 
+#: Optional parameters outside the design sections: absent means "default" or "derived"
+#: (:data:`DERIVED` says from what).
+OPTIONAL_KEYS = ("enveloping_length_m", "enveloping_scale")
+
 #: Non-numeric top-level keys.
-TEXT_KEYS = ("case", "description", "road_class")
+TEXT_KEYS = ("case", "description", "road_class", "short_wavelength", "enveloping_pressure")
 
 #: The paper's two validation cases (Figures 4 and 5).
 CASES = ("paper-2.5bar-23kmh", "paper-1.5bar-17kmh")
@@ -130,8 +140,8 @@ SHIPPED = CASES + ("design-suspension-isolation",)
 
 
 def is_optional(path: str) -> bool:
-    """True for parameters of an optional design section."""
-    return path.split(".")[0] in OPTIONAL_SECTIONS
+    """True for parameters that may be absent: optional design sections, defaults, derived values."""
+    return path.split(".")[0] in OPTIONAL_SECTIONS or path in OPTIONAL_KEYS
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
@@ -208,7 +218,10 @@ class Config(Mapping):
         if unsprung >= flat["frame.mass_kg"]:
             raise FreqscootError("suspension_front.unsprung_mass_kg + suspension_rear.unsprung_mass_kg", unsprung,
                                  f"must be < frame.mass_kg = {flat['frame.mass_kg']:g} kg")
+        from .enveloping import model_of, pressure_of
         from .road import class_gd_n0, validate_band
+        model_of(flat)
+        pressure_of(flat)
         class_gd_n0(flat["road_class"])
         validate_band(flat["lambda_min_m"], flat["lambda_max_m"])
         for name in ("deck_x_m", "handlebar_x_m", "cg_x_m"):
@@ -236,7 +249,7 @@ class Config(Mapping):
                 if part not in node or not isinstance(node[part], dict):
                     raise FreqscootError(path, value, "unknown parameter path")
                 node = node[part]
-            if parts[-1] not in node and path not in SCHEMA:
+            if parts[-1] not in node and path not in SCHEMA and path not in TEXT_KEYS:
                 raise FreqscootError(path, value, "unknown parameter path")
             node[parts[-1]] = value
         return Config(data, source=self.source)

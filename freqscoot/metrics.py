@@ -26,6 +26,7 @@ from scipy.special import erfc
 
 from .comfort import comfort_reaction, daily_exposure_a8, weighting
 from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config
+from .enveloping import wheel_gains, wheel_lengths
 from .errors import FreqscootError
 from .model.assembly import POINTS, assemble, options, static_state
 from .model.response import modal_form, road_power
@@ -235,7 +236,8 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
         G = road_psd_at(f, model.speed_m_s, gd[sl], p["road_waviness"], p["lambda_min_m"], p["lambda_max_m"])
         # Single precision for the frequency sweep: the RMS values agree with double
         # precision to ~1e-6 (PSDs to ~1e-3 at the deepest wheelbase notches).
-        S = road_power(mf, f, model.delay_s, idx, np.float32)              # |h|² (b, ny, nf) per m² of road
+        gains = wheel_gains(p, model.static, f, model.speed_m_s)            # tire enveloping, or None
+        S = road_power(mf, f, model.delay_s, idx, np.float32, gains)       # |h|² (b, ny, nf) per m² of road
         GW = G[..., None] * wq                                             # (b, nf, 3)
         E = np.einsum("byf,bfk->byk", S[:, :6], GW.astype(np.float32), optimize=True).astype(float)
         kc = np.abs(model.element_k[..., :2, None]) ** 2 + omega2 * model.element_c[..., :2, None] ** 2  # (b, 2, nf)

@@ -23,6 +23,7 @@ from scipy.signal import lfilter
 
 from .analysis import road_parameters
 from .config import load_config
+from .enveloping import model_of, pressure_of, pressure_weights, wheel_lengths
 from .errors import FreqscootError, check_positive
 from .model import tire
 from .model.assembly import ACCELERATIONS, LinearModel, assemble
@@ -30,6 +31,9 @@ from .road import harmonic_amplitudes, random_phases, spatial_grid
 
 #: Warm-up before t = 0 [s]: the slowest mode (ζω ≈ 2 1/s) decays below 1e-4.
 WARMUP_S = 5.0
+#: Points across a contact patch in the time-domain patch average [-]: the midpoint rule's
+#: relative error on a harmonic is of order (π n L / K)²/6, below 1e-3 up to n·L = 4 (λ = L/4).
+PATCH_POINTS = 64
 
 
 @dataclass(frozen=True)
@@ -54,7 +58,8 @@ class SimulationResult:
 
 def road_inputs(speed_m_s: float, wheelbase_m: float, duration_s: float, fs: float, gd_n0: float,
                 waviness: float, lambda_min_m: float, lambda_max_m: float,
-                rng: np.random.Generator, warmup_s: float = WARMUP_S, road_filter=None) -> RoadInputs:
+                rng: np.random.Generator, warmup_s: float = WARMUP_S, road_filter=None,
+                patch_lengths_m=None, patch_pressure: str = "parabolic") -> RoadInputs:
     """Front and rear road elevation and velocity over ``[-warmup_s, duration_s)`` [s].
 
     The profile is periodic over ``L = v·(duration + warmup)``; its harmonics ``k/L``
@@ -64,6 +69,13 @@ def road_inputs(speed_m_s: float, wheelbase_m: float, duration_s: float, fs: flo
 
     ``road_filter(n)``, if given, is a real amplitude gain [-] applied to each harmonic of
     spatial frequency n [cycles/m] (e.g. a tire's contact-patch enveloping filter).
+
+    ``patch_lengths_m = (L_front, L_rear)`` [m], if given: each tire feels the profile
+    averaged over its contact patch with the pressure ``patch_pressure`` as weight,
+    ``Σ_k w_k·y(x + s_k) / Σ_k w_k`` at K = :data:`PATCH_POINTS` midpoints ``s_k`` across
+    ``[−L/2, L/2]`` — the patch average done on the profile itself (each shifted profile
+    exact per harmonic), not through the closed-form filter the direct PSDs use
+    (:func:`freqscoot.enveloping.patch_gain`), so the two check each other.
     """
     n_samp = int(round((duration_s + warmup_s) * fs))
     dx = speed_m_s / fs
@@ -78,10 +90,18 @@ def road_inputs(speed_m_s: float, wheelbase_m: float, duration_s: float, fs: flo
     idx = np.rint(n / dn).astype(int)
     spec = np.zeros(n_samp // 2 + 1, dtype=complex)
     spec[idx] = amps * np.exp(1j * phi) * (n_samp / 2.0)
-    shift = np.exp(-2j * np.pi * np.arange(spec.size) * dn * wheelbase_m)  # rear sees y(x − p)
-    slope = 2j * np.pi * np.arange(spec.size) * dn
-    u = np.fft.irfft(np.stack([spec, spec * shift]), n=n_samp)
-    du = speed_m_s * np.fft.irfft(np.stack([spec * slope, spec * shift * slope]), n=n_samp)
+    nk = np.arange(spec.size) * dn
+    shift = np.exp(-2j * np.pi * nk * wheelbase_m)  # rear sees y(x − p)
+    slope = 2j * np.pi * nk
+    wheels = np.stack([spec, spec * shift])
+    if patch_lengths_m is not None:
+        s = (np.arange(PATCH_POINTS) + 0.5) / PATCH_POINTS - 0.5               # midpoints across [−½, ½]
+        wk = pressure_weights(s, patch_pressure)
+        wk = wk / wk.sum()
+        for i, L in enumerate(patch_lengths_m):
+            wheels[i] *= np.exp(2j * np.pi * nk[:, None] * (float(L) * s)[None, :]) @ wk
+    u = np.fft.irfft(wheels, n=n_samp)
+    du = speed_m_s * np.fft.irfft(wheels * slope, n=n_samp)
     t = np.arange(n_samp) / fs - warmup_s
     return RoadInputs(t, u, du)
 
@@ -150,8 +170,11 @@ def simulate(config, duration_s: float, fs: float, seed: int, *, road_class: str
     model = assemble(cfg.flat())
     gd, w_exp, lmin, lmax = road_parameters(cfg, road_class, lambda_min_m)
     v = float(model.speed_m_s)
+    patch = None
+    if model_of(cfg) == "enveloping":
+        patch = tuple(float(x) for x in wheel_lengths(cfg, model.static))
     road = road_inputs(v, float(model.wheelbase_m), duration_s, fs, gd, w_exp, lmin, lmax,
-                       np.random.default_rng(seed), warmup_s, road_filter)
+                       np.random.default_rng(seed), warmup_s, road_filter, patch, pressure_of(cfg))
     w = np.vstack([road.u, road.du])
     Phi, G1, G2 = foh_discretise(model.A0, model.B0, 1.0 / fs)
     if nonlinear:
@@ -172,7 +195,7 @@ def simulate(config, duration_s: float, fs: float, seed: int, *, road_class: str
     meta = {"case": cfg.get("case", cfg.source), "speed_kmh": cfg["speed_kmh"],
             "tire_pressure_bar": cfg["tire_pressure_bar"], "rider_mass_kg": cfg["rider_mass_kg"],
             "sample_rate_hz": fs, "road_class": (road_class or cfg["road_class"]).upper(),
-            "lambda_min_m": lmin, "seed": int(seed), "duration_s": duration_s, "nonlinear": bool(nonlinear)}
+            "lambda_min_m": lmin, "short_wavelength": model_of(cfg), "seed": int(seed), "duration_s": duration_s, "nonlinear": bool(nonlinear)}
     return SimulationResult(road_kept.time_s, out, fs, road_kept,
                             {"front": float(loss[0].mean()), "rear": float(loss[1].mean())}, nonlinear, meta)
 

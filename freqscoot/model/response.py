@@ -139,26 +139,35 @@ def frequency_response(model: "LinearModel | ModalForm", f, outputs=None) -> np.
     return _complex(_pair_sum(mf, f, outputs))
 
 
-def road_response(model: "LinearModel | ModalForm", f, tau_s, outputs=None) -> np.ndarray:
+def road_response(model: "LinearModel | ModalForm", f, tau_s, outputs=None, gains=None) -> np.ndarray:
     """Response to the profile under the front wheel, the rear seeing it ``τ`` later.
 
-    ``h = H_f + H_r·e^{-j2πfτ}`` (…, nf, ny) complex, per metre of road elevation.
-    ``tau_s`` [s] broadcasts over the batch.
+    ``h = A_f·H_f + A_r·H_r·e^{-j2πfτ}`` (…, nf, ny) complex, per metre of road elevation.
+    ``tau_s`` [s] broadcasts over the batch. ``gains = (A_f, A_r)``, each (…, nf) [-]:
+    real amplitude gains of the road under each wheel (the tire's enveloping filter,
+    :func:`freqscoot.enveloping.wheel_gains`); None = 1 (point contact).
     """
     mf = model if isinstance(model, ModalForm) else modal_form(model)
     H = _complex(_pair_sum(mf, f, outputs))                                        # (…, nf, ny, 2)
     d = exact_delay(np.asarray(f)[:, None], np.asarray(tau_s)[..., None, None])   # (…, nf, 1)
-    return H[..., 0] + H[..., 1] * d
+    if gains is None:
+        return H[..., 0] + H[..., 1] * d
+    return H[..., 0] * np.asarray(gains[0])[..., None] + H[..., 1] * (d * np.asarray(gains[1])[..., None])
 
 
-def road_power(model: "LinearModel | ModalForm", f, tau_s, outputs=None, dtype=np.float32) -> np.ndarray:
-    """``|H_f + H_r·e^{-j2πfτ}|²`` (…, ny, nf) [(output unit)²/m²] in real arithmetic.
+def road_power(model: "LinearModel | ModalForm", f, tau_s, outputs=None, dtype=np.float32,
+               gains=None) -> np.ndarray:
+    """``|A_f·H_f + A_r·H_r·e^{-j2πfτ}|²`` (…, ny, nf) [(output unit)²/m²] in real arithmetic.
 
-    The squared magnitude of :func:`road_response`, laid out output × frequency, without
-    forming complex arrays: the fast path of batched sweeps (``dtype=np.float32``).
+    The squared magnitude of :func:`road_response` (same ``gains``), laid out output ×
+    frequency, without forming complex arrays: the fast path of batched sweeps
+    (``dtype=np.float32``).
     """
     mf = model if isinstance(model, ModalForm) else modal_form(model)
     T = _pair_sum(mf, f, outputs, dtype)
+    if gains is not None:
+        # Real gains scale (re, im) of each input alike: (…, 2, 1, 1, nf) over (input, ny, re/im, f).
+        T *= np.stack([np.asarray(g, dtype=dtype) for g in gains], axis=-2)[..., :, None, None, :]
     phi = np.asarray(2 * np.pi * np.asarray(f, dtype=float) * np.asarray(tau_s)[..., None], dtype=dtype)
     co, si = np.cos(phi)[..., None, :], np.sin(phi)[..., None, :]              # (…, 1, nf)
     fr, fi, rr, ri = T[..., 0, :, 0, :], T[..., 0, :, 1, :], T[..., 1, :, 0, :], T[..., 1, :, 1, :]

@@ -1,0 +1,102 @@
+"""Tire enveloping (freqscoot.enveloping): closed forms, time-domain patch average, no
+dependence on the numerical road cut-off below the contact length."""
+
+import numpy as np
+import pytest
+
+import freqscoot as fs
+from freqscoot.analysis import POINTS
+from freqscoot.enveloping import contact_length, patch_gain, pressure_weights, wheel_lengths
+from freqscoot.linearity import psd_deviation_db
+from freqscoot.metrics import METRICS, evaluate
+from freqscoot.simulation import simulate
+from freqscoot.spectra.welch import welch_psd
+from test_timedomain import expected_welch
+
+CASE = "paper-2.5bar-23kmh"
+SPEEDS = np.array([10.0, 15.0, 17.0, 20.0, 23.0, 25.0])
+
+
+def envelope(**kw):
+    return fs.load_config(CASE).replace(**{"short_wavelength": "enveloping", "lambda_min_m": 0.02, **kw})
+
+
+@pytest.mark.parametrize("pressure", ["uniform", "parabolic"])
+def test_patch_gain_is_the_pressure_weighted_average_of_a_harmonic(pressure):
+    # ∫ p(s) cos(2π n s) ds / ∫ p(s) ds over the patch, by dense trapezoidal quadrature.
+    s = np.linspace(-0.5, 0.5, 20001)
+    w = pressure_weights(s, pressure)
+    for nl in (0.0, 0.003, 0.3, 0.99, 1.0, 1.43, 2.5, 6.0):
+        quad = np.trapezoid(w * np.cos(2 * np.pi * nl * s), s) / np.trapezoid(w, s)
+        assert patch_gain(nl, 1.0, pressure) == pytest.approx(quad, abs=1e-7), nl
+
+
+def test_uniform_patch_is_the_sinc_squared_filter_on_the_road_psd():
+    cfg = envelope(enveloping_pressure="uniform")
+    f = np.linspace(1.0, 300.0, 600)
+    r = fs.psd(cfg, f, outputs=POINTS)
+    plain = fs.psd(cfg.replace(short_wavelength="cutoff"), f, outputs=POINTS)
+    st = fs.linear_model(cfg).static
+    L = contact_length(0.108, st.deflection_front_m)
+    v = 23 / 3.6
+    assert np.allclose(r.road_psd, plain.road_psd * np.sinc(f * L / v) ** 2, rtol=1e-12, atol=0)
+    # The first zero of the front filter at f = v/L.
+    assert r.road_psd[np.argmin(np.abs(f - v / L))] < 1e-3 * plain.road_psd[np.argmin(np.abs(f - v / L))]
+
+
+def test_zero_length_patch_is_the_point_contact():
+    f = np.linspace(1.0, 150.0, 300)
+    a = fs.psd(envelope(enveloping_length_m=0.0), f, outputs=POINTS)
+    b = fs.psd(envelope(short_wavelength="cutoff"), f, outputs=POINTS)
+    for p in POINTS:
+        assert np.allclose(a[p], b[p], rtol=1e-12, atol=0)
+
+
+def test_contact_length_of_the_paper_tire():
+    # 8.5-inch tire at its static deflection: the issue's 50-80 mm; chord of the circle.
+    cfg = envelope()
+    Lf, Lr = wheel_lengths(cfg, fs.linear_model(cfg).static)
+    assert 0.05 < float(Lf) < float(Lr) < 0.085
+    assert contact_length(0.1, 0.1) == pytest.approx(0.2)          # deflected to the hub: the diameter
+
+
+@pytest.mark.parametrize("pressure", ["uniform", "parabolic"])
+def test_time_domain_patch_average_agrees_with_direct_psd(pressure):
+    """Profile averaged over each patch in the time domain vs the closed-form filter."""
+    rate = 1000.0
+    cfg = envelope(enveloping_pressure=pressure)
+    run = simulate(cfg, 60.0, rate, seed=11)
+    X = np.stack([run.outputs[p] for p in POINTS])
+    w = welch_psd(X, rate, resolution_hz=0.5)
+    sel = (w.frequency_hz >= 1.0) & (w.frequency_hz <= 200.0)
+    exp = expected_welch(cfg, w.nperseg, rate, w.frequency_hz[sel])
+    plain = expected_welch(cfg.replace(short_wavelength="cutoff"), w.nperseg, rate, w.frequency_hz[sel])
+    for i, p in enumerate(POINTS):
+        # Same statistics as test_timedomain: std of 10log10(Ŝ/S) ≈ 0.6 dB at ≈ 57 segments,
+        # mean |·| ≈ 0.5 dB; ≈ 200 independent bins → 3σ binomial bound on 95 % coverage ≈ 0.90.
+        dev = psd_deviation_db(w.frequency_hz[sel], w.psd[i][sel], exp[p])
+        inside = np.mean((exp[p] >= w.lower[i][sel]) & (exp[p] <= w.upper[i][sel]))
+        assert dev < 1.0, (p, dev)
+        assert inside > 0.90, (p, inside)
+        # ... and the filter is visible: above 60 Hz (past the first zeros, v/L ≈ 80-95 Hz for
+        # the uniform patch) the unfiltered model is far off.
+        hi = w.frequency_hz[sel] >= 60.0
+        assert psd_deviation_db(w.frequency_hz[sel][hi], w.psd[i][sel][hi], plain[p][hi]) > 3.0, p
+
+
+def _change(a, b):
+    return np.abs(b / a - 1.0)
+
+
+def test_enveloping_metrics_do_not_depend_on_the_cutoff_below_the_contact_length():
+    """λ_min 0.05 → 0.02 m (both below the 68-80 mm patches), 10-25 km/h."""
+    names = [k for k in METRICS if not k.startswith("mode.") and "probability" not in k]
+    env = {lm: evaluate(envelope(lambda_min_m=lm), {"speed_kmh": SPEEDS}) for lm in (0.05, 0.02)}
+    cut = {lm: evaluate(envelope(short_wavelength="cutoff", lambda_min_m=lm), {"speed_kmh": SPEEDS})
+           for lm in (0.05, 0.02)}
+    sensitive = 0
+    for k in names:
+        assert np.all(_change(env[0.05][k], env[0.02][k]) < 0.03), (k, _change(env[0.05][k], env[0.02][k]))
+        sensitive += int(np.any(_change(cut[0.05][k], cut[0.02][k]) >= 0.10))
+    # The plain cut-off moves the unweighted deck and rear-hub RMS by ≥ 10 % at 10 km/h.
+    assert sensitive >= 2
