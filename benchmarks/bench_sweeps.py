@@ -80,16 +80,34 @@ def lhs_points(n: int, seed: int = 1) -> dict:
     return spec.points()
 
 
-def bench_batched(n: int, repeat: int = 3, chunk: int | None = None) -> tuple[float, dict]:
+def bench_batched(n: int, repeat: int = 3, chunk: int | None = None, base=CASE) -> tuple[float, dict]:
     pts = lhs_points(n)
     kw = {} if chunk is None else {"chunk": chunk}
-    evaluate(CASE, {k: v[:256] for k, v in pts.items()}, return_psd=True, **kw)            # warm-up
+    evaluate(base, {k: v[:256] for k, v in pts.items()}, return_psd=True, **kw)            # warm-up
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        r = evaluate(CASE, pts, return_psd=True, **kw)
+        r = evaluate(base, pts, return_psd=True, **kw)
         best = min(best, time.perf_counter() - t0)
     return n / best, r
+
+
+def bench_enveloping_ab(n: int, rounds: int, chunk: int | None = None) -> dict:
+    """Throughput with the tire-enveloping input vs the plain cut-off, interleaved A/B/A/B...
+
+    The VM's speed drifts by tens of per cent over minutes, so the two are alternated and
+    each round's ratio is reported; the median ratio is the figure (issue #11: within 20 %).
+    """
+    cut = fs.load_config(CASE).replace(short_wavelength="cutoff")
+    env = fs.load_config(CASE).replace(short_wavelength="enveloping", lambda_min_m=0.02)
+    rows = []
+    for _ in range(rounds):
+        a, _r = bench_batched(n, repeat=2, chunk=chunk, base=cut)
+        b, _r = bench_batched(n, repeat=2, chunk=chunk, base=env)
+        rows.append((a, b))
+    ratio = [b / a for a, b in rows]
+    return {"n": n, "cutoff_configs_per_s": [a for a, _ in rows], "enveloping_configs_per_s": [b for _, b in rows],
+            "ratio": ratio, "median_ratio": float(np.median(ratio))}
 
 
 def bench_dask(n: int, workers: int, chunk: int) -> dict:
@@ -142,8 +160,21 @@ def main():
     ap.add_argument("--million", type=int, default=0, help="configurations of the streamed CSV sweep (0: skip)")
     ap.add_argument("--chunk", type=int, default=None,
                     help="configurations per batched linear-algebra call (default: evaluate's)")
+    ap.add_argument("--enveloping-ab", type=int, default=0, metavar="ROUNDS",
+                    help="only: interleaved A/B rounds of cut-off vs tire-enveloping input (throughput ratio)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.enveloping_ab:
+        ab = bench_enveloping_ab(args.batch, args.enveloping_ab, args.chunk)
+        if args.json:
+            print(json.dumps(ab, indent=2))
+            return
+        print("| round | cut-off [configs/s] | enveloping [configs/s] | ratio |")
+        print("|---|---|---|---|")
+        for i, (a, b, q) in enumerate(zip(ab["cutoff_configs_per_s"], ab["enveloping_configs_per_s"], ab["ratio"])):
+            print(f"| {i + 1} | {a:,.0f} | {b:,.0f} | {q:.3f} |")
+        print(f"| median | | | {ab['median_ratio']:.3f} |")
+        return
     f = DEFAULT_METRIC_FREQUENCIES
     res = {}
     res["batched_configs_per_s"], batched = bench_batched(args.batch, chunk=args.chunk)

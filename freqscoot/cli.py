@@ -52,13 +52,18 @@ def cmd_modes(args) -> None:
 
     ms = modes(args.config)
     if args.json:
-        print(json.dumps({"modes": [{**m.as_dict(), "strain_energy": m.strain_energy} for m in ms]}, indent=2))
+        print(json.dumps({"modes": [{**m.as_dict(), "strain_energy": m.strain_energy, "character": m.character,
+                                     "shares": m.shares, "mixed": m.mixed, "note": m.note} for m in ms]}, indent=2))
         return
-    print(f"{'label':<14}{'frequency [Hz]':>16}{'damping ratio':>16}   strain energy (largest shares)")
+    w = max(14, *(len(m.label) + 2 for m in ms))
+    print(f"{'label':<{w}}{'frequency [Hz]':>16}{'damping ratio':>16}   strain energy (largest shares)")
     for m in ms:
         top = sorted(m.strain_energy.items(), key=lambda kv: -kv[1])[:2]
         shares = ", ".join(f"{k} {v:.0%}" for k, v in top)
-        print(f"{m.label:<14}{m.frequency_hz:>16.3f}{m.damping_ratio:>16.4f}   {shares}")
+        print(f"{m.label:<{w}}{m.frequency_hz:>16.3f}{m.damping_ratio:>16.4f}   {shares}")
+    for m in ms:
+        if m.note:
+            print(f"note: {m.label}: {m.note}")
 
 
 def cmd_psd(args) -> None:
@@ -173,7 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("modes", help="eigenfrequencies, damping ratios and labels of the linearised model")
     p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
-    p.add_argument("--json", action="store_true", help='print {"modes": [{"frequency_hz", "damping_ratio", "label", "strain_energy"}]}')
+    p.add_argument("--json", action="store_true", help='print {"modes": [{"frequency_hz", "damping_ratio", "label", '
+                   '"strain_energy", "character", "shares", "mixed", "note"}]}')
     p.set_defaults(func=cmd_modes)
 
     p = sub.add_parser("psd", help="direct acceleration PSDs at the four points, to CSV")

@@ -78,11 +78,11 @@ def contact_length(radius_m, deflection_m):
     return 2.0 * np.sqrt(2.0 * R * d - d * d)
 
 
-def patch_gain(n, length_m, pressure: str = "parabolic"):
+def patch_gain(n, length_m, pressure: str = "parabolic", dtype=np.float64):
     """Amplitude gain of the pressure-weighted contact-patch average on a harmonic [-].
 
     ``"uniform"``: ``sinc(n·L)``; ``"parabolic"``: ``3·(sin z − z·cos z)/z³`` with z = π·n·L
-    (series ``1 − z²/10 + z⁴/280`` for |z| < 0.01). Real and signed (the average over a window
+    (its Taylor series ``1 − z²/10 + z⁴/280 − …`` for z < 0.5). Real and signed (the average over a window
     centred on x has zero phase; side lobes invert). ``|gain|²`` filters a PSD.
 
     Parameters
@@ -93,16 +93,25 @@ def patch_gain(n, length_m, pressure: str = "parabolic"):
         Contact length L [m]; broadcasts against ``n``. L = 0 is the point contact (gain 1).
     pressure : {"parabolic", "uniform"}
         Contact pressure distribution along the patch.
+    dtype : numpy dtype
+        Arithmetic precision (``np.float32`` for batched sweeps: gains to ~1e-7).
     """
-    x = np.asarray(n, dtype=float) * np.asarray(length_m, dtype=float)
+    x = np.abs(np.asarray(n, dtype=dtype) * np.asarray(length_m, dtype=dtype))   # the gain is even in n·L
     if pressure == "uniform":
         return np.sinc(x)
     if pressure != "parabolic":
         raise FreqscootError("enveloping_pressure", pressure, f"must be one of {', '.join(PRESSURES)}")
-    z = np.pi * x
-    small = np.abs(z) < 1e-2
-    zs = np.where(small, 1.0, z)
-    return np.where(small, 1.0 - z * z / 10.0 + z ** 4 / 280.0, 3.0 * (np.sin(zs) - zs * np.cos(zs)) / zs ** 3)
+    z = np.atleast_1d(np.asarray(np.pi * x, dtype=x.dtype))
+    small = z < 0.5               # below, the series: no cancellation in sin z − z·cos z
+    z2 = z * z
+    big = np.cos(z)
+    big *= z
+    np.subtract(np.sin(z), big, out=big)
+    big *= 3.0
+    np.divide(big, z2 * z, out=big, where=~small)
+    # 3·Σ (−1)^k (2k+2)/(2k+3)! z^{2k}, truncated after z⁸ (next term < 1e-11 at z = 0.5).
+    series = 1.0 - z2 * (1 / 10 - z2 * (1 / 280 - z2 * (1 / 15120 - z2 / 1330560)))
+    return np.where(small, series, big).astype(x.dtype, copy=False).reshape(x.shape)
 
 
 def pressure_weights(s, pressure: str = "parabolic"):
@@ -139,14 +148,15 @@ def wheel_lengths(par, static) -> tuple[np.ndarray, np.ndarray]:
             contact_length(R, static.deflection_rear_m) * scale)
 
 
-def wheel_gains(par, static, f, speed_m_s):
+def wheel_gains(par, static, f, speed_m_s, dtype=np.float64):
     """Per-wheel amplitude gains on a temporal grid, or None under ``"cutoff"``.
 
-    Returns ``(A_front, A_rear)``, each (…, nf) [-], with n = f/v.
+    Returns ``(A_front, A_rear)``, each (…, nf) [-], with n = f/v, in ``dtype``.
     """
     if model_of(par) != "enveloping":
         return None
     n = np.asarray(f, dtype=float) / np.asarray(speed_m_s, dtype=float)[..., None]
     Lf, Lr = wheel_lengths(par, static)
     pr = pressure_of(par)
-    return patch_gain(n, np.asarray(Lf)[..., None], pr), patch_gain(n, np.asarray(Lr)[..., None], pr)
+    return (patch_gain(n, np.asarray(Lf)[..., None], pr, dtype),
+            patch_gain(n, np.asarray(Lr)[..., None], pr, dtype))

@@ -26,7 +26,7 @@ from scipy.special import erfc
 
 from .comfort import comfort_reaction, daily_exposure_a8, weighting
 from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config
-from .enveloping import wheel_gains, wheel_lengths
+from .enveloping import model_of, wheel_gains, wheel_lengths
 from .errors import FreqscootError
 from .model.assembly import POINTS, assemble, options, static_state
 from .model.response import modal_form, road_power
@@ -59,6 +59,8 @@ METRICS = {
     "front.dlc": "-", "front.contact_loss_probability": "-", "front.deflection_rms_m": "m",
     "rear.dlc": "-", "rear.contact_loss_probability": "-", "rear.deflection_rms_m": "m",
     "mode.pitch_hz": "Hz", "mode.front_wheel_hz": "Hz", "mode.rear_wheel_hz": "Hz",
+    "mode.pitch_mac": "-", "mode.front_wheel_mac": "-", "mode.rear_wheel_mac": "-",
+    "front.contact_length_m": "m", "rear.contact_length_m": "m",
 }
 
 
@@ -144,32 +146,46 @@ def _road_gd(cfg: Config, overrides: Mapping, n: int):
     return np.array([class_gd_n0(c) for c in cls])
 
 
-def _mode_frequencies(model, mf) -> dict:
-    """Pitch, front- and rear-wheel frequencies per configuration, by energy (as modes.py)."""
+#: Modes the metrics follow: metric name -> the base design's mode character.
+FOLLOWED_MODES = {"mode.pitch_hz": "pitch", "mode.front_wheel_hz": "front_wheel", "mode.rear_wheel_hz": "rear_wheel"}
+
+
+def reference_modes(cfg: Config) -> dict:
+    """The base design's followed modes: metric name -> Mode (None if it has no such mode)."""
+    from .model.modes import by_character, mode_list
+
+    ms = by_character(mode_list(assemble(cfg.flat())))
+    return {name: ms.get(ch) for name, ch in FOLLOWED_MODES.items()}
+
+
+def _mode_frequencies(model, mf, reference: dict) -> dict:
+    """Frequency [Hz] and MAC [-] of the mode that has each base mode's shape, per configuration.
+
+    The variant's modes are matched to the base design's pitch, front- and rear-wheel modes
+    by the mass-weighted MAC on their common DOFs (optimal one-to-one assignment,
+    :func:`freqscoot.model.matching.follow_modes`), so a column follows one physical mode
+    through a veering instead of a frequency rank or a label.
+    """
+    from .model.matching import follow_modes, weighted_shape
+
     lam, V = mf.eigenvalues, mf.vectors                     # (B, 2n), (B, 2n, 2n)
     n = model.M.shape[-1]
-    phi = V[..., :n, :]                                      # (B, n, 2n)
-    m = np.diagonal(model.M, axis1=-2, axis2=-1)[..., :, None]
-    ke = m * np.abs(phi) ** 2
-    ke = ke / ke.sum(axis=-2, keepdims=True)
-    osc = lam.imag > 1e-9 * np.abs(lam)
-    freq = np.abs(lam) / (2 * np.pi)
-    strain = model.element_k[..., :, None] * np.abs(model.element_b @ phi) ** 2   # (B, n_el, 2n)
-    front = sum(strain[..., i, :] for i, e in enumerate(model.elements) if e in ("tire_front", "suspension_front"))
-    rear = sum(strain[..., i, :] for i, e in enumerate(model.elements) if e in ("tire_rear", "suspension_rear"))
-    frame = ke[..., 0, :] + ke[..., 1, :]
-    share_f = front / (front + rear)
-    scores = {
-        "mode.pitch_hz": ke[..., model.dofs.index("rider_pitch"), :],
-        "mode.front_wheel_hz": frame * share_f + (ke[..., model.dofs.index("wheel_front"), :]
-                                                 if "wheel_front" in model.dofs else 0.0),
-        "mode.rear_wheel_hz": frame * (1 - share_f) + (ke[..., model.dofs.index("wheel_rear"), :]
-                                                      if "wheel_rear" in model.dofs else 0.0),
-    }
-    out = {}
-    for name, sc in scores.items():
-        sc = np.where(osc, sc, -1.0)
-        out[name] = np.take_along_axis(freq, np.argmax(sc, axis=-1)[..., None], -1)[..., 0]
+    names = [k for k, m in reference.items() if m is not None]
+    out = {k: np.nan for k in FOLLOWED_MODES}
+    out.update({k.replace("_hz", "_mac"): np.nan for k in FOLLOWED_MODES})
+    if not names:
+        return out
+    common = [d for d in model.dofs if d in reference[names[0]].shape]
+    idx = [model.dofs.index(d) for d in common]
+    ref = np.stack([weighted_shape(reference[k], common) for k in names])          # (r, n_c)
+    m = np.sqrt(np.diagonal(model.M, axis1=-2, axis2=-1))[..., idx, None]
+    shapes = m * V[..., :n, :][..., idx, :]                                         # (B, n_c, 2n)
+    usable = lam.imag > 1e-9 * np.abs(lam)
+    col, mac = follow_modes(ref, shapes, usable)
+    freq = np.take_along_axis(np.abs(lam) / (2 * np.pi), col, -1)
+    for j, k in enumerate(names):
+        out[k] = freq[..., j]
+        out[k.replace("_hz", "_mac")] = mac[..., j]
     return out
 
 
@@ -208,6 +224,7 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     f = DEFAULT_METRIC_FREQUENCIES if f is None else np.asarray(f, dtype=float)
     valid, reason, par = _validity(cfg, overrides, n)
     gd = _road_gd(cfg, overrides, n)
+    ref_modes = reference_modes(cfg)
     # Integration weights of the RMS values: plain, Wk-weighted, Wh-weighted (nf, 3).
     wq = trapezoid_weights(f)[:, None] * np.stack([np.ones_like(f), np.abs(weighting("Wk", f)) ** 2,
                                                     np.abs(weighting("Wh", f)) ** 2], axis=-1)
@@ -236,7 +253,7 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
         G = road_psd_at(f, model.speed_m_s, gd[sl], p["road_waviness"], p["lambda_min_m"], p["lambda_max_m"])
         # Single precision for the frequency sweep: the RMS values agree with double
         # precision to ~1e-6 (PSDs to ~1e-3 at the deepest wheelbase notches).
-        gains = wheel_gains(p, model.static, f, model.speed_m_s)            # tire enveloping, or None
+        gains = wheel_gains(p, model.static, f, model.speed_m_s, np.float32)  # tire enveloping, or None
         S = road_power(mf, f, model.delay_s, idx, np.float32, gains)       # |h|² (b, ny, nf) per m² of road
         GW = G[..., None] * wq                                             # (b, nf, 3)
         E = np.einsum("byf,bfk->byk", S[:, :6], GW.astype(np.float32), optimize=True).astype(float)
@@ -250,7 +267,9 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
             "rear.dlc": np.sqrt(force_var[:, 1]) / model.static.load_rear_n,
             "front.deflection_rms_m": rms[:, 4], "rear.deflection_rms_m": rms[:, 5],
         }
-        res.update(_mode_frequencies(model, mf))
+        res.update(_mode_frequencies(model, mf, ref_modes))
+        Lf, Lr = wheel_lengths(p, model.static) if model_of(p) == "enveloping" else (np.nan, np.nan)
+        res["front.contact_length_m"], res["rear.contact_length_m"] = Lf, Lr
         bad = ~stable & valid[sl]
         reason[sl][bad] = "unstable model"
         valid[sl] &= stable

@@ -20,7 +20,7 @@ def test_single_configuration_matches_psd_and_comfort_functions():
     st = fs.linear_model(CASE).static
     assert r["front.dlc"][0] == pytest.approx(np.sqrt(np.trapezoid(p["tire_force_front"], F)) / st.load_front_n,
                                               rel=1e-5)
-    modes = {m.label: m.frequency_hz for m in fs.modes(CASE)}
+    modes = {m.character: m.frequency_hz for m in fs.modes(CASE)}
     for lab in ("pitch", "front_wheel", "rear_wheel"):
         assert r[f"mode.{lab}_hz"][0] == pytest.approx(modes[lab], rel=1e-9)
 
@@ -31,11 +31,11 @@ def test_batch_equals_loop_and_marks_invalid_points():
     r = evaluate(CASE, {"speed_kmh": speeds, "frame.mass_kg": mass, "road_class": ["A", "B", "C", "A"]})
     assert r["valid"].tolist() == [True, True, False, True]
     assert "frame.mass_kg" in r["invalid_reason"][2] and np.isnan(r["deck.wk_rms"][2])
-    base = fs.load_config(CASE)
     for i in (0, 1, 3):
-        one = evaluate(base.replace(speed_kmh=speeds[i], **{"frame.mass_kg": mass[i]}, road_class="ABCA"[i]))
+        # Same base design (the followed modes are matched to the base's shapes).
+        one = evaluate(CASE, {"speed_kmh": speeds[i], "frame.mass_kg": mass[i], "road_class": ["ABCA"[i]]})
         for k in METRICS:
-            assert r[k][i] == pytest.approx(one[k][0], rel=1e-5), k
+            assert r[k][i] == pytest.approx(one[k][0], rel=1e-5, nan_ok=True), k
 
 
 def test_unloaded_tire_and_unknown_path():

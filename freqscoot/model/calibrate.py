@@ -91,7 +91,7 @@ def parse_target(spec: str) -> tuple[str, float]:
 
 def mode_frequencies(cfg: Config) -> dict:
     """label -> frequency [Hz] of one configuration."""
-    return {m.label: m.frequency_hz for m in mode_list(assemble(cfg.flat()))}
+    return {m.character: m.frequency_hz for m in mode_list(assemble(cfg.flat()))}
 
 
 def calibrate(config, targets: dict, free: dict) -> CalibrationResult:

@@ -117,3 +117,47 @@ def match_modes(reference: Sequence, modes: Sequence, *, min_mac: float = MIN_MA
         else:
             out.append(ModeMatch(ref, None, float(M[i, j]) if j >= 0 else 0.0))
     return out
+
+
+def assign_rows(M: np.ndarray) -> np.ndarray:
+    """One-to-one assignment for a batch of small score matrices (…, r, m), r <= m.
+
+    Returns (…, r) column indices maximising the summed score per batch member, by
+    enumerating the m!/(m−r)! injective assignments at once (exact, like :func:`assign`;
+    vectorised over the batch for the few reference modes a sweep follows). Columns with
+    score −inf are never chosen unless nothing else is left.
+    """
+    from itertools import permutations
+
+    M = np.asarray(M, dtype=float)
+    r, m = M.shape[-2:]
+    perms = np.array(list(permutations(range(m), r)), dtype=int)          # (P, r)
+    total = sum(M[..., i, perms[:, i]] for i in range(r))                  # (…, P)
+    return perms[np.argmax(total, axis=-1)]
+
+
+def follow_modes(reference: np.ndarray, shapes: np.ndarray, usable: np.ndarray):
+    """Which mode of each batch member has each reference shape (mass-weighted MAC).
+
+    Parameters
+    ----------
+    reference : ndarray (r, n)
+        Mass-weighted reference shapes ``√m·φ`` (complex) of the base design.
+    shapes : ndarray (…, n, m)
+        Mass-weighted shapes of the batch's modes (columns), on the same DOFs.
+    usable : ndarray (…, m) bool
+        Columns that are vibration modes (one per conjugate pair).
+
+    Returns
+    -------
+    index : ndarray (…, r) int
+        Column of each reference's mode (optimal one-to-one assignment on the MAC).
+    mac : ndarray (…, r)
+        MAC of each pairing [-].
+    """
+    num = np.abs(np.einsum("rn,...nm->...rm", reference.conj(), shapes)) ** 2
+    den = (np.sum(np.abs(reference) ** 2, axis=-1)[:, None]
+           * np.sum(np.abs(shapes) ** 2, axis=-2)[..., None, :])
+    M = np.where(usable[..., None, :], num / np.where(den > 0, den, 1.0), -np.inf)
+    idx = assign_rows(M)
+    return idx, np.take_along_axis(M, idx[..., None], -1)[..., 0]

@@ -211,7 +211,7 @@ def psd_figure(config, f=None, *, figsize=A4_PORTRAIT_IN, title: str | None = No
     f = np.logspace(0, 2, 2048) if f is None else np.asarray(f, dtype=float)
     out = psd(cfg, f, outputs=POINTS)
     fw, fc = wheelbase_filter_hz(cfg), road_cutoff_hz(cfg)
-    mode_hz = {m.label: m.frequency_hz for m in modes(cfg) if m.label in PAPER_MODE_LABELS}
+    mode_hz = {m.character: m.frequency_hz for m in modes(cfg) if m.character in PAPER_MODE_LABELS}
     fig = new_figure(figsize)
     axes = psd_panels(fig, out.units, band=(f[0], f[-1]))
     for name, ax in axes.items():

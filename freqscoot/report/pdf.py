@@ -236,8 +236,8 @@ def modes_page(cfg: Config):
     name = case_name(cfg)
     paper = PAPER_MODES.get(name or "", {})
     ms = modes(cfg)
-    rows = [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.label),
-             _pct(m.frequency_hz, paper.get(m.label))) for m in ms]
+    rows = [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.character),
+             _pct(m.frequency_hz, paper.get(m.character))) for m in ms]
     lines = table_lines(("mode", "model [Hz]", "damping ratio [-]", "paper [Hz]", "difference [%]"), rows,
                         (14, 11, 17, 10, 14), align=("<", ">", ">", ">", ">"))
     fw, fc = wheelbase_filter_hz(cfg), road_cutoff_hz(cfg)
@@ -262,7 +262,7 @@ def modes_page(cfg: Config):
         "stores more strain energy), not its frequency. The paper names three modes in its Section 4: the "
         "pitch mode (seen in its Fig. 5 only), the front-wheel and the rear-wheel mode."
         + ("" if paper else " This configuration has no paper case, so there is nothing to compare with."))
-    note = rear_wheel_note(cfg, {m.label: m.frequency_hz for m in ms})
+    note = rear_wheel_note(cfg, {m.character: m.frequency_hz for m in ms})
     if note:
         lines += ["", "Rear-wheel mode:"] + paragraph(note)
     return text_pages(f"3  Modes vs the paper — {case_title(cfg)}", lines,

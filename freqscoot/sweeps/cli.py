@@ -70,6 +70,8 @@ def cmd_sweep(args) -> None:
     else:
         ds = run_sweep(spec, out, progress=progress, load=load)
     print(f"wrote {out}; {invalid_summary(ds)}", file=sys.stderr)
+    if "mode_veering" in ds.attrs:
+        print(f"note: {ds.attrs['mode_veering']}", file=sys.stderr)
     if spec.method == "sobol":
         si = sobol_indices(ds)
         si_path = _sobol_path(out)

@@ -196,7 +196,39 @@ def to_dataset(spec: SweepSpec, arrays: dict):
         coords["point"] = ("point", np.array(PSD_POINTS, dtype=object))
         coords["frequency"] = ("frequency", f, {"units": "Hz"})
     n_bad, counts = _summary(arrays["valid"], arrays["invalid_reason"].astype(object))
-    return xr.Dataset(data, coords=coords, attrs=_attrs(spec, n_bad, counts))
+    attrs = _attrs(spec, n_bad, counts)
+    veer = _follow_modes(spec, arrays, data)
+    if veer:
+        attrs["mode_veering"] = "; ".join(veer)
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+#: MAC to the base mode below which a followed mode is flagged [-]: Allemang (2003) calls
+#: shapes consistent above 0.9; below, the mode has exchanged much of its character with a
+#: neighbour inside the swept range (a veering; docs/modes.md).
+VEERING_MAC = 0.9
+
+
+def _follow_modes(spec: SweepSpec, arrays: dict, data: dict) -> list[str]:
+    """Attrs saying which base mode each ``mode.*_hz`` column follows; veering notes."""
+    from ..metrics import FOLLOWED_MODES, reference_modes
+
+    ref = reference_modes(Config(spec.base_config, source=spec.base))
+    valid = arrays["valid"]
+    notes = []
+    for k, character in FOLLOWED_MODES.items():
+        m, kmac = ref[k], k.replace("_hz", "_mac")
+        data[k][2]["follows"] = ("none: the base design has no such mode" if m is None else
+                                 f"the base design's {character} mode ({m.frequency_hz:.2f} Hz), by shape: the mode "
+                                 f"with the largest mass-weighted MAC (in {kmac}), one-to-one")
+        mac = arrays[kmac][valid]
+        if mac.size and np.nanmin(mac) < VEERING_MAC:
+            note = (f"{character}: MAC to the base mode down to {np.nanmin(mac):.2f} (< {VEERING_MAC:g} at "
+                    f"{int(np.sum(mac < VEERING_MAC))} of {mac.size} valid points): it veers with a neighbour inside "
+                    f"the swept range; {k} follows its shape, not its frequency rank or label")
+            data[k][2]["veering"] = note
+            notes.append(note)
+    return notes
 
 
 def metrics_array(ds):
