@@ -44,7 +44,17 @@ def cmd_config_show(args) -> None:
     from . import load_config
 
     cfg = load_config(args.case)
-    print(cfg.to_json() if args.json else cfg.to_toml(), end="" if not args.json else "\n")
+    derived = cfg.derived()
+    if args.json:
+        # The configuration as given, plus "derived": the values it leaves to the rider's size.
+        print(json.dumps({**cfg.to_dict(), "derived": derived}, indent=2))
+        return
+    text = cfg.to_toml()
+    if derived:
+        # Comments: the TOML stays a valid --config file in which these values stay derived.
+        text += "\n# derived (not in this file; they follow rider_mass_kg and rider.height_m):\n"
+        text += "".join(f"# {k} = {v:.6g}\n" for k, v in derived.items())
+    print(text, end="")
 
 
 def cmd_modes(args) -> None:
@@ -171,9 +181,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("config", help="show configurations")
     csub = p.add_subparsers(dest="config_command", required=True, metavar="ACTION", parser_class=_Parser)
-    q = csub.add_parser("show", help="print the resolved configuration (a valid --config TOML file)")
+    q = csub.add_parser("show", help="print the resolved configuration (a valid --config TOML file); "
+                                     "values derived from the rider's size are listed as comments")
     q.add_argument("case", metavar="CASE", help=CASE_HELP)
-    q.add_argument("--json", action="store_true", help="JSON instead of TOML (same structure)")
+    q.add_argument("--json", action="store_true", help='JSON instead of TOML (same structure, plus "derived")')
     q.set_defaults(func=cmd_config_show)
 
     p = sub.add_parser("modes", help="eigenfrequencies, damping ratios and labels of the linearised model")

@@ -89,15 +89,19 @@ SCHEMA: dict[str, Param] = {
                                      "tire law", lo_open=True),
     "rider.handlebar_load_fraction": _p("-", 0, 0.5, "assumption: 5 % of the rider's weight on the "
                                         "grips in straight running", "static rider weight carried by the hands"),
-    "rider.ankle_stiffness_Nm_rad": _p("N·m/rad", 0, 20000, "calibrated to the 4.5 Hz pitch mode; "
-                                       "both ankles; of the order of 10³ N·m/rad per ankle in "
-                                       "stiffened stance and hopping (paper ref. [24])",
-                                       "ankle rotational stiffness, deck - rider lower mass", lo_open=True),
+    "rider.ankle_stiffness_Nm_rad": _p("N·m/rad", 0, 20000, "derived unless given: 3.68·M·g·h, h = 0.511·H "
+                                       "(Loram & Lakie 2002: ankle stiffness scales with m·g·h; factor "
+                                       "calibrated to the 4.5 Hz pitch mode); of the order of 10³ N·m/rad "
+                                       "per ankle in stiffened stance and hopping (paper ref. [24])",
+                                       "ankle rotational stiffness, both ankles, deck - rider lower mass",
+                                       lo_open=True),
     "rider.ankle_damping_Nms_rad": _p("N·m·s/rad", 0, 2000, "assumption: 20 N·m·s/rad, light; "
                                       "[24] found joint damping negligible", "ankle rotational damping"),
-    "rider.pitch_inertia_kgm2": _p("kg·m²", 0.1, 50, "Winter (2009) segment data: lower mass "
-                                   "0.554·M with radius of gyration 0.26 m (0.9 m legs)",
+    "rider.pitch_inertia_kgm2": _p("kg·m²", 0.1, 50, "derived unless given: Winter (2009) segment data, "
+                                   "lower mass 0.554·M with the leg's radius of gyration 0.160·H",
                                    "rider lower mass pitch inertia about its CoG", lo_open=True),
+    "rider.height_m": _p("m", 1.0, 2.3, "optional; default 1.75 m (assumption: average adult)",
+                         "rider stature H (scales the derived rider parameters)"),
     "hand_arm.k_C_N_m": _p("N/m", 0, 1e6, "paper Table 3", "handlebar - hand stiffness", lo_open=True),
     "hand_arm.k_D_N_m": _p("N/m", 0, 1e6, "paper Table 3", "hand - upper body stiffness", lo_open=True),
     "hand_arm.c_C_Ns_m": _p("N·s/m", 0, 1e4, "paper Table 3", "handlebar - hand damping"),
@@ -128,7 +132,8 @@ for _where, _what in (("deck", "deck plate / mat the rider stands on"), ("handle
 
 #: Optional parameters outside the design sections: absent means "default" or "derived"
 #: (:data:`DERIVED` says from what).
-OPTIONAL_KEYS = ("enveloping_length_m", "enveloping_scale")
+OPTIONAL_KEYS = ("enveloping_length_m", "enveloping_scale", "rider.height_m", "rider.pitch_inertia_kgm2",
+                 "rider.ankle_stiffness_Nm_rad")
 
 #: Non-numeric top-level keys.
 TEXT_KEYS = ("case", "description", "road_class", "short_wavelength", "enveloping_pressure")
@@ -181,10 +186,22 @@ class Config(Mapping):
     def __getitem__(self, key: str) -> Any:
         if "." in key:
             node: Any = self._data
-            for part in key.split("."):
-                node = node[part]
+            try:
+                for part in key.split("."):
+                    node = node[part]
+            except KeyError:
+                derived = self.derived()
+                if key in derived:
+                    return derived[key]
+                raise
             return node
         return self._data[key]
+
+    def derived(self) -> dict:
+        """Values this configuration leaves to be derived (rider size): path -> value."""
+        from .model.rider import derived_parameters
+
+        return {k: float(v) for k, v in derived_parameters(self.flat()).items()}
 
     def __iter__(self):
         return iter(self._data)
@@ -294,6 +311,16 @@ def load_config(name_or_path: "str | Path | Config") -> Config:
 
 
 def parameter_table(cfg: Config) -> list[tuple[str, Any, str, str]]:
-    """Rows ``(path, value, unit, source)`` for every parameter, in schema order."""
+    """Rows ``(path, value, unit, source)`` for every parameter, in schema order.
+
+    Derived values (not in the configuration) have a source starting with ``derived:``.
+    """
     flat = cfg.flat()
-    return [(path, flat[path], spec.unit, spec.source) for path, spec in SCHEMA.items() if path in flat]
+    derived = cfg.derived()
+    rows = []
+    for path, spec in SCHEMA.items():
+        if path in flat:
+            rows.append((path, flat[path], spec.unit, spec.source))
+        elif path in derived:
+            rows.append((path, derived[path], spec.unit, "derived: " + spec.source.removeprefix("derived unless given: ")))
+    return rows

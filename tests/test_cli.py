@@ -59,7 +59,12 @@ def test_config_show_is_a_valid_config(tmp_path):
     p.write_text(r.stdout)
     assert fs.load_config(p).to_dict() == fs.load_config("paper-2.5bar-23kmh").to_dict()
     j = run("config", "show", str(p), "--json")
-    assert json.loads(j.stdout) == tomllib.loads(r.stdout)
+    doc = json.loads(j.stdout)
+    derived = doc.pop("derived")
+    assert doc == tomllib.loads(r.stdout)
+    # Values left to the rider's size are marked, and stay derived in the written file.
+    assert set(derived) == {"rider.pitch_inertia_kgm2", "rider.ankle_stiffness_Nm_rad"}
+    assert "# derived" in r.stdout and "pitch_inertia_kgm2" not in tomllib.loads(r.stdout)["rider"]
 
 
 def test_modes_json_sorted_with_paper_labels():
@@ -67,7 +72,7 @@ def test_modes_json_sorted_with_paper_labels():
     modes = json.loads(r.stdout)["modes"]
     f = [m["frequency_hz"] for m in modes]
     assert f == sorted(f) and {"pitch", "front_wheel", "rear_wheel"} <= {m["label"] for m in modes}
-    assert set(modes[0]) == {"frequency_hz", "damping_ratio", "label", "strain_energy"}
+    assert set(modes[0]) >= {"frequency_hz", "damping_ratio", "label", "strain_energy"}     # keys kept (#11 adds some)
     assert all(abs(sum(m["strain_energy"].values()) - 1) < 1e-4 for m in modes)
 
 

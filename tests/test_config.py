@@ -20,7 +20,11 @@ def test_cases_have_contract_keys_and_sources(case):
         assert k in cfg
     assert cfg["case"] == case
     rows = parameter_table(cfg)
-    assert len(rows) == sum(not is_optional(k) for k in SCHEMA) and all(src for *_x, src in rows)
+    # Every required parameter, plus the rider values derived from the rider's size.
+    derived = cfg.derived()
+    assert set(derived) == {"rider.pitch_inertia_kgm2", "rider.ankle_stiffness_Nm_rad"}
+    assert len(rows) == sum(not is_optional(k) for k in SCHEMA) + len(derived) and all(src for *_x, src in rows)
+    assert all(src.startswith("derived:") for path, _v, _u, src in rows if path in derived)
 
 
 def test_paper_operating_points():

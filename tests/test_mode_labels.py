@@ -33,10 +33,17 @@ def check_labels(ms):
             assert not m.note
 
 
-def test_labels_through_the_70_to_80_kg_veering():
-    cfg = fs.load_config(CASE)
+#: The rider of the issue's example: 80 kg values fixed (explicit values win over the derived
+#: ones), which put the pitch / upper-body veering at 70-80 kg (docs/modes.md).
+FIXED_RIDER = {"rider.pitch_inertia_kgm2": 3.0, "rider.ankle_stiffness_Nm_rad": 2550.0}
+
+
+@pytest.mark.parametrize("fixed, lo, hi", [(True, 70.0, 80.0), (False, 50.0, 70.0)],
+                         ids=["issue-example-fixed-rider", "derived-rider"])
+def test_labels_through_the_pitch_upper_body_veering(fixed, lo, hi):
+    cfg = fs.load_config(CASE).replace(**(FIXED_RIDER if fixed else {}))
     seen_mixed = []
-    for M in np.arange(70.0, 80.5, 1.0):
+    for M in np.arange(lo, hi + 0.5, 1.0):
         ms = fs.modes(cfg.replace(rider_mass_kg=float(M)))
         check_labels(ms)
         low = sorted(ms, key=lambda m: m.frequency_hz)[:2]
@@ -45,8 +52,7 @@ def test_labels_through_the_70_to_80_kg_veering():
             seen_mixed.append(M)
             assert low[1].mixed
     # Mixed inside the range, plain at both ends (docs/modes.md).
-    assert seen_mixed and 70.0 < min(seen_mixed) and max(seen_mixed) < 80.0
-    assert 75.0 in seen_mixed
+    assert seen_mixed and lo < min(seen_mixed) and max(seen_mixed) < hi
 
 
 @settings(max_examples=40, deadline=None)

@@ -170,6 +170,8 @@ def assemble(par: Mapping[str, "float | np.ndarray"]) -> LinearModel:
     LinearModel
     """
     par = {k: (np.asarray(v, dtype=float) if not isinstance(v, str) else v) for k, v in par.items()}
+    # Rider parameters the configuration leaves to the rider's size (segment data).
+    par.update({k: np.asarray(v, dtype=float) for k, v in rider.derived_parameters(par).items()})
     st = static_state(par)
     body = rider.body_parameters(par["rider_mass_kg"])
     numeric = [v for v in par.values() if not isinstance(v, str)]

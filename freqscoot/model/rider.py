@@ -44,3 +44,58 @@ def body_parameters(rider_mass_kg):
         values broadcast like ``rider_mass_kg``.
     """
     return {name: coef * rider_mass_kg for name, (coef, _unit) in TABLE_2.items()}
+
+
+# -- parameters that follow the rider's size ----------------------------------------------------
+
+#: Default stature [m]. Assumption: an adult of average height (European adult men
+#: 1.75-1.80 m, women 1.62-1.68 m); give ``rider.height_m`` for a real rider.
+DEFAULT_HEIGHT_M = 1.75
+#: Radius of gyration of the rider's lower mass about its CoM, per metre of stature [-].
+#: Winter (2009), *Biomechanics and Motor Control of Human Movement*, 4th ed., Table 4.1
+#: (Dempster's data): total leg (greater trochanter to lateral malleolus) radius of gyration
+#: about its CoM 0.326 of segment length; segment ends at 0.530·H and 0.039·H (Fig. 4.1,
+#: after Drillis & Contini). 0.326·(0.530 − 0.039) = 0.160.
+LOWER_GYRATION_PER_HEIGHT = 0.326 * (0.530 - 0.039)
+#: Height of the body CoM above the ankle per metre of stature [-]. Assumption: CoM at
+#: 0.55·H (segment data, Winter 2009 ch. 4, put it at 0.55-0.57·H in upright stance) minus the
+#: ankle at 0.039·H.
+COM_HEIGHT_PER_HEIGHT = 0.55 - 0.039
+#: Ankle stiffness (both ankles) in units of the gravitational toppling stiffness M·g·h [-].
+#: Loram & Lakie (2002), J. Physiol. 545, 1041-1053, measured the intrinsic ankle stiffness of
+#: quiet standing as 91 ± 23 % of m·g·h, i.e. it scales with body weight and CoM height. The
+#: value here is calibrated to the paper's 4.5 Hz pitch mode (80 kg, 1.75 m): a rider braced on
+#: a vibrating deck, co-contracting, stands several times stiffer than in quiet standing
+#: (paper ref. [24]: hopping, 10³ N·m/rad per ankle).
+ANKLE_STIFFNESS_PER_MGH = 4.4
+
+
+def pitch_inertia(rider_mass_kg, height_m=DEFAULT_HEIGHT_M):
+    """Pitch inertia of the rider's lower mass about its CoM [kg·m²], from segment data.
+
+    ``I = m_A·(0.160·H)²`` with ``m_A = 0.554·M`` (paper Table 2) and the leg's radius of
+    gyration per stature of Winter (2009) (:data:`LOWER_GYRATION_PER_HEIGHT`).
+    """
+    return TABLE_2["m_A"][0] * rider_mass_kg * (LOWER_GYRATION_PER_HEIGHT * height_m) ** 2
+
+
+def ankle_stiffness(rider_mass_kg, height_m=DEFAULT_HEIGHT_M, g=9.80665):
+    """Ankle rotational stiffness, both ankles [N·m/rad], ``κ·M·g·h`` (Loram & Lakie 2002).
+
+    ``h = 0.511·H`` is the CoM height above the ankle (:data:`COM_HEIGHT_PER_HEIGHT`),
+    ``κ`` = :data:`ANKLE_STIFFNESS_PER_MGH`. With :func:`pitch_inertia` the rider's own
+    pitch frequency ``sqrt(k/I)/2π`` is independent of M and falls as ``1/sqrt(H)``.
+    """
+    return ANKLE_STIFFNESS_PER_MGH * rider_mass_kg * g * COM_HEIGHT_PER_HEIGHT * height_m
+
+
+#: Rider parameters derived when a configuration does not give them: path -> function of
+#: (rider_mass_kg, height_m).
+DERIVED = {"rider.pitch_inertia_kgm2": pitch_inertia, "rider.ankle_stiffness_Nm_rad": ankle_stiffness}
+
+
+def derived_parameters(par) -> dict:
+    """The derived rider parameters a flat parameter mapping lacks: path -> value (array-like)."""
+    M = par["rider_mass_kg"]
+    H = par.get("rider.height_m", DEFAULT_HEIGHT_M)
+    return {path: fn(M, H) for path, fn in DERIVED.items() if path not in par}
