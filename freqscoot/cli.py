@@ -121,13 +121,17 @@ def cmd_report(args) -> None:
 
 def cmd_metrics(args) -> None:
     from .errors import check_range
-    from .metrics import metrics_json
+    from .metrics import describe_operating_point, metrics_json
 
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
+    if args.sensitivity:
+        _print_sensitivity(args)
+        return
     doc = metrics_json(args.config, riding_time_h=args.riding_time)
     if args.json:
         print(json.dumps(doc, indent=2))
         return
+    print(f"operating point: {describe_operating_point(doc['operating_point'])}")
     d, h = doc["deck"], doc["handlebar"]
     print(f"deck      Wk-weighted RMS {d['wk_rms']:.3f} m/s²  ({d['comfort']}); A(8) for {args.riding_time:g} h/day "
           f"{d['a8']:.3f} m/s², {d['exposure']}")
@@ -137,6 +141,27 @@ def cmd_metrics(args) -> None:
         e = doc[end]
         print(f"{end:<9} DLC {e['dlc']:.3f}; P(contact loss) {e['contact_loss_probability']:.2e}; "
               f"tire deflection RMS {1e3 * e['deflection_rms_m']:.3f} mm")
+
+
+def _print_sensitivity(args) -> None:
+    """``metrics --sensitivity``: each metric's change under the short-wavelength assumptions."""
+    from .metrics import METRICS, describe_operating_point, sensitivity
+
+    doc = sensitivity(args.config, riding_time_h=args.riding_time)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return
+    shown = ("deck.wk_rms", "deck.rms", "handlebar.wh_rms", "handlebar.rms", "front_hub.rms", "rear_hub.rms",
+             "front.dlc", "rear.dlc", "front.deflection_rms_m", "rear.deflection_rms_m")
+    print(f"base: {describe_operating_point(doc['operating_point'])}")
+    names = list(doc["variants"])
+    for i, n in enumerate(names):
+        print(f"  [{i + 1}] {n}: {describe_operating_point(doc['variants'][n]['operating_point'])}")
+    print(f"{'metric':<24}{'base':>12}" + "".join(f"{f'[{i + 1}]':>9}" for i in range(len(names)))
+          + "   (change vs base, %)")
+    for k in shown:
+        row = "".join(f"{100 * doc['variants'][n]['change'][k]:>+9.1f}" for n in names)
+        print(f"{k:<24}{doc['base'][k]:>12.4g}{row}   [{METRICS[k]}]")
 
 
 def cmd_calibrate(args) -> None:
@@ -222,6 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h] (default 1)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="each metric's change under the short-wavelength assumptions (enveloping length "
+                        "±50 %%, uniform pressure, road cut-off at λ_min 0.05/0.1/0.2 m)")
     p.set_defaults(func=cmd_metrics)
 
     p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies")

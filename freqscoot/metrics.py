@@ -294,6 +294,83 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     return out
 
 
+def operating_point(config, result: dict | None = None) -> dict:
+    """Where a configuration's metrics hold: speed, road, short-wavelength model.
+
+    Keys: ``speed_kmh`` [km/h], ``road_class``, ``short_wavelength`` ("enveloping" or
+    "cutoff"), ``lambda_min_m`` [m] (the road's cut-off, or under enveloping its numerical
+    limit), and under enveloping ``enveloping_pressure`` and ``contact_length_front_m`` /
+    ``contact_length_rear_m`` [m] (from ``result`` of :func:`evaluate` if given).
+    """
+    cfg = load_config(config)
+    op = {"speed_kmh": float(cfg["speed_kmh"]), "road_class": str(cfg["road_class"]).upper(),
+          "short_wavelength": model_of(cfg), "lambda_min_m": float(cfg["lambda_min_m"])}
+    if op["short_wavelength"] == "enveloping":
+        from .enveloping import pressure_of
+
+        r = evaluate(cfg) if result is None else result
+        op.update(enveloping_pressure=pressure_of(cfg), contact_length_front_m=float(r["front.contact_length_m"][0]),
+                  contact_length_rear_m=float(r["rear.contact_length_m"][0]))
+    return op
+
+
+def describe_operating_point(op: dict) -> str:
+    """One line for tables and reports, e.g. ``23 km/h, class A road, road cut at λ_min = 0.1 m``."""
+    head = f"{op['speed_kmh']:g} km/h, class {op['road_class']} road, "
+    if op["short_wavelength"] == "cutoff":
+        return head + f"road cut at λ_min = {op['lambda_min_m']:g} m (no tire enveloping)"
+    return head + (f"tire enveloping over {1e3 * op['contact_length_front_m']:.0f}/"
+                   f"{1e3 * op['contact_length_rear_m']:.0f} mm (front/rear, {op['enveloping_pressure']} pressure; "
+                   f"numerical λ_min = {op['lambda_min_m']:g} m)")
+
+
+#: Short-wavelength assumptions of ``freqscoot metrics --sensitivity``: name -> overrides.
+#: Enveloping variants use a numerical λ_min of at most 0.02 m (well below the contact
+#: length, where the answer no longer depends on it: tests/test_enveloping.py).
+SENSITIVITY = {
+    "enveloping": {"short_wavelength": "enveloping"},
+    "enveloping, length x0.5": {"short_wavelength": "enveloping", "enveloping_scale": 0.5},
+    "enveloping, length x1.5": {"short_wavelength": "enveloping", "enveloping_scale": 1.5},
+    "enveloping, uniform pressure": {"short_wavelength": "enveloping", "enveloping_pressure": "uniform"},
+    "cutoff, lambda_min 0.05 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.05},
+    "cutoff, lambda_min 0.1 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.1},
+    "cutoff, lambda_min 0.2 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.2},
+}
+
+
+def sensitivity(config, *, riding_time_h: float = 1.0) -> dict:
+    """Each metric under the short-wavelength assumptions of :data:`SENSITIVITY`.
+
+    Returns
+    -------
+    dict
+        ``{"base": {metric: value}, "operating_point": …, "variants": {name: {"operating_point": …,
+        "metrics": {metric: value}, "change": {metric: relative change vs base [-]}}}}``; metrics are
+        the non-modal :data:`METRICS` (the modes do not depend on the road).
+    """
+    cfg = load_config(config)
+    names = [k for k in METRICS if not k.startswith("mode.") and "contact_length" not in k]
+
+    def run(c):
+        r = evaluate(c, riding_time_h=riding_time_h)
+        if not r["valid"][0]:
+            raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
+        return r, {k: float(r[k][0]) for k in names}
+
+    r0, base = run(cfg)
+    out = {"base": base, "operating_point": operating_point(cfg, r0), "variants": {}}
+    for name, over in SENSITIVITY.items():
+        over = dict(over)
+        if over["short_wavelength"] == "enveloping":
+            over.setdefault("lambda_min_m", min(float(cfg["lambda_min_m"]), 0.02))
+        c = cfg.replace(**over)
+        r, vals = run(c)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            change = {k: (vals[k] / base[k] - 1.0) if base[k] != 0 else float("nan") for k in names}
+        out["variants"][name] = {"operating_point": operating_point(c, r), "metrics": vals, "change": change}
+    return out
+
+
 def metrics_json(config, *, riding_time_h: float = 1.0) -> dict:
     """The ``freqscoot metrics --json`` document of one configuration."""
     from .comfort import exposure_assessment
@@ -315,9 +392,11 @@ def metrics_json(config, *, riding_time_h: float = 1.0) -> dict:
                  "deflection_rms_m": g["rear.deflection_rms_m"], "hub_rms": g["rear_hub.rms"]},
         "modes_hz": {"pitch": g["mode.pitch_hz"], "front_wheel": g["mode.front_wheel_hz"],
                      "rear_wheel": g["mode.rear_wheel_hz"]},
+        "operating_point": operating_point(config, r),
         "units": {"wk_rms": "m/s²", "wh_rms": "m/s²", "rms": "m/s²", "hub_rms": "m/s²", "a8": "m/s²",
                   "riding_time_h": "h", "dlc": "-", "contact_loss_probability": "-", "deflection_rms_m": "m",
-                  "modes_hz": "Hz"},
+                  "modes_hz": "Hz", "speed_kmh": "km/h", "lambda_min_m": "m", "contact_length_front_m": "m",
+                  "contact_length_rear_m": "m"},
     }
 
 

@@ -100,3 +100,32 @@ def test_enveloping_metrics_do_not_depend_on_the_cutoff_below_the_contact_length
         sensitive += int(np.any(_change(cut[0.05][k], cut[0.02][k]) >= 0.10))
     # The plain cut-off moves the unweighted deck and rear-hub RMS by ≥ 10 % at 10 km/h.
     assert sensitive >= 2
+
+
+def test_metrics_report_their_operating_point_and_sensitivity():
+    import json
+    import subprocess
+    import sys
+
+    from freqscoot.metrics import metrics_json, sensitivity
+
+    doc = metrics_json("design-suspension-isolation")
+    op = doc["operating_point"]
+    assert op["short_wavelength"] == "enveloping" and op["lambda_min_m"] == 0.02 and op["road_class"] == "A"
+    assert 0.05 < op["contact_length_front_m"] < 0.09 and op["speed_kmh"] == 23.0
+    assert metrics_json(CASE)["operating_point"] == {"speed_kmh": 23.0, "road_class": "A",
+                                                     "short_wavelength": "cutoff", "lambda_min_m": 0.1}
+    s = sensitivity(CASE)
+    v = s["variants"]
+    # The paper's own assumption is one of the variants: no change; a shorter patch lets more through.
+    assert v["cutoff, lambda_min 0.1 m"]["change"]["deck.wk_rms"] == pytest.approx(0.0, abs=1e-9)
+    assert (v["enveloping, length x0.5"]["metrics"]["deck.wk_rms"] > v["enveloping"]["metrics"]["deck.wk_rms"]
+            > v["enveloping, length x1.5"]["metrics"]["deck.wk_rms"])
+    r = subprocess.run([sys.executable, "-m", "freqscoot", "metrics", "--config", CASE, "--sensitivity"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "deck.wk_rms" in r.stdout and "λ_min = 0.2 m" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "freqscoot", "metrics", "--config", CASE], capture_output=True, text=True)
+    assert r.stdout.startswith("operating point: 23 km/h, class A road, road cut at λ_min = 0.1 m")
+    j = json.loads(subprocess.run([sys.executable, "-m", "freqscoot", "metrics", "--config", CASE, "--sensitivity",
+                                   "--json"], capture_output=True, text=True).stdout)
+    assert set(j["variants"]) == set(v)

@@ -292,7 +292,7 @@ def linearity_page(cfg: Config, rows: list[dict]):
 
 def metrics_page(cfg: Config, riding_time_h: float = 1.0):
     """Comfort (ISO 2631-1, ISO 5349-1, 2002/44/EC) and road-holding metrics of one case."""
-    from ..metrics import metrics_json
+    from ..metrics import describe_operating_point, metrics_json
 
     m = metrics_json(cfg, riding_time_h=riding_time_h)
     d, h = m["deck"], m["handlebar"]
@@ -312,7 +312,7 @@ def metrics_page(cfg: Config, riding_time_h: float = 1.0):
         "DLC = σ(dynamic tire load)/static load; contact-loss probability under the Gaussian assumption, "
         "½·erfc(1/(√2·DLC)).")
     return text_pages(f"7  Comfort and road holding — {case_title(cfg)}", lines,
-                      subtitle=f"{cfg['road_class']}-class road at {cfg['speed_kmh']:g} km/h")
+                      subtitle=f"Operating point: {describe_operating_point(m['operating_point'])}")
 
 
 # ----------------------------------------------------------------------------- build
