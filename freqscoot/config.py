@@ -47,8 +47,8 @@ _INF = math.inf
 SCHEMA: dict[str, Param] = {
     "speed_kmh": _p("km/h", 0, 200, "paper Section 4: ≈23 km/h (2.5 bar), ≈17 km/h (1.5 bar)",
                     "forward speed", lo_open=True),
-    "tire_pressure_bar": _p("bar", 1.5, 2.5, "paper Table 1 (measured at 1.5, 2.0, 2.5 bar)",
-                            "inflation pressure, front and rear"),
+    "tire_pressure_bar": _p("bar", 0, 20, "paper Table 1 (measured at 1.5, 2.0, 2.5 bar); other pressures "
+                            "need a [tires.law] that covers them", "inflation pressure, front and rear"),
     "rider_mass_kg": _p("kg", 20, 200, "assumption: 80 kg, average adult; the paper's rider "
                         "is ≈90 % of the system mass (Section 1)", "rider mass M (paper Table 2)",
                         lo_open=True),
@@ -81,7 +81,8 @@ SCHEMA: dict[str, Param] = {
                               "column rake)", "handlebar ahead of the rear axle"),
     "tires.damping_front_Ns_m": _p("N·s/m", 0, 5000, "assumption: 100 N·s/m, bicycle-tire radial "
                                    "damping order of magnitude (paper Section 3.1 takes it from "
-                                   "bicycle literature without a value)", "front tire radial damping"),
+                                   "bicycle literature without a value); optional when [tires.law] "
+                                   "gives damping_Ns_m", "front tire radial damping"),
     "tires.damping_rear_Ns_m": _p("N·s/m", 0, 5000, "as front", "rear tire radial damping"),
     "tires.stiffness_scale_front": _p("-", 0.2, 5, "1 = paper Table 1 law", "factor on the front "
                                       "tire law (a tire other than the paper's)", lo_open=True),
@@ -149,10 +150,14 @@ def is_optional(path: str) -> bool:
     return path.split(".")[0] in OPTIONAL_SECTIONS or path in OPTIONAL_KEYS
 
 
+#: Tables kept whole in the flat view (their values are lists): path -> checker.
+TABLES = ("tires.law",)
+
+
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
     for k, v in d.items():
         path = f"{prefix}{k}"
-        if isinstance(v, Mapping):
+        if isinstance(v, Mapping) and path not in TABLES:
             yield from _flatten(v, path + ".")
         else:
             yield path, v
@@ -214,15 +219,24 @@ class Config(Mapping):
 
     def _validate(self) -> None:
         flat = dict(_flatten(self._data))
+        from .model import tire
         for path, value in flat.items():
             if path in TEXT_KEYS:
+                continue
+            if path == "tires.law":
+                if not isinstance(value, Mapping):
+                    raise FreqscootError("tires.law", value, "must be a table [tires.law]")
+                tire.check_law(value)
                 continue
             if path not in SCHEMA:
                 close = difflib.get_close_matches(path, list(SCHEMA), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise FreqscootError(path, value, f"unknown key{hint}; see `freqscoot config show`")
             _check_value(path, value)
-        missing = [k for k in SCHEMA if k not in flat and not is_optional(k)]
+        law = flat.get("tires.law")
+        has_damping = bool(law) and "damping_Ns_m" in law
+        missing = [k for k in SCHEMA if k not in flat and not is_optional(k)
+                   and not (has_damping and k.startswith("tires.damping_"))]
         if missing:
             raise FreqscootError(missing[0], None, "is required (start from `freqscoot config show CASE`)")
         for section, fields in OPTIONAL_SECTIONS.items():
@@ -235,6 +249,7 @@ class Config(Mapping):
         if unsprung >= flat["frame.mass_kg"]:
             raise FreqscootError("suspension_front.unsprung_mass_kg + suspension_rear.unsprung_mass_kg", unsprung,
                                  f"must be < frame.mass_kg = {flat['frame.mass_kg']:g} kg")
+        tire.coefficients(flat["tire_pressure_bar"], law)
         from .enveloping import model_of, pressure_of
         from .road import class_gd_n0, validate_band
         model_of(flat)
@@ -266,7 +281,7 @@ class Config(Mapping):
                 if part not in node or not isinstance(node[part], dict):
                     raise FreqscootError(path, value, "unknown parameter path")
                 node = node[part]
-            if parts[-1] not in node and path not in SCHEMA and path not in TEXT_KEYS:
+            if parts[-1] not in node and path not in SCHEMA and path not in TEXT_KEYS and path not in TABLES:
                 raise FreqscootError(path, value, "unknown parameter path")
             node[parts[-1]] = value
         return Config(data, source=self.source)

@@ -28,6 +28,7 @@ from .comfort import comfort_reaction, daily_exposure_a8, weighting
 from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config
 from .enveloping import model_of, wheel_gains, wheel_lengths
 from .errors import FreqscootError
+from .model import tire
 from .model.assembly import POINTS, assemble, options, static_state
 from .model.response import modal_form, road_power
 from .road import ROAD_CLASSES, class_gd_n0
@@ -120,6 +121,11 @@ def _validity(cfg: Config, overrides: Mapping, n: int):
     if "lambda_min_m" in par or "lambda_max_m" in par:
         mark(np.broadcast_to(full["lambda_min_m"], (n,)) >= np.broadcast_to(full["lambda_max_m"], (n,)),
              "lambda_min_m >= lambda_max_m")
+    rng = tire.pressure_range(full.get("tires.law"))
+    if rng is not None and "tire_pressure_bar" in par:
+        x = np.broadcast_to(full["tire_pressure_bar"], (n,))
+        src = "paper Table 1" if not full.get("tires.law") else "[tires.law] pressure_bar"
+        mark(~((x >= rng[0]) & (x <= rng[1])), f"tire_pressure_bar outside {src} [{rng[0]:g}, {rng[1]:g}] bar")
     unsprung = sum(np.broadcast_to(full.get(f"suspension_{e}.unsprung_mass_kg", 0.0), (n,)) for e in ("front", "rear"))
     mark(unsprung >= np.broadcast_to(full["frame.mass_kg"], (n,)), "unsprung mass >= frame.mass_kg")
 

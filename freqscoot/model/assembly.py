@@ -144,7 +144,7 @@ def static_state(par: Mapping[str, "float | np.ndarray"], check: bool = True) ->
     if check:
         tire.check_load("static load front (frame.cg_x_m, frame.deck_x_m)", load_front)
         tire.check_load("static load rear (frame.cg_x_m, frame.deck_x_m)", load_rear)
-    a1, a2 = tire.coefficients(par["tire_pressure_bar"])
+    a1, a2 = tire.coefficients(par["tire_pressure_bar"], par.get("tires.law"))
     sf, sr = par["tires.stiffness_scale_front"], par["tires.stiffness_scale_rear"]
     a1f, a2f, a1r, a2r = a1 * sf, a2 * sf, a1 * sr, a2 * sr
     df = tire.static_deflection(load_front, a1f, a2f)
@@ -169,12 +169,16 @@ def assemble(par: Mapping[str, "float | np.ndarray"]) -> LinearModel:
     -------
     LinearModel
     """
-    par = {k: (np.asarray(v, dtype=float) if not isinstance(v, str) else v) for k, v in par.items()}
+    par = {k: (np.asarray(v, dtype=float) if not isinstance(v, (str, Mapping)) else v) for k, v in par.items()}
+    # Tire damping from the tire law where tires.damping_* is not given.
+    for end in ("front", "rear"):
+        if f"tires.damping_{end}_Ns_m" not in par:
+            par[f"tires.damping_{end}_Ns_m"] = np.asarray(tire.law_damping(par["tire_pressure_bar"], par.get("tires.law")))
     # Rider parameters the configuration leaves to the rider's size (segment data).
     par.update({k: np.asarray(v, dtype=float) for k, v in rider.derived_parameters(par).items()})
     st = static_state(par)
     body = rider.body_parameters(par["rider_mass_kg"])
-    numeric = [v for v in par.values() if not isinstance(v, str)]
+    numeric = [v for v in par.values() if not isinstance(v, (str, Mapping))]
     shape = np.broadcast_shapes(*(np.shape(v) for v in numeric))
     bc = lambda v: np.broadcast_to(np.asarray(v, dtype=float), shape)  # noqa: E731
     opts = options(par)
