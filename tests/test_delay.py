@@ -9,10 +9,16 @@ from freqscoot.model.delay import exact_delay, pade_delay, pade_error
 from freqscoot.model.response import road_response
 
 
-def test_exact_delay_is_unit_modulus_phase():
+def test_exact_delay_is_unit_modulus_phase_lag():
     f = np.linspace(0, 100, 101)
     d = exact_delay(f, 0.125)
-    assert np.allclose(np.abs(d), 1) and np.allclose(np.angle(d[8]), -2 * np.pi * 8 * 0.125 + 2 * np.pi)
+    assert np.allclose(np.abs(d), 1)
+    # f·τ = 1/4 (2 Hz): a delay lags a quarter period, −π/2; a flipped sign would give +π/2.
+    # (At f·τ = 1 both signs give the same phase, which is why the test looks here.)
+    assert np.angle(d[2]) == pytest.approx(-np.pi / 2, abs=1e-12)
+    assert np.angle(exact_delay(1.0, 0.125)) == pytest.approx(-np.pi / 4, abs=1e-12)
+    # The unwrapped phase is the lag −2π·f·τ at every frequency.
+    assert np.allclose(np.unwrap(np.angle(d)), -2 * np.pi * f * 0.125)
 
 
 def test_pade_error_falls_with_order_and_is_reported():

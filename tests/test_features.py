@@ -1,4 +1,11 @@
-"""The features of the paper's Figures 4 and 5, found numerically in the direct PSDs."""
+"""The features of the paper's Figures 4 and 5, found numerically in the direct PSDs.
+
+What is a check of what (issue #11): the wheelbase (0.80 m) was chosen from the 2.5 bar
+case's v/p ≈ 8 Hz, so that test is a *consistency check* of the calibration, not a
+validation. Validation is what no calibration used: the 1.5 bar case's ripple at v/p ≈ 6 Hz
+(a prediction from the wheelbase and its speed), the road cut-off at v/λ_min, the ripple's
+group-delay offset, the pitch peak at all four points, the wheel peaks in the PSDs.
+"""
 
 import numpy as np
 import pytest
@@ -17,10 +24,16 @@ def case(request):
     return request.param, cfg, fs.psd(cfg, F, outputs=POINTS)
 
 
-def test_wheelbase_filter_frequency_matches_paper(case):
-    name, cfg, _ = case
-    # Paper Eq. 3: "about 8 Hz" at ≈23 km/h, "about 6 Hz" at ≈17 km/h.
-    assert wheelbase_filter_hz(cfg) == pytest.approx(PAPER_WHEELBASE_FILTER_HZ[name], rel=0.05)
+def test_consistency_wheelbase_from_v_over_p_at_23_kmh():
+    """Calibration input: p = 0.80 m was read off the paper's 8 Hz at ≈23 km/h (Eq. 3)."""
+    name = "paper-2.5bar-23kmh"
+    assert wheelbase_filter_hz(fs.load_config(name)) == pytest.approx(PAPER_WHEELBASE_FILTER_HZ[name], rel=0.05)
+
+
+def test_validation_wheelbase_filter_at_17_kmh():
+    """Prediction: the same wheelbase at the 1.5 bar case's speed gives the paper's "about 6 Hz"."""
+    name = "paper-1.5bar-17kmh"
+    assert wheelbase_filter_hz(fs.load_config(name)) == pytest.approx(PAPER_WHEELBASE_FILTER_HZ[name], rel=0.05)
 
 
 @pytest.mark.parametrize("point", ["front_hub", "handlebar"])
@@ -54,7 +67,7 @@ def test_road_cutoff_at_v_over_lambda_min(case):
 
 def test_modal_peaks_appear_in_the_psds(case):
     _, cfg, r = case
-    modes = {m.label: m.frequency_hz for m in fs.modes(cfg)}
+    modes = {m.character: m.frequency_hz for m in fs.modes(cfg)}
     # Front wheel peak at the front hub, pitch/rider peak near 4.5 Hz at every point (paper
     # Section 4: "a resonance peak at about 4.5 Hz for all the inspected points").
     peaks = peak_frequencies_hz(F, r["front_hub"], prominence_db=1.0)
@@ -67,6 +80,6 @@ def test_modal_peaks_appear_in_the_psds(case):
 def test_rear_wheel_peak_below_cutoff_at_23_kmh():
     cfg = fs.load_config("paper-2.5bar-23kmh")
     r = fs.psd(cfg, F)
-    rear = {m.label: m.frequency_hz for m in fs.modes(cfg)}["rear_wheel"]
+    rear = {m.character: m.frequency_hz for m in fs.modes(cfg)}["rear_wheel"]
     peaks = peak_frequencies_hz(F, r["rear_hub"], band=(30, 62), prominence_db=1.0)
     assert np.min(np.abs(peaks - rear)) < 0.08 * rear

@@ -1,4 +1,10 @@
-"""The paper's eigenfrequencies (Section 4) for both shipped cases, and calibration."""
+"""The paper's eigenfrequencies (Section 4) for both shipped cases, and calibration.
+
+The 2.5 bar modes (pitch 4.5, front 21, rear 50 Hz) are calibration *inputs* (README: frame
+mass, inertia, CoG and the ankle-stiffness factor were fitted to them), so the tests on them
+are consistency checks. The 1.5 bar case's pitch and front-wheel modes were not fitted:
+those tests are validation (predictions), as is the documented 45 Hz gap.
+"""
 
 import numpy as np
 import pytest
@@ -10,7 +16,7 @@ from freqscoot.paper import PAPER_MODES, rear_wheel_gap
 
 
 def _by_label(case):
-    return {m.label: m for m in fs.modes(case)}
+    return {m.character: m for m in fs.modes(case)}
 
 
 @pytest.mark.parametrize("case", fs.CASES)
@@ -23,15 +29,19 @@ def test_modes_sorted_labelled_and_damped(case):
     assert len({m.label for m in ms}) == len(ms)
 
 
-@pytest.mark.parametrize("case", fs.CASES)
+@pytest.mark.parametrize("label", ["pitch", "front_wheel", "rear_wheel"])
+def test_consistency_2p5bar_modes_are_the_calibration_targets(label):
+    # Calibration inputs: the fit to them must still hold ("about": ±5 %).
+    case = "paper-2.5bar-23kmh"
+    target = {"pitch": 4.5, "front_wheel": 21.0, "rear_wheel": 50.0}[label]
+    assert _by_label(case)[label].frequency_hz == pytest.approx(target, rel=0.05)
+
+
 @pytest.mark.parametrize("label", ["pitch", "front_wheel"])
-def test_paper_pitch_and_front_wheel_modes(case, label):
-    # Paper: pitch ≈4.5 Hz, front wheel ≈21 Hz at both pressures ("about": ±5 %).
+def test_validation_1p5bar_pitch_and_front_wheel_predicted(label):
+    # Not fitted: the 1.5 bar law of Table 1 and the same scooter and rider predict them.
+    case = "paper-1.5bar-17kmh"
     assert _by_label(case)[label].frequency_hz == pytest.approx(PAPER_MODES[case][label], rel=0.05)
-
-
-def test_paper_rear_wheel_mode_at_2p5_bar():
-    assert _by_label("paper-2.5bar-23kmh")["rear_wheel"].frequency_hz == pytest.approx(50.0, rel=0.05)
 
 
 def test_rear_wheel_at_1p5_bar_drops_but_not_to_45_hz_on_table_1_data():
@@ -58,7 +68,7 @@ def test_strain_energy_fractions_and_the_rear_wheel_split(case):
     # The sensitivity that split implies, checked by finite difference on the linear stiffness.
     cfg = fs.load_config(case)
     f0 = _by_label(case)["rear_wheel"].frequency_hz
-    f1 = {m.label: m.frequency_hz for m in fs.modes(cfg.replace(**{"tires.stiffness_scale_rear": 1.02}))}["rear_wheel"]
+    f1 = {m.character: m.frequency_hz for m in fs.modes(cfg.replace(**{"tires.stiffness_scale_rear": 1.02}))}["rear_wheel"]
     k0 = assemble(cfg.flat()).static.stiffness_rear_n_m
     k1 = assemble(cfg.replace(**{"tires.stiffness_scale_rear": 1.02}).flat()).static.stiffness_rear_n_m
     assert np.log(f1 / f0) / np.log(k1 / k0) == pytest.approx(0.5 * rw["tire_rear"], rel=0.15)
@@ -73,8 +83,8 @@ def test_pitch_mode_is_rider_pitch_with_frame_participation():
 def test_labels_follow_the_shape_not_the_frequency():
     # A much heavier frame moves the wheel modes down; their labels stay.
     cfg = fs.load_config("paper-2.5bar-23kmh").replace(**{"frame.mass_kg": 18.0})
-    ms = {m.label: m.frequency_hz for m in fs.modes(cfg)}
-    base = {m.label: m.frequency_hz for m in fs.modes("paper-2.5bar-23kmh")}
+    ms = {m.character: m.frequency_hz for m in fs.modes(cfg)}
+    base = {m.character: m.frequency_hz for m in fs.modes("paper-2.5bar-23kmh")}
     assert ms["rear_wheel"] < base["rear_wheel"] and ms["front_wheel"] < base["front_wheel"]
 
 
