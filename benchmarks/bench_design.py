@@ -58,6 +58,13 @@ def veering(fixed: bool, masses) -> list[str]:
     return out
 
 
+def followed(masses) -> list[str]:
+    """mode.pitch_hz of a sweep over the rider mass from the 80 kg base (fixed rider): by MAC."""
+    base = fs.load_config(CASE).replace(**FIXED_RIDER)
+    r = evaluate(base, {"rider_mass_kg": np.asarray(masses, dtype=float)})
+    return [f"| {M:g} | {f:.3f} | {m:.3f} |" for M, f, m in zip(masses, r["mode.pitch_hz"], r["mode.pitch_mac"])]
+
+
 def paper_modes() -> list[str]:
     out = []
     for case in fs.CASES:
@@ -94,6 +101,9 @@ def main():
     print("\nThe two lowest modes through the pitch / upper-body veering, issue example (80 kg values fixed):\n")
     print("| rider mass [kg] | lower mode | upper mode |\n|---|---|---|")
     print("\n".join(veering(True, np.arange(70, 81, 1))))
+    print("\nmode.pitch_hz of evaluate() over the rider mass, base design 80 kg (fixed rider), followed by MAC:\n")
+    print("| rider mass [kg] | mode.pitch_hz [Hz] | mode.pitch_mac [-] |\n|---|---|---|")
+    print("\n".join(followed(np.arange(70, 81, 2))))
     print("\nSame with the derived rider (pitch inertia and ankle stiffness follow the mass):\n")
     print("| rider mass [kg] | lower mode | upper mode |\n|---|---|---|")
     print("\n".join(veering(False, [50, 55, 57, 58, 60, 62, 63, 65, 70, 80, 100])))

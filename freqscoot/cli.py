@@ -53,7 +53,7 @@ def cmd_config_show(args) -> None:
     law = cfg.flat().get("tires.law")
     if law:
         from .model.tire import describe_law
-        text += f"\n# tires.law: {describe_law(law)}\n"
+        text += f"\n# {describe_law(law)}\n"
     if derived:
         # Comments: the TOML stays a valid --config file in which these values stay derived.
         text += "\n# derived (not in this file; they follow rider_mass_kg and rider.height_m):\n"
