@@ -84,7 +84,7 @@ def main():
                                 for i, p in enumerate(POINTS)}
     res["speedup_vs_time_domain"] = res["time_domain_s"] / (res["direct_psd_ms"] * 1e-3)
     res["speedup_vs_control"] = res["control_frequency_response_ms"] / res["direct_psd_ms"]
-    res["modes_hz"] = {c: {m.label: round(m.frequency_hz, 3) for m in fs.modes(c)} for c in fs.CASES}
+    res["modes_hz"] = {c: {m.character: round(m.frequency_hz, 3) for m in fs.modes(c)} for c in fs.CASES}
 
     if args.json:
         print(json.dumps(res, indent=2))
