@@ -162,6 +162,8 @@ def _attrs(spec: SweepSpec, n_invalid: int, counts: dict) -> dict:
             "method": spec.method or "grid", "sweep_spec": spec.to_json(), "spec_hash": spec.hash,
             "n_configurations": spec.size, "n_invalid": n_invalid, "invalid_counts": json.dumps(counts),
             "riding_time_h": spec.riding_time_h,
+            "short_wavelength": spec.base_config.get("short_wavelength", "enveloping"),
+            "lambda_min_m": float(spec.base_config["lambda_min_m"]),
             "conventions": "metric variables are named POINT.METRIC; metrics_array() stacks them as (point, metric)"}
 
 
