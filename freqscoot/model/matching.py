@@ -22,6 +22,7 @@ modes can never claim the same variant mode.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
@@ -127,13 +128,21 @@ def assign_rows(M: np.ndarray) -> np.ndarray:
     vectorised over the batch for the few reference modes a sweep follows). Columns with
     score −inf are never chosen unless nothing else is left.
     """
-    from itertools import permutations
-
     M = np.asarray(M, dtype=float)
     r, m = M.shape[-2:]
-    perms = np.array(list(permutations(range(m), r)), dtype=int)          # (P, r)
+    perms = _injections(r, m)                                              # (P, r)
     total = sum(M[..., i, perms[:, i]] for i in range(r))                  # (…, P)
     return perms[np.argmax(total, axis=-1)]
+
+
+@lru_cache(maxsize=32)
+def _injections(r: int, m: int) -> np.ndarray:
+    """All injective maps of r rows into m columns, (m!/(m−r)!, r) (cached: sweeps reuse them)."""
+    from itertools import permutations
+
+    out = np.array(list(permutations(range(m), r)), dtype=int).reshape(-1, r)
+    out.flags.writeable = False
+    return out
 
 
 def follow_modes(reference: np.ndarray, shapes: np.ndarray, usable: np.ndarray):
@@ -155,9 +164,15 @@ def follow_modes(reference: np.ndarray, shapes: np.ndarray, usable: np.ndarray):
     mac : ndarray (…, r)
         MAC of each pairing [-].
     """
-    num = np.abs(np.einsum("rn,...nm->...rm", reference.conj(), shapes)) ** 2
+    num = np.abs(reference.conj() @ shapes) ** 2                          # (…, r, m)
     den = (np.sum(np.abs(reference) ** 2, axis=-1)[:, None]
            * np.sum(np.abs(shapes) ** 2, axis=-2)[..., None, :])
     M = np.where(usable[..., None, :], num / np.where(den > 0, den, 1.0), -np.inf)
-    idx = assign_rows(M)
+    # Only the usable columns compete: move them first and enumerate those (one per conjugate
+    # pair: 6 of 12 eigenvalues for the base model, 120 instead of 1320 assignments).
+    order = np.argsort(~usable, axis=-1, kind="stable")
+    k = max(int(usable.sum(axis=-1).max(initial=0)), M.shape[-2])
+    cand = order[..., :k]
+    sub = np.take_along_axis(M, np.broadcast_to(cand[..., None, :], M.shape[:-1] + (k,)), -1)
+    idx = np.take_along_axis(cand, assign_rows(sub), -1)
     return idx, np.take_along_axis(M, idx[..., None], -1)[..., 0]
