@@ -47,8 +47,8 @@ _INF = math.inf
 SCHEMA: dict[str, Param] = {
     "speed_kmh": _p("km/h", 0, 200, "paper Section 4: ≈23 km/h (2.5 bar), ≈17 km/h (1.5 bar)",
                     "forward speed", lo_open=True),
-    "tire_pressure_bar": _p("bar", 1.5, 2.5, "paper Table 1 (measured at 1.5, 2.0, 2.5 bar)",
-                            "inflation pressure, front and rear"),
+    "tire_pressure_bar": _p("bar", 0, 20, "paper Table 1 (measured at 1.5, 2.0, 2.5 bar); other pressures "
+                            "need a [tires.law] that covers them", "inflation pressure, front and rear"),
     "rider_mass_kg": _p("kg", 20, 200, "assumption: 80 kg, average adult; the paper's rider "
                         "is ≈90 % of the system mass (Section 1)", "rider mass M (paper Table 2)",
                         lo_open=True),
@@ -57,8 +57,14 @@ SCHEMA: dict[str, Param] = {
     "wheel_diameter_m": _p("m", 0.1, 0.8, "assumption: 8.5-inch tire (0.216 m), the common "
                            "commuter e-scooter size", "wheel outer diameter D"),
     "road_class": _p("-", 0, 0, "paper Section 4: A-class road (ISO 8608)", "ISO 8608 class A-H"),
-    "lambda_min_m": _p("m", 0, _INF, "paper Section 4: λ_min = 0.1 m", "shortest road wavelength",
-                       lo_open=True),
+    "lambda_min_m": _p("m", 0, _INF, "paper Section 4: λ_min = 0.1 m (paper cases, with short_wavelength = "
+                       "'cutoff'); under 'enveloping' a numerical limit only, kept well below the contact length",
+                       "shortest road wavelength", lo_open=True),
+    "enveloping_length_m": _p("m", 0, 1, "optional; default: each tire's contact length 2·sqrt(2Rδ − δ²) at "
+                              "its static deflection (freqscoot.enveloping)", "contact length of the "
+                              "enveloping filter, both tires (overrides the computed ones)"),
+    "enveloping_scale": _p("-", 0, 10, "optional; default 1 (sensitivity factor, metrics --sensitivity)",
+                           "factor on the enveloping contact length(s)"),
     "lambda_max_m": _p("m", 0, _INF, "assumption: 100 m, far below the 1 Hz band edge v/λ",
                        "longest road wavelength", lo_open=True),
     "road_waviness": _p("-", 0.5, 4.0, "ISO 8608 simplified profile w = 2", "road exponent w"),
@@ -75,7 +81,8 @@ SCHEMA: dict[str, Param] = {
                               "column rake)", "handlebar ahead of the rear axle"),
     "tires.damping_front_Ns_m": _p("N·s/m", 0, 5000, "assumption: 100 N·s/m, bicycle-tire radial "
                                    "damping order of magnitude (paper Section 3.1 takes it from "
-                                   "bicycle literature without a value)", "front tire radial damping"),
+                                   "bicycle literature without a value); optional when [tires.law] "
+                                   "gives damping_Ns_m", "front tire radial damping"),
     "tires.damping_rear_Ns_m": _p("N·s/m", 0, 5000, "as front", "rear tire radial damping"),
     "tires.stiffness_scale_front": _p("-", 0.2, 5, "1 = paper Table 1 law", "factor on the front "
                                       "tire law (a tire other than the paper's)", lo_open=True),
@@ -83,15 +90,19 @@ SCHEMA: dict[str, Param] = {
                                      "tire law", lo_open=True),
     "rider.handlebar_load_fraction": _p("-", 0, 0.5, "assumption: 5 % of the rider's weight on the "
                                         "grips in straight running", "static rider weight carried by the hands"),
-    "rider.ankle_stiffness_Nm_rad": _p("N·m/rad", 0, 20000, "calibrated to the 4.5 Hz pitch mode; "
-                                       "both ankles; of the order of 10³ N·m/rad per ankle in "
-                                       "stiffened stance and hopping (paper ref. [24])",
-                                       "ankle rotational stiffness, deck - rider lower mass", lo_open=True),
+    "rider.ankle_stiffness_Nm_rad": _p("N·m/rad", 0, 20000, "derived unless given: 3.68·M·g·h, h = 0.511·H "
+                                       "(Loram & Lakie 2002: ankle stiffness scales with m·g·h; factor "
+                                       "calibrated to the 4.5 Hz pitch mode); of the order of 10³ N·m/rad "
+                                       "per ankle in stiffened stance and hopping (paper ref. [24])",
+                                       "ankle rotational stiffness, both ankles, deck - rider lower mass",
+                                       lo_open=True),
     "rider.ankle_damping_Nms_rad": _p("N·m·s/rad", 0, 2000, "assumption: 20 N·m·s/rad, light; "
                                       "[24] found joint damping negligible", "ankle rotational damping"),
-    "rider.pitch_inertia_kgm2": _p("kg·m²", 0.1, 50, "Winter (2009) segment data: lower mass "
-                                   "0.554·M with radius of gyration 0.26 m (0.9 m legs)",
+    "rider.pitch_inertia_kgm2": _p("kg·m²", 0.1, 50, "derived unless given: Winter (2009) segment data, "
+                                   "lower mass 0.554·M with the leg's radius of gyration 0.160·H",
                                    "rider lower mass pitch inertia about its CoG", lo_open=True),
+    "rider.height_m": _p("m", 1.0, 2.3, "optional; default 1.75 m (assumption: average adult)",
+                         "rider stature H (scales the derived rider parameters)"),
     "hand_arm.k_C_N_m": _p("N/m", 0, 1e6, "paper Table 3", "handlebar - hand stiffness", lo_open=True),
     "hand_arm.k_D_N_m": _p("N/m", 0, 1e6, "paper Table 3", "hand - upper body stiffness", lo_open=True),
     "hand_arm.c_C_Ns_m": _p("N·s/m", 0, 1e4, "paper Table 3", "handlebar - hand damping"),
@@ -120,8 +131,13 @@ for _where, _what in (("deck", "deck plate / mat the rider stands on"), ("handle
     SCHEMA[f"isolation_{_where}.stiffness_N_m"] = _p("N/m", 0, 1e7, _OPT, f"{_what} layer stiffness", lo_open=True)
     SCHEMA[f"isolation_{_where}.damping_Ns_m"] = _p("N·s/m", 0, 1e5, _OPT, f"{_what} layer damping")
 
+#: Optional parameters outside the design sections: absent means "default" or "derived"
+#: (:data:`DERIVED` says from what).
+OPTIONAL_KEYS = ("enveloping_length_m", "enveloping_scale", "rider.height_m", "rider.pitch_inertia_kgm2",
+                 "rider.ankle_stiffness_Nm_rad")
+
 #: Non-numeric top-level keys.
-TEXT_KEYS = ("case", "description", "road_class")
+TEXT_KEYS = ("case", "description", "road_class", "short_wavelength", "enveloping_pressure")
 
 #: The paper's two validation cases (Figures 4 and 5).
 CASES = ("paper-2.5bar-23kmh", "paper-1.5bar-17kmh")
@@ -130,14 +146,18 @@ SHIPPED = CASES + ("design-suspension-isolation",)
 
 
 def is_optional(path: str) -> bool:
-    """True for parameters of an optional design section."""
-    return path.split(".")[0] in OPTIONAL_SECTIONS
+    """True for parameters that may be absent: optional design sections, defaults, derived values."""
+    return path.split(".")[0] in OPTIONAL_SECTIONS or path in OPTIONAL_KEYS
+
+
+#: Tables kept whole in the flat view (their values are lists): path -> checker.
+TABLES = ("tires.law",)
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
     for k, v in d.items():
         path = f"{prefix}{k}"
-        if isinstance(v, Mapping):
+        if isinstance(v, Mapping) and path not in TABLES:
             yield from _flatten(v, path + ".")
         else:
             yield path, v
@@ -171,10 +191,22 @@ class Config(Mapping):
     def __getitem__(self, key: str) -> Any:
         if "." in key:
             node: Any = self._data
-            for part in key.split("."):
-                node = node[part]
+            try:
+                for part in key.split("."):
+                    node = node[part]
+            except KeyError:
+                derived = self.derived()
+                if key in derived:
+                    return derived[key]
+                raise
             return node
         return self._data[key]
+
+    def derived(self) -> dict:
+        """Values this configuration leaves to be derived (rider size): path -> value."""
+        from .model.rider import derived_parameters
+
+        return {k: float(v) for k, v in derived_parameters(self.flat()).items()}
 
     def __iter__(self):
         return iter(self._data)
@@ -187,15 +219,24 @@ class Config(Mapping):
 
     def _validate(self) -> None:
         flat = dict(_flatten(self._data))
+        from .model import tire
         for path, value in flat.items():
             if path in TEXT_KEYS:
+                continue
+            if path == "tires.law":
+                if not isinstance(value, Mapping):
+                    raise FreqscootError("tires.law", value, "must be a table [tires.law]")
+                tire.check_law(value)
                 continue
             if path not in SCHEMA:
                 close = difflib.get_close_matches(path, list(SCHEMA), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise FreqscootError(path, value, f"unknown key{hint}; see `freqscoot config show`")
             _check_value(path, value)
-        missing = [k for k in SCHEMA if k not in flat and not is_optional(k)]
+        law = flat.get("tires.law")
+        has_damping = bool(law) and "damping_Ns_m" in law
+        missing = [k for k in SCHEMA if k not in flat and not is_optional(k)
+                   and not (has_damping and k.startswith("tires.damping_"))]
         if missing:
             raise FreqscootError(missing[0], None, "is required (start from `freqscoot config show CASE`)")
         for section, fields in OPTIONAL_SECTIONS.items():
@@ -208,7 +249,11 @@ class Config(Mapping):
         if unsprung >= flat["frame.mass_kg"]:
             raise FreqscootError("suspension_front.unsprung_mass_kg + suspension_rear.unsprung_mass_kg", unsprung,
                                  f"must be < frame.mass_kg = {flat['frame.mass_kg']:g} kg")
+        tire.coefficients(flat["tire_pressure_bar"], law)
+        from .enveloping import model_of, pressure_of
         from .road import class_gd_n0, validate_band
+        model_of(flat)
+        pressure_of(flat)
         class_gd_n0(flat["road_class"])
         validate_band(flat["lambda_min_m"], flat["lambda_max_m"])
         for name in ("deck_x_m", "handlebar_x_m", "cg_x_m"):
@@ -236,7 +281,7 @@ class Config(Mapping):
                 if part not in node or not isinstance(node[part], dict):
                     raise FreqscootError(path, value, "unknown parameter path")
                 node = node[part]
-            if parts[-1] not in node and path not in SCHEMA:
+            if parts[-1] not in node and path not in SCHEMA and path not in TEXT_KEYS and path not in TABLES:
                 raise FreqscootError(path, value, "unknown parameter path")
             node[parts[-1]] = value
         return Config(data, source=self.source)
@@ -281,6 +326,16 @@ def load_config(name_or_path: "str | Path | Config") -> Config:
 
 
 def parameter_table(cfg: Config) -> list[tuple[str, Any, str, str]]:
-    """Rows ``(path, value, unit, source)`` for every parameter, in schema order."""
+    """Rows ``(path, value, unit, source)`` for every parameter, in schema order.
+
+    Derived values (not in the configuration) have a source starting with ``derived:``.
+    """
     flat = cfg.flat()
-    return [(path, flat[path], spec.unit, spec.source) for path, spec in SCHEMA.items() if path in flat]
+    derived = cfg.derived()
+    rows = []
+    for path, spec in SCHEMA.items():
+        if path in flat:
+            rows.append((path, flat[path], spec.unit, spec.source))
+        elif path in derived:
+            rows.append((path, derived[path], spec.unit, "derived: " + spec.source.removeprefix("derived unless given: ")))
+    return rows
