@@ -128,6 +128,12 @@ def cmd_calibrate(args) -> None:
     from .files import check_not_input, write_text
     from .model.calibrate import calibrate, parse_free, parse_target
 
+    if args.run:
+        from .identification.cli import cmd_calibrate_run
+        return cmd_calibrate_run(args)
+    for opt, given in (("--config", args.config), ("--target", args.target)):
+        if not given:
+            raise FreqscootError(opt, None, "is required without --run (see `freqscoot calibrate --help`)")
     check_not_input("--out", args.out, [_config_path(args.config)])
     targets = dict(parse_target(t) for t in args.target)
     free = dict(parse_free(s) for s in args.free)
@@ -207,12 +213,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=cmd_metrics)
 
-    p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies")
-    p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
-    p.add_argument("--target", action="append", required=True, metavar="LABEL=HZ", help="e.g. pitch=4.5 (repeatable)")
+    p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies "
+                       "or (--run) to a measured run with 95 %% intervals")
+    p.add_argument("--config", metavar="CASE", help=CASE_HELP + " (required without --run; with --run default: "
+                   "the paper case nearest in tire pressure)")
+    p.add_argument("--target", action="append", metavar="LABEL=HZ", help="e.g. pitch=4.5 (repeatable; without --run)")
     p.add_argument("--free", action="append", required=True, metavar="NAME[=LO:HI]",
-                   help="parameter path to fit, e.g. frame.cg_x_m; default bounds: plausible range (repeatable)")
+                   help="parameter path to fit, e.g. frame.cg_x_m or speed_kmh; default bounds: plausible range (repeatable)")
     p.add_argument("--out", required=True, metavar="NEW.toml", help="calibrated configuration")
+    from .identification.cli import add_arguments
+    add_arguments(p)
     p.set_defaults(func=cmd_calibrate)
 
     # Subcommands of the later layers register themselves (sweeps, diagnosis).

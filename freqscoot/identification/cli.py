@@ -1,0 +1,74 @@
+"""``freqscoot calibrate --run RUN.csv [--meta RUN.toml] [--config CASE] --free NAME[=LO:HI] ... --out NEW.toml [--json OUT.json]``.
+
+The ``--run`` mode of ``freqscoot calibrate`` (without ``--run`` the command fits mode
+frequencies to ``--target`` values, :mod:`freqscoot.model.calibrate`). Errors are
+:class:`~freqscoot.errors.FreqscootError`: the main CLI prints them as one line, exit 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..errors import FreqscootError, check_positive
+
+
+def add_arguments(p) -> None:
+    """The ``--run`` options of ``freqscoot calibrate`` (added to its parser)."""
+    p.add_argument("--run", metavar="RUN.csv", help="measured run (.csv, .mat, .tdms): identify the --free parameters "
+                   "from it, with 95 %% intervals (no --target needed)")
+    p.add_argument("--meta", metavar="RUN.toml", help="with --run: sidecar (default: RUN with suffix .toml)")
+    p.add_argument("--json", metavar="OUT.json", help="with --run: estimates, intervals, error before/after as JSON")
+    p.add_argument("--fmin", type=float, metavar="HZ", help="with --run: band low edge (default 1 Hz)")
+    p.add_argument("--fmax", type=float, metavar="HZ", help="with --run: band high edge (default 100 Hz, capped at "
+                   "0.4·fs and below the model's road cut-off)")
+    p.add_argument("--resolution", type=float, metavar="HZ", help="with --run: Welch bin spacing (default 0.5 Hz)")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def cmd_calibrate_run(args) -> None:
+    """Handler of ``freqscoot calibrate --run``: read, identify, write TOML (and JSON), print a table."""
+    from ..config import CASES, load_config
+    from ..files import check_not_input, write_text
+    from ..measured import read_run
+    from .identify import BAND_HZ, RESOLUTION_HZ, identify
+
+    if args.target:
+        raise FreqscootError("--target", args.target[0], "is not used with --run (the run is the target); drop it")
+    run_path = Path(args.run)
+    meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
+    inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else [])
+    if not str(args.out).lower().endswith(".toml"):
+        raise FreqscootError("--out", args.out, "must end in .toml")
+    check_not_input("--out", args.out, inputs)
+    if args.json is not None:
+        if not str(args.json).lower().endswith(".json"):
+            raise FreqscootError("--json", args.json, "must end in .json")
+        check_not_input("--json", args.json, inputs + [Path(args.out)])
+    if args.config:
+        load_config(args.config)                 # unknown case / bad file: one-line error before reading the run
+    band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
+    resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    run = read_run(run_path, meta)
+    res = identify(run, args.config, list(args.free), band=band, resolution_hz=resolution)
+    write_text(args.out, res.config.to_toml(), field="--out")
+    doc = res.to_dict()
+    if args.json is not None:
+        write_text(args.json, json.dumps(doc, indent=2) + "\n", field="--json")
+    for note in doc["notes"]:
+        print(f"note: {note}", file=sys.stderr)
+    for name, p in res.parameters.items():
+        if p.identifiable:
+            lo, hi = p.interval_95
+            print(f"{name:<34} = {_fmt(p.estimate):>10} {p.unit:<8} 95 % [{_fmt(lo)}, {_fmt(hi)}]   "
+                  f"(model {_fmt(p.model_value)})")
+        else:
+            print(f"{name:<34}   unidentifiable: {p.reason}   (kept at model value {_fmt(p.model_value)} {p.unit})")
+    print(f"error {res.error_db_before:.2f} dB -> {res.error_db_after:.2f} dB over "
+          f"{res.band_hz[0]:g}-{res.band_hz[1]:.4g} Hz; road {doc['road']['class']} "
+          f"(G_d(n0) = {res.gd_n0:.3g} m³); wrote {args.out}" + (f" and {args.json}" if args.json else ""),
+          file=sys.stderr)

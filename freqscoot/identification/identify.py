@@ -1,0 +1,258 @@
+"""Identify model parameters from a measured run: estimates, 95 % intervals, identifiability.
+
+Two entry points:
+
+* :func:`identify` — a :class:`~freqscoot.measured.MeasuredRun` in, the run's Welch
+  spectra (Hann, 50 % overlap, the diagnosis's ``measured_spectra``) and resolved-bin
+  weights computed here;
+* :func:`identify_spectra` — Welch spectra in (frequency, PSD per channel, ν), for the
+  diagnosis to call on its own spectra.
+
+Procedure: maximum likelihood (:mod:`.fit`) of the free parameters and the road level
+under the Whittle likelihood (:mod:`.likelihood`); Wald intervals and identifiability
+from the Fisher information (:mod:`.intervals`). Parameters found unidentifiable are
+then held at the model's values and the rest refitted, so that a parameter the data
+cannot see does not move the others; this repeats until the set is stable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import Config, load_config
+from ..errors import FreqscootError
+from ..road import classify
+from .fit import Problem, maximise
+from .intervals import profile_intervals, uncertainty
+from .likelihood import SpectralModel, WelchData, diagnosis_name, profile_loglik
+from .parameters import FreeParameter, as_free
+
+#: Default band [Hz] and Welch resolution [Hz]: the diagnosis's (paper's 1-100 Hz plots).
+BAND_HZ = (1.0, 100.0)
+RESOLUTION_HZ = 0.5
+METHOD = ("Whittle likelihood of the Welch spectra, road level profiled out; 95 % profile-likelihood intervals "
+          "adjusted by the sandwich covariance (bin correlation and cross-channel residual covariance)")
+
+
+@dataclass(frozen=True)
+class ParameterEstimate:
+    """One free parameter: ``estimate`` and ``interval_95`` (None when unidentifiable) [unit]."""
+
+    path: str
+    unit: str
+    bounds: tuple
+    model_value: float
+    estimate: float | None
+    interval_95: tuple | None
+    standard_error: float | None
+    identifiable: bool
+    reason: str
+
+    def to_dict(self) -> dict:
+        return {"estimate": self.estimate, "interval_95": None if self.interval_95 is None else list(self.interval_95),
+                "identifiable": self.identifiable, "model_value": self.model_value, "unit": self.unit,
+                "bounds": list(self.bounds), "standard_error": self.standard_error,
+                "reason": self.reason or None}
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """Result of :func:`identify` / :func:`identify_spectra`.
+
+    ``parameters`` path -> :class:`ParameterEstimate`; ``config`` the configuration with
+    the identifiable estimates (the rest at the model's values); ``error_db_before`` /
+    ``error_db_after`` the mean |dB| error (the diagnosis's figure) of the model before
+    and after, each with its own fitted road level; ``gd_n0`` the fitted road level
+    [m³]; ``correlation`` the (p + 1)² correlation matrix of (parameters, ln G_d(n0));
+    ``band_hz``; ``dof`` ν; ``evaluations`` model configurations evaluated in
+    ``batched_calls`` batched calls.
+    """
+
+    parameters: dict
+    config: Config
+    error_db_before: float
+    error_db_after: float
+    error_db_per_channel: dict
+    gd_n0: float
+    gd_n0_before: float
+    loglik: float
+    loglik_before: float
+    correlation: np.ndarray
+    band_hz: tuple
+    dof: float
+    evaluations: int
+    batched_calls: int
+    method: str = METHOD
+    notes: tuple = field(default=())
+
+    def to_dict(self) -> dict:
+        """The ``freqscoot calibrate --run ... --json`` document."""
+        names = list(self.parameters)
+        corr = {a: {b: (None if not np.isfinite(self.correlation[i, j]) else float(self.correlation[i, j]))
+                    for j, b in enumerate(names + ["road_level"]) if j != i}
+                for i, a in enumerate(names)}
+        return {
+            "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
+            "error_db": {"before": self.error_db_before, "after": self.error_db_after,
+                         "per_channel_after": self.error_db_per_channel},
+            "method": self.method,
+            "road": {"gd_n0": self.gd_n0, "class": classify(self.gd_n0), "gd_n0_before": self.gd_n0_before},
+            "correlation": corr,
+            "loglik": {"before": self.loglik_before, "after": self.loglik},
+            "band_hz": list(self.band_hz),
+            "dof": self.dof,
+            "units": {"estimate": "unit of the parameter (see parameters.*.unit)", "error_db": "dB",
+                      "gd_n0": "m³", "loglik": "nepers", "band_hz": "Hz"},
+            "notes": list(self.notes),
+        }
+
+
+def _error_db(data: WelchData, S) -> dict:
+    err = diagnosis_name("error_db")
+    return {c: float(err(data.frequency_hz, data.psd[i], S[i])) for i, c in enumerate(data.channels)}
+
+
+#: Bins kept clear below the model's road cut-off: the Hann main lobe spreads an edge
+#: over ±2 bins; one more for the edge's cell-fraction.
+EDGE_BINS = 3
+
+
+def road_band_limit(cfg: Config, params, df_hz: float) -> float:
+    """Highest bin frequency [Hz] the fit uses: ``min over the box of v/λ_min − EDGE_BINS·Δf``.
+
+    Above the model's road cut-off ``v/λ_min`` (paper Sec. 4) the model has no road input
+    — it predicts only the Welch window's side-lobe leakage — and the position of that
+    hard edge in wavelength is an idealisation (real tires envelope short wavelengths
+    gradually). On a run the band above it holds either no content (a noise-free reference
+    run) or content the model cannot make; near it, the Welch estimates at the edge are
+    dominated by a few main-lobe bins and are not the independent-looking χ²_ν the
+    likelihood assumes (in trials with the edge in the band, the speed's interval covered
+    the truth in only 62-78 % of seeds). So the fit keeps below the lowest cut-off any
+    allowed parameter value gives: the speed's lower bound if the speed is free, the
+    largest λ_min if λ_min is free.
+    """
+    box = {p.path: p for p in params}
+    v = (box["speed_kmh"].lo if "speed_kmh" in box else float(cfg["speed_kmh"])) / 3.6
+    lam = box["lambda_min_m"].hi if "lambda_min_m" in box else float(cfg["lambda_min_m"])
+    return v / lam - EDGE_BINS * df_hz
+
+
+def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identification:
+    """Identify ``free`` parameters of ``config`` from Welch spectra.
+
+    Parameters
+    ----------
+    data : WelchData
+        Measured Welch spectra (frequency [Hz], PSD per channel [(m/s²)²/Hz], ν, optional
+        weights), restricted to the band to fit; bins above :func:`road_band_limit` are
+        dropped.
+    config : str, Path or Config
+        The model at the run's operating point (speed, pressure, rider mass already set).
+    free : mapping path -> (lo, hi) or None, or sequence of ``"NAME[=LO:HI]"``
+        Parameters to identify (:mod:`.parameters`; None: default bounds).
+    seed : int
+        Seed of the start scan's Sobol scrambling.
+
+    Returns
+    -------
+    Identification
+    """
+    cfg = load_config(config)
+    params: list[FreeParameter] = as_free(free, cfg)
+    paths = [p.path for p in params]
+    notes = []
+    f_cap = road_band_limit(cfg, params, data.df_hz)
+    if data.frequency_hz[-1] > f_cap:
+        data = data.below(f_cap)
+        notes.append(f"band cut at {data.frequency_hz[-1]:.2f} Hz, {EDGE_BINS} bins below the model's lowest road "
+                     f"cut-off v/lambda_min over the bounds (no road input above it)")
+    model = SpectralModel(data, cfg, paths)
+    lo, hi = np.array([p.lo for p in params]), np.array([p.hi for p in params])
+    theta0 = np.array([float(cfg[p]) for p in paths])
+    B0, valid0 = model.unit_psd(theta0[None, :])
+    if not valid0[0]:
+        raise FreqscootError("config", str(config), "is not a physically valid model at the run's operating point")
+    ll0, g0 = profile_loglik(data, B0)
+    fixed = np.zeros(len(params), bool)
+    reasons: dict = {}
+    # Fit; hold what has no information or is confounded and refit; then profile, and
+    # hold (and refit) what the profile finds covering its whole box; until stable.
+    for _ in range(2 * len(params) + 2):
+        prob = Problem(model, lo, hi, fixed, np.clip(theta0, lo, hi))
+        res = maximise(prob, seed=seed)
+        unc = uncertainty(data, res.jacobian, res.gd_n0 * res.B, res.u, paths, fixed)
+        newly = ~unc.identifiable & ~fixed
+        if not newly.any():
+            prof = profile_intervals(prob, res, unc)
+            for j, iv in prof.items():
+                if iv.covers_box:
+                    newly[j] = True
+                    reasons[paths[j]] = ("its 95 % profile interval covers both bounds "
+                                         "(the curvature is below what the data resolve)")
+            if not newly.any():
+                break
+        for j in np.flatnonzero(newly):
+            reasons.setdefault(paths[j], unc.reasons[j])
+        fixed = fixed | newly
+    out = {}
+    for j, p in enumerate(params):
+        if unc.identifiable[j]:
+            s = float(unc.sigma_u[j] * p.width)
+            est = float(res.theta[j])
+            iv = (float(p.lo + prof[j].lo * p.width), float(p.lo + prof[j].hi * p.width))
+            out[p.path] = ParameterEstimate(p.path, p.unit, (p.lo, p.hi), float(theta0[j]), est, iv, s, True, "")
+        else:
+            out[p.path] = ParameterEstimate(p.path, p.unit, (p.lo, p.hi), float(theta0[j]), None, None, None, False,
+                                            reasons.get(p.path, unc.reasons[j]))
+    new_cfg = cfg.replace(**{k: v.estimate for k, v in out.items() if v.identifiable})
+    e0 = _error_db(data, g0[0] * B0[0])
+    e1 = _error_db(data, res.gd_n0 * res.B)
+    for k, v in out.items():
+        if v.identifiable and (v.interval_95[0] <= v.bounds[0] or v.interval_95[1] >= v.bounds[1]):
+            notes.append(f"{k}: the 95 % interval reaches a bound ({v.bounds[0]:g}-{v.bounds[1]:g} {v.unit}); "
+                         "widen the bounds if the value is plausible beyond it")
+    return Identification(out, new_cfg, float(np.mean(list(e0.values()))), float(np.mean(list(e1.values()))), e1,
+                          float(res.gd_n0), float(g0[0]), float(res.loglik), float(ll0[0]), unc.correlation,
+                          (float(data.frequency_hz[0]), float(data.frequency_hz[-1])), float(data.dof),
+                          model.evaluations, model.calls, METHOD, tuple(notes))
+
+
+def run_spectra(run, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> WelchData:
+    """Welch spectra of a run's channels within ``band`` [Hz] with the diagnosis's resolved-bin weights."""
+    spectra = diagnosis_name("measured_spectra")(run.channels, run.sample_rate_hz, band=band,
+                                                 resolution_hz=resolution_hz)
+    weight = diagnosis_name("resolved_weight")(spectra)
+    return WelchData(spectra.channels, spectra.frequency_hz, spectra.psd, spectra.dof, weight)
+
+
+def identify(run, config=None, free=(), *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, seed: int = 0) -> Identification:
+    """Identify ``free`` parameters of the model from a measured run.
+
+    Parameters
+    ----------
+    run : MeasuredRun
+        The run; its sidecar's speed, tire pressure and rider mass set the operating point.
+    config : str, Path or Config, optional
+        Model case; default the paper case nearest in tire pressure (as the diagnosis).
+    free : mapping path -> (lo, hi) or None, or sequence of ``"NAME[=LO:HI]"``
+        Parameters to identify; any numeric configuration path or ``speed_kmh``.
+    band : (float, float)
+        Band to fit [Hz] (capped at 0.4·fs).
+    resolution_hz : float
+        Welch bin spacing [Hz].
+    seed : int
+        Seed of the start scan.
+
+    Returns
+    -------
+    Identification
+        ``.to_dict()`` is the JSON of ``freqscoot calibrate --run``.
+    """
+    cfg = diagnosis_name("operating_config")(config, run)
+    data = run_spectra(run, band=band, resolution_hz=resolution_hz)
+    res = identify_spectra(data, cfg, free, seed=seed)
+    if run.notes:
+        object.__setattr__(res, "notes", tuple(run.notes) + res.notes)
+    return res

@@ -1,0 +1,238 @@
+"""95 % intervals from the likelihood's curvature, and which parameters the data identify.
+
+Intervals are Wald intervals ``θ̂ ± z·σ`` (``z = Φ⁻¹(0.975) = 1.96``). The likelihood
+(:mod:`.likelihood`) treats the channels as independent; they are not — one road drives
+them all, so every channel sees the same realised road spectrum, and in channel ratios
+that randomness cancels. The Whittle sum over channels is therefore a composite
+(independence) likelihood, and its covariance is the sandwich (Godambe) form
+(Varin, Reid & Firth 2011, *Statistica Sinica* 21:5-42)::
+
+    cov(θ̂) = H⁻¹ V H⁻¹,
+    H = (ν/2) Σ_b Σ_c w J_cbᵀ J_cb                        (the Fisher information per bin),
+    V = (ν/2)² · c · Σ_b J_bᵀ Σ_e J_b                     (the variance of the score),
+
+with ``J = ∂ln S/∂(θ, ln G_d(n0))`` at the estimate, ``c = 1 + 2(ρ₁² + ρ₂²)`` the
+neighbouring-bin correlation of 50 %-overlap Hann estimates, and ``Σ_e`` the
+(n_channels × n_channels) covariance of the normalised residuals ``Ŝ/S − 1``, pooled
+over the band (weights √(w_c w_c')). For independent channels with χ²_ν scatter,
+``Σ_e = (2/ν)·I`` and the sandwich reduces to the bin-correlation-corrected inverse
+information ``(c/(ν/2))·(Σ JᵀJ)⁻¹``; with a common road it is smaller for parameters
+seen in channel ratios and the same for the rest; misfit the model cannot explain
+inflates ``Σ_e`` and widens every interval. The road level is always a free parameter of
+``J``, so the intervals carry its uncertainty. Chosen over profile-likelihood intervals
+because one batched Jacobian gives every interval and the correlations that confounding
+is judged on; the coverage this gives is measured, not assumed
+(``tests/test_identification.py``, docs/identification.md).
+
+A parameter is **unidentifiable** — reported without a number — when
+
+* its information is zero (the outputs in the band do not depend on it);
+* its interval covers both bounds: then even moving it across its whole range changes
+  the fit by less than the 95 % criterion — the curvature is below what the data resolve;
+* it is confounded: its correlation with another free parameter (or the road level)
+  is at least :data:`CONFOUNDED` in magnitude, i.e. the information matrix is near-
+  singular in their plane (condition number of the pair ≥ (1 + r)/(1 − r) ≈ 200), and the
+  data fix only a combination of the two.
+
+An interval that crosses one bound is clipped to it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import norm
+
+from .likelihood import bin_correlation
+
+#: Two-sided 95 % normal quantile.
+Z95 = float(norm.ppf(0.975))
+#: |correlation| at or above which two parameters are confounded [-].
+CONFOUNDED = 0.99
+#: Relative information below which a parameter counts as having none: numerical noise
+#: of central differences of a float64 model (step 1e-3) is ~1e-10 relative.
+ZERO_INFORMATION = 1e-12
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Per free parameter (in the order given): σ in unit-box units, identifiable, reason, correlations."""
+
+    sigma_u: np.ndarray          #: (p,) standard error in the unit box [-], inf where none
+    identifiable: np.ndarray     #: (p,) bool
+    reasons: tuple               #: (p,) str, "" when identifiable
+    correlation: np.ndarray      #: (p + 1, p + 1) correlations of (free parameters, ln g); NaN where undefined
+    sigma_naive_u: np.ndarray    #: (p,) σ from the likelihood's own curvature, (c·H⁻¹)^½ [-]
+    hessian_inv: np.ndarray      #: H⁻¹ (q, q) of (free parameters, ln g); 0 where a parameter has no information
+
+
+#: Half-width [bins] of the moving window the residual covariance is pooled over.
+COVARIANCE_HALF_WIDTH = 10
+
+
+def residual_covariance(data, S, half_width: int = COVARIANCE_HALF_WIDTH) -> np.ndarray:
+    """``Σ_e(b)`` (nb, nc, nc): covariance of the normalised residuals ``Ŝ/S − 1`` [-].
+
+    Pooled over a moving window of ``2·half_width + 1`` bins (weights √(w_c w_c')), so it
+    follows how the channels' correlation changes along the band (it is near 1 where the
+    road drives all channels alike, lower where a channel's own misfit or noise dominates).
+    """
+    r = data.psd / S - 1.0
+    sw = np.sqrt(data.weight)
+    rw = sw * r
+    outer = np.einsum("cb,db->bcd", rw, rw)
+    norm = np.einsum("cb,db->bcd", sw, sw)
+    k = np.ones(2 * half_width + 1)
+    smooth = lambda x: np.apply_along_axis(lambda v: np.convolve(v, k, mode="same"), 0, x)  # noqa: E731
+    return smooth(outer) / np.maximum(smooth(norm), 1e-300)
+
+
+def sandwich(data, J, S) -> tuple[np.ndarray, np.ndarray]:
+    """(H, V) of the module docstring for the Jacobian ``J`` (nc, nb, q) at the model spectra ``S``."""
+    a = 0.5 * data.dof
+    w = data.weight
+    H = a * np.einsum("cb,cbi,cbj->ij", w, J, J)
+    Jw = np.sqrt(w)[..., None] * J
+    V = a * a * bin_correlation() * np.einsum("cbi,bcd,dbj->ij", Jw, residual_covariance(data, S), Jw)
+    return H, V
+
+
+def uncertainty(data, J, S, u, names, fixed) -> Uncertainty:
+    """Standard errors and identifiability from the Jacobian ``J`` (nc, nb, p_free + 1).
+
+    ``S`` (nc, nb) the model spectra at the estimate; ``u`` (p,) the estimate in the unit
+    box; ``names`` the p parameter names; ``fixed`` (p,) mask of parameters not in ``J``
+    (held fixed, already unidentifiable).
+    """
+    p = len(names)
+    free = np.flatnonzero(~np.asarray(fixed, bool))
+    I, V = sandwich(data, J, S)
+    q = I.shape[0]
+    keep = np.ones(q, bool)
+    reasons = ["" for _ in range(p)]
+    scale = np.max(np.diag(I))
+    for k, j in enumerate(free):
+        if I[k, k] <= ZERO_INFORMATION * scale:
+            keep[k] = False
+            reasons[j] = "no information: the outputs in the band do not depend on it"
+    cov = np.full((q, q), np.nan)
+    sub = np.ix_(keep, keep)
+    Hinv = np.linalg.pinv(I[sub], rcond=1e-14, hermitian=True)
+    cov[sub] = Hinv @ V[sub] @ Hinv
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    corr = cov / np.outer(sd, sd)
+    sigma = np.full(p, np.inf)
+    label = [names[j] for j in free] + ["road level G_d(n0)"]
+    for k, j in enumerate(free):
+        if not keep[k]:
+            continue
+        sigma[j] = sd[k]
+        r = np.where(np.arange(q) == k, 0.0, np.nan_to_num(corr[k]))
+        m = int(np.argmax(np.abs(r)))
+        if abs(r[m]) >= CONFOUNDED:
+            reasons[j] = f"confounded with {label[m]} (correlation {r[m]:+.3f})"
+    for j in np.flatnonzero(np.asarray(fixed, bool)):
+        reasons[j] = reasons[j] or "held at the model value (unidentifiable)"
+    full = np.full((p + 1, p + 1), np.nan)
+    idx = list(free) + [p]
+    full[np.ix_(idx, idx)] = corr
+    ident = np.array([r == "" for r in reasons])
+    naive = np.full(p, np.inf)
+    naive[free[keep[:-1]]] = np.sqrt(np.diag(Hinv)[:-1] * bin_correlation())
+    hinv = np.zeros((q, q))
+    hinv[sub] = Hinv
+    return Uncertainty(sigma, ident, tuple(reasons), full, naive, hinv)
+
+
+#: Profile grid: offsets from the estimate in units of the sandwich σ, each side.
+PROFILE_OFFSETS = (1.0, 2.0, 3.0, 5.0, 8.0)
+#: χ²₁ 95 % quantile.
+CHI2_95 = Z95 ** 2
+
+
+@dataclass(frozen=True)
+class ProfileInterval:
+    """A profile-likelihood interval in the unit box, and whether each end is a bound."""
+
+    lo: float
+    hi: float
+    at_lower_bound: bool
+    at_upper_bound: bool
+    scale: float     #: λ = σ²_sandwich/σ²_naive, the composite-likelihood adjustment [-]
+
+    @property
+    def covers_box(self) -> bool:
+        return self.at_lower_bound and self.at_upper_bound
+
+
+def profile_intervals(problem, fit, unc: Uncertainty) -> dict:
+    """Adjusted profile-likelihood 95 % intervals of the identifiable free parameters.
+
+    For parameter i the profile ``ℓ_p(θ_i) = max over the other free parameters and the
+    road level`` is evaluated on a grid of :data:`PROFILE_OFFSETS` sandwich standard errors
+    either side of the estimate (clipped to the bounds), all grid points of all
+    parameters refitted together in batches (:func:`~.fit.maximise_held`), each started on
+    the likelihood's conditional-maximum line. The interval is
+    ``{θ_i : 2(ℓ̂ − ℓ_p(θ_i)) ≤ λ_i·χ²₁,₀.₉₅}`` with ``λ_i = σ²_sandwich/σ²_naive``: the
+    composite likelihood's deviance is ``λ·χ²₁``, not χ²₁ (Kent 1982, *Biometrika* 69:19-27;
+    Varin, Reid & Firth 2011, sec. 2.3), so the interval has the sandwich's width where the
+    likelihood is quadratic and follows the likelihood's asymmetry where it is not. Ends
+    are found by linear interpolation of ``√(2Δℓ)`` between grid points; an end that is
+    not reached before a bound is that bound.
+
+    Returns
+    -------
+    dict
+        index of the parameter -> :class:`ProfileInterval` (unit box).
+    """
+    from .fit import maximise_held
+
+    p = fit.u.size
+    free = np.flatnonzero(~problem.fixed)
+    pos = {j: k for k, j in enumerate(free)}
+    todo = [j for j in range(p) if unc.identifiable[j]]
+    rows, meta = [], []
+    offs = np.array(PROFILE_OFFSETS)
+    for j in todo:
+        s = unc.sigma_u[j]
+        k = pos[j]
+        slope = unc.hessian_inv[:, k] / unc.hessian_inv[k, k]              # conditional-maximum line
+        for side in (-1.0, 1.0):
+            uj = np.clip(fit.u[j] + side * offs * s, 0.0, 1.0)
+            uj = uj[: int(np.searchsorted(np.abs(uj - fit.u[j]), np.abs(uj[-1] - fit.u[j]), "left")) + 1]
+            for t, x in enumerate(uj):
+                row = fit.u.copy()
+                d = x - fit.u[j]
+                for kk, jj in enumerate(free):
+                    row[jj] = fit.u[jj] + slope[kk] * d
+                row[j] = x
+                rows.append(np.clip(row, 0.0, 1.0))
+                meta.append((j, side, t, x))
+    out = {}
+    if not rows:
+        return out
+    ll, _ = maximise_held(problem, np.array(rows), [m[0] for m in meta])
+    ll_hat = max(fit.loglik, float(np.max(ll)))
+    for j in todo:
+        lam = float((unc.sigma_u[j] / unc.sigma_naive_u[j]) ** 2)
+        crit = lam * CHI2_95
+        ends, at_bound = {}, {}
+        for side in (-1.0, 1.0):
+            pts = [(abs(m[3] - fit.u[j]), ll[i], m[3]) for i, m in enumerate(meta) if m[0] == j and m[1] == side]
+            prev_d, prev_r = 0.0, 0.0
+            ends[side], at_bound[side] = None, False
+            for d, l_, x in pts:
+                r = np.sqrt(max(2.0 * (ll_hat - l_), 0.0)) if np.isfinite(l_) else np.inf
+                if r ** 2 >= crit:
+                    rc = np.sqrt(crit)
+                    frac = 1.0 if not np.isfinite(r) else (rc - prev_r) / max(r - prev_r, 1e-300)
+                    ends[side] = fit.u[j] + side * (prev_d + frac * (d - prev_d))
+                    break
+                prev_d, prev_r = d, r
+            if ends[side] is None:
+                last = pts[-1][2] if pts else fit.u[j]
+                ends[side] = last
+                at_bound[side] = last <= 0.0 or last >= 1.0
+        out[j] = ProfileInterval(float(ends[-1.0]), float(ends[1.0]), at_bound[-1.0], at_bound[1.0], lam)
+    return out

@@ -1,0 +1,115 @@
+"""Which model parameters can be freed, and their default bounds.
+
+Any numeric parameter of the configuration schema (:data:`freqscoot.config.SCHEMA`) can
+be identified by its dotted path, ``speed_kmh`` included. Bounds come, in this order,
+from the user (``NAME=LO:HI``), from the calibration's plausible ranges
+(:data:`freqscoot.model.calibrate.PLAUSIBLE`), from :data:`DEFAULTS` below, or — for a
+parameter none of these covers — a factor of :data:`DEFAULT_FACTOR` either side of the
+model's own value (assumption: the model is the right order of magnitude), always
+inside the schema's validity range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import SCHEMA, TEXT_KEYS, Config
+from ..errors import FreqscootError
+from ..model.calibrate import PLAUSIBLE
+
+#: Default bounds of parameters the calibration's PLAUSIBLE table does not give.
+#: ``speed_kmh`` is relative to the logged (sidecar) speed: (lo, hi) factors.
+DEFAULTS = {
+    # Assumption: a logged speed within ±15 %: phone GPS speed is good to about 1 km/h
+    # at 20 km/h (5 %); a display or hub-motor speed from the wheel's rotation is off by the
+    # loaded rolling radius (a few %). Narrower bounds let the fit keep more of the band
+    # (``identify.road_band_limit``).
+    "speed_kmh": ("relative", 0.85, 1.15),
+    # Adult body mass, about the 1st to 99th percentile of adults (NCD-RisC 2016 body-
+    # mass data put the adult mean near 62-88 kg by country); plus clothing and a backpack.
+    "rider_mass_kg": ("absolute", 40.0, 150.0),
+}
+#: Factor either side of the model value for parameters without a listed range [-].
+DEFAULT_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A parameter to identify: dotted ``path``, bounds ``lo``-``hi`` and ``unit`` (the schema's)."""
+
+    path: str
+    lo: float
+    hi: float
+    unit: str
+
+    @property
+    def width(self) -> float:
+        return self.hi - self.lo
+
+
+def default_bounds(path: str, config: Config) -> tuple[float, float]:
+    """Default (lo, hi) of ``path`` for ``config`` [unit of SCHEMA] (module docstring)."""
+    s = SCHEMA[path]
+    if path in PLAUSIBLE:
+        lo, hi = PLAUSIBLE[path]
+    elif path in DEFAULTS:
+        kind, a, b = DEFAULTS[path]
+        v = float(config[path])
+        lo, hi = (a * v, b * v) if kind == "relative" else (a, b)
+    else:
+        v = float(config[path])
+        if v <= 0:
+            raise FreqscootError("free", path, f"has no default range (model value {v:g}); give NAME=LO:HI ({s.unit})")
+        lo, hi = v / DEFAULT_FACTOR, v * DEFAULT_FACTOR
+    return max(lo, s.lo), min(hi, s.hi)
+
+
+def parse_free(spec: str, config: Config) -> FreeParameter:
+    """``"NAME"`` or ``"NAME=LO:HI"`` -> :class:`FreeParameter`, checked against ``config``.
+
+    Raises
+    ------
+    FreqscootError
+        Unknown or non-numeric name, a parameter of an option the configuration does not
+        have, malformed bounds, or bounds outside the schema's range or with LO >= HI.
+    """
+    name, _, rng = str(spec).partition("=")
+    name = name.strip()
+    if name not in SCHEMA or name in TEXT_KEYS:
+        raise FreqscootError("--free", name, "must be a numeric parameter path (see `freqscoot config show CASE`), "
+                             "e.g. tires.damping_front_Ns_m or speed_kmh")
+    if name not in config.flat():
+        raise FreqscootError("--free", name, "is a parameter of a design option this configuration does not have")
+    s = SCHEMA[name]
+    if rng:
+        try:
+            lo, hi = (float(v) for v in rng.split(":"))
+        except ValueError:
+            raise FreqscootError("--free", spec, "bounds must read NAME=LO:HI") from None
+        lo_ok = lo > s.lo if s.lo_open else lo >= s.lo
+        if not (lo < hi and lo_ok and hi <= s.hi):
+            raise FreqscootError("--free", spec, f"bounds must satisfy {s.lo:g} {'<' if s.lo_open else '<='} LO < HI "
+                                 f"<= {s.hi:g} {s.unit}")
+    else:
+        lo, hi = default_bounds(name, config)
+    return FreeParameter(name, float(lo), float(hi), s.unit)
+
+
+def as_free(free, config: Config) -> list[FreeParameter]:
+    """Normalise ``free`` — a mapping path -> (lo, hi) or None, or a sequence of specs — to a list.
+
+    The order is the user's; a parameter freed twice is an error.
+    """
+    if isinstance(free, dict):
+        specs = [p if b is None else f"{p}={float(b[0])!r}:{float(b[1])!r}" for p, b in free.items()]
+    else:
+        specs = list(free)
+    if not specs:
+        raise FreqscootError("--free", None, "give at least one parameter to identify (--free NAME[=LO:HI])")
+    out = [parse_free(s, config) for s in specs]
+    seen = set()
+    for p in out:
+        if p.path in seen:
+            raise FreqscootError("--free", p.path, "is given twice")
+        seen.add(p.path)
+    return out
