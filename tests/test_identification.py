@@ -1,0 +1,194 @@
+"""Identification with uncertainty (issue 8, item 4): estimates, 95 % intervals, identifiability, CLI.
+
+Coverage runs come from the project's time-domain reference (:func:`freqscoot.simulation.simulate`)
+with known parameter values changed from the case. The reference's road is a harmonic sum
+with deterministic amplitudes and random phases (paper Eqs. 3-4); the Whittle likelihood
+and its intervals are derived for a Gaussian road (ISO 8608's random process), whose
+harmonics have Rayleigh amplitudes. The coverage test draws those amplitudes through the
+reference's own ``road_filter`` hook (a Rayleigh gain per harmonic, E[gain²] = 1, so the
+PSD is unchanged); the coverage on the deterministic-amplitude road is measured by
+``benchmarks/bench_identification.py --coverage`` and given in docs/identification.md.
+"""
+
+import contextlib
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import binom
+
+import freqscoot as fs
+from freqscoot.cli import main
+from freqscoot.errors import FreqscootError
+from freqscoot.identification import WelchData, identify, identify_spectra, parse_free, profile_loglik
+from freqscoot.measured import MeasuredRun
+from freqscoot.simulation import simulate
+
+CASE = "paper-2.5bar-23kmh"
+POINTS = ("front_hub", "rear_hub", "deck", "handlebar")
+#: Known differences from the case (the "real scooter"): tire damping, speed, rider mass.
+TRUTH = {"tires.damping_front_Ns_m": 80.0, "speed_kmh": 21.0, "rider_mass_kg": 70.0}
+FS_HZ = 2000.0          # the issue's runs; at 500 Hz the reference's first-order hold
+                        # attenuates the road near v/λ_min by 0.2-0.3 dB (a model error)
+
+
+def reference_run(seed, duration_s, *, truth=TRUTH, gaussian=True):
+    """A run of the reference at the true parameters, logged at the case's operating point."""
+    cfg = fs.load_config(CASE).replace(**truth)
+    rng = np.random.default_rng(10_000 + seed)
+    gain = (lambda n: rng.rayleigh(math.sqrt(0.5), n.size)) if gaussian else None
+    sim = simulate(cfg, duration_s, FS_HZ, seed, road_filter=gain)
+    base = fs.load_config(CASE)
+    return MeasuredRun(sim.time_s, FS_HZ, {k: sim.outputs[k] for k in POINTS}, float(base["speed_kmh"]),
+                       float(base["tire_pressure_bar"]), float(base["rider_mass_kg"]), {}, {})
+
+
+#: Seeds of the coverage test, and the pass count per parameter: the smallest count a
+#: procedure with exact 95 % coverage falls below with probability ≤ 0.5 % (binomial).
+N_SEEDS = 40
+FALSE_FAIL = 0.005
+PASS_COUNT = max(k for k in range(N_SEEDS + 1) if binom.cdf(k - 1, N_SEEDS, 0.95) <= FALSE_FAIL)
+
+
+def test_pass_count_is_a_real_criterion():
+    # 34 of 40: a correct 95 % interval fails this with probability 0.34 % per parameter
+    # (≤ 1.0 % for the three by the union bound); an 80 % interval passes only 29 % of the time.
+    assert PASS_COUNT == 34
+    assert binom.cdf(PASS_COUNT - 1, N_SEEDS, 0.95) <= FALSE_FAIL
+    assert binom.sf(PASS_COUNT - 1, N_SEEDS, 0.80) < 0.3
+
+
+def test_true_values_inside_95_intervals():
+    inside = {k: 0 for k in TRUTH}
+    for seed in range(N_SEEDS):
+        res = identify(reference_run(seed, 40.0), CASE, {k: None for k in TRUTH})
+        for k, v in TRUTH.items():
+            p = res.parameters[k]
+            assert p.identifiable, (seed, k, p.reason)
+            inside[k] += p.interval_95[0] <= v <= p.interval_95[1]
+    assert all(n >= PASS_COUNT for n in inside.values()), inside
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    return reference_run(1, 20.0)
+
+
+def test_parameter_without_effect_is_unidentifiable():
+    # λ_max = 100 m acts below v/λ_max ≈ 0.06 Hz, far under the 1 Hz band edge.
+    run = reference_run(2, 20.0, truth={"tires.damping_front_Ns_m": 80.0})
+    free = {"tires.damping_front_Ns_m": None, "lambda_max_m": (50.0, 200.0)}
+    res = identify(run, CASE, free)
+    lm = res.parameters["lambda_max_m"]
+    assert not lm.identifiable and lm.estimate is None and lm.interval_95 is None
+    assert "no information" in lm.reason
+    d = res.to_dict()["parameters"]["lambda_max_m"]
+    assert d["estimate"] is None and d["interval_95"] is None and d["identifiable"] is False
+    assert d["model_value"] == 100.0
+    # It is held at the model value, so it does not move the parameter the data do see.
+    alone = identify(run, CASE, {"tires.damping_front_Ns_m": None}).parameters["tires.damping_front_Ns_m"]
+    both = res.parameters["tires.damping_front_Ns_m"]
+    assert abs(both.estimate - alone.estimate) < 0.01 * alone.standard_error
+    assert both.interval_95 == pytest.approx(alone.interval_95, rel=1e-3)
+    assert res.config["lambda_max_m"] == 100.0
+
+
+def test_fit_lowers_error_and_recovers_values(short_run):
+    res = identify(short_run, CASE, {k: None for k in TRUTH})
+    assert res.error_db_after < res.error_db_before
+    assert res.loglik > res.loglik_before
+    d = res.to_dict()
+    assert set(d) >= {"parameters", "error_db", "method"}
+    assert set(d["error_db"]) >= {"before", "after"}
+    for k in TRUTH:
+        assert set(d["parameters"][k]) >= {"estimate", "interval_95", "identifiable", "model_value"}
+        lo, hi = d["parameters"][k]["interval_95"]
+        assert lo < d["parameters"][k]["estimate"] < hi
+    assert res.config["speed_kmh"] == d["parameters"]["speed_kmh"]["estimate"]
+
+
+def test_road_level_profile_is_the_maximum():
+    # ĝ = mean(Ŝ/B) maximises the Whittle likelihood over the level (closed form).
+    rng = np.random.default_rng(0)
+    f = np.arange(2, 60) * 0.5
+    B = np.exp(rng.normal(size=(2, f.size)))
+    S = 3.0 * B * rng.chisquare(40, size=B.shape) / 40
+    data = WelchData(("deck", "handlebar"), f, S, 40.0)
+    ll, g = profile_loglik(data, B[None])
+    from freqscoot.identification import whittle
+    for k in (0.98, 1.02):
+        assert whittle(data, k * g[0] * B) < ll[0]
+    assert g[0] == pytest.approx(np.mean(S / B))
+
+
+def test_spectra_api_matches_run_api(short_run):
+    from freqscoot.identification import run_spectra
+    from freqscoot.diagnosis.compare import operating_config
+    data = run_spectra(short_run)
+    a = identify_spectra(data, operating_config(CASE, short_run), ["tires.damping_front_Ns_m"])
+    b = identify(short_run, CASE, ["tires.damping_front_Ns_m"])
+    assert a.parameters["tires.damping_front_Ns_m"].estimate == b.parameters["tires.damping_front_Ns_m"].estimate
+
+
+@pytest.mark.parametrize("spec,what", [("nope.x", "numeric parameter path"), ("road_class", "numeric parameter path"),
+                                       ("suspension_front.stiffness_N_m", "design option"),
+                                       ("tires.damping_front_Ns_m=5:1", "LO < HI"),
+                                       ("tires.damping_front_Ns_m=a:b", "NAME=LO:HI")])
+def test_bad_free_names(spec, what):
+    with pytest.raises(FreqscootError, match=what):
+        parse_free(spec, fs.load_config(CASE))
+
+
+def _cli(*args):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def run_csv(tmp_path_factory):
+    d = tmp_path_factory.mktemp("idrun")
+    code, _, err = _cli("simulate", "--config", CASE, "--duration", "20", "--fs", "2000", "--seed", "3",
+                        "--out", str(d / "RUN.csv"))
+    assert code == 0, err
+    return d / "RUN.csv"
+
+
+def test_cli_calibrate_run(run_csv, tmp_path):
+    out, js = tmp_path / "new.toml", tmp_path / "out.json"
+    code, stdout, err = _cli("calibrate", "--run", str(run_csv), "--free", "tires.damping_front_Ns_m",
+                             "--free", "speed_kmh", "--free", "lambda_max_m=50:200", "--out", str(out),
+                             "--json", str(js))
+    assert code == 0, err
+    doc = json.loads(js.read_text())
+    assert set(doc) >= {"parameters", "error_db", "method"}
+    assert set(doc["error_db"]) >= {"before", "after"}
+    for name, p in doc["parameters"].items():
+        assert set(p) >= {"estimate", "interval_95", "identifiable", "model_value"}
+    assert doc["parameters"]["lambda_max_m"]["identifiable"] is False
+    assert doc["parameters"]["lambda_max_m"]["interval_95"] is None
+    cfg = fs.load_config(out)
+    assert cfg["tires.damping_front_Ns_m"] == doc["parameters"]["tires.damping_front_Ns_m"]["estimate"]
+    assert cfg["lambda_max_m"] == 100.0
+    assert "unidentifiable" in stdout
+
+
+@pytest.mark.parametrize("extra,field", [(["--free", "tires.nope"], "--free"),
+                                         (["--free", "speed_kmh", "--target", "pitch=4.5"], "--target"),
+                                         (["--free", "speed_kmh", "--config", "nosuch"], "config")])
+def test_cli_bad_input_one_line_exit_2(run_csv, tmp_path, extra, field):
+    code, _, err = _cli("calibrate", "--run", str(run_csv), *extra, "--out", str(tmp_path / "n.toml"))
+    assert code == 2
+    assert err.startswith("freqscoot: error: ") and err.count("\n") == 1 and field in err and "Traceback" not in err
+    assert not (tmp_path / "n.toml").exists()
+
+
+def test_cli_target_mode_still_needs_target_and_config(tmp_path):
+    code, _, err = _cli("calibrate", "--config", CASE, "--free", "frame.cg_x_m", "--out", str(tmp_path / "c.toml"))
+    assert code == 2 and "--target" in err and err.count("\n") == 1
