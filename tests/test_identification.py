@@ -1,19 +1,16 @@
 """Identification with uncertainty (issue 8, item 4): estimates, 95 % intervals, identifiability, CLI.
 
 Coverage runs come from the project's time-domain reference (:func:`freqscoot.simulation.simulate`)
-with known parameter values changed from the case. The reference's road is a harmonic sum
-with deterministic amplitudes and random phases (paper Eqs. 3-4); the Whittle likelihood
-and its intervals are derived for a Gaussian road (ISO 8608's random process), whose
-harmonics have Rayleigh amplitudes. The coverage test draws those amplitudes through the
-reference's own ``road_filter`` hook (a Rayleigh gain per harmonic, E[gain²] = 1, so the
-PSD is unchanged); the coverage on the deterministic-amplitude road is measured by
-``benchmarks/bench_identification.py --coverage`` and given in docs/identification.md.
+with known parameter values changed from the case, on a Gaussian road
+(:mod:`freqscoot.identification.synthetic`: Rayleigh harmonic amplitudes through the
+reference's ``road_filter``); the coverage on the reference's own deterministic-amplitude
+road is measured by ``benchmarks/bench_identification.py --coverage`` and given in
+docs/identification.md.
 """
 
 import contextlib
 import io
 import json
-import math
 
 import numpy as np
 import pytest
@@ -22,27 +19,17 @@ from scipy.stats import binom
 import freqscoot as fs
 from freqscoot.cli import main
 from freqscoot.errors import FreqscootError
-from freqscoot.identification import WelchData, identify, identify_spectra, parse_free, profile_loglik
-from freqscoot.measured import MeasuredRun
-from freqscoot.simulation import simulate
+from freqscoot.identification import WelchData, identify, identify_spectra, parse_free, profile_loglik, synthetic
 
 CASE = "paper-2.5bar-23kmh"
 POINTS = ("front_hub", "rear_hub", "deck", "handlebar")
 #: Known differences from the case (the "real scooter"): tire damping, speed, rider mass.
 TRUTH = {"tires.damping_front_Ns_m": 80.0, "speed_kmh": 21.0, "rider_mass_kg": 70.0}
-FS_HZ = 2000.0          # the issue's runs; at 500 Hz the reference's first-order hold
-                        # attenuates the road near v/λ_min by 0.2-0.3 dB (a model error)
+FS_HZ = 2000.0          # the issue's runs (see synthetic.reference_run on lower rates)
 
 
 def reference_run(seed, duration_s, *, truth=TRUTH, gaussian=True):
-    """A run of the reference at the true parameters, logged at the case's operating point."""
-    cfg = fs.load_config(CASE).replace(**truth)
-    rng = np.random.default_rng(10_000 + seed)
-    gain = (lambda n: rng.rayleigh(math.sqrt(0.5), n.size)) if gaussian else None
-    sim = simulate(cfg, duration_s, FS_HZ, seed, road_filter=gain)
-    base = fs.load_config(CASE)
-    return MeasuredRun(sim.time_s, FS_HZ, {k: sim.outputs[k] for k in POINTS}, float(base["speed_kmh"]),
-                       float(base["tire_pressure_bar"]), float(base["rider_mass_kg"]), {}, {})
+    return synthetic.reference_run(CASE, truth, seed, duration_s, FS_HZ, gaussian=gaussian)
 
 
 #: Seeds of the coverage test, and the pass count per parameter: the smallest count a

@@ -8,6 +8,7 @@ docs/identification.md.
 
 from .identify import BAND_HZ, RESOLUTION_HZ, Identification, ParameterEstimate, identify, identify_spectra, run_spectra
 from .likelihood import SpectralModel, WelchData, profile_loglik, whittle
+from . import synthetic
 from .parameters import FreeParameter, as_free, default_bounds, parse_free
 
 __all__ = ["identify", "identify_spectra", "run_spectra", "Identification", "ParameterEstimate", "WelchData",

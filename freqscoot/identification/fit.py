@@ -4,10 +4,13 @@ The free parameters are mapped to the unit box ``u = (θ − lo)/(hi − lo) ∈
 that one step size and one finite-difference step suit all of them. The road level is
 profiled out in closed form at every evaluation (:func:`~.likelihood.profile_loglik`).
 
-1. Start: the model's own values and a scrambled Sobol sample of the box (seeded,
-   :data:`START_POINTS` points) in one batched evaluation; the best is the start (the
-   likelihood in the speed is multimodal: the wheelbase-filter notches at k·v/p move with
-   v, and a local method started far off locks onto a wrong notch pattern).
+1. Starts: the model's own values and a scrambled Sobol sample of the box (seeded,
+   :data:`START_POINTS` points) in one batched evaluation; Gauss-Newton fits from the
+   model's values and the :data:`LOCAL_STARTS` − 1 best points, all rows at once
+   (:func:`maximise_held`); the best end is polished by step 2. Several starts because the
+   likelihood is multimodal: the wheelbase-filter notches at k·v/p move with v, and rider
+   mass trades against tire damping in the wheel-hop peaks, so a local fit from one start
+   can end on a wrong ridge.
 2. Fisher scoring with Levenberg-Marquardt damping (Osborne 1992 for scoring; Moré 1978 for
    the damping): with ``J = ∂ln S/∂(u, ln g)`` the information is
    ``I = (ν/2c) Σ w JᵀJ`` and the score ``s = (ν/2c) Σ w (Ŝ/S − 1) J``; the step
@@ -27,6 +30,8 @@ from .likelihood import SpectralModel, bin_correlation, profile_loglik
 
 #: Sobol points of the start scan (a power of two).
 START_POINTS = 32
+#: Local fits run from the first start (the model's values) and the best scan points.
+LOCAL_STARTS = 4
 #: Central-difference step in the unit box [-] (0.1 % of the bounds' width).
 FD_STEP = 1e-3
 #: Step lengths tried along each scoring direction, in one batch.
@@ -126,11 +131,15 @@ def maximise(problem: Problem, starts=None, *, seed: int = 0) -> FitResult:
         starts = np.vstack([u0, sob[:, :p]])
     starts = np.where(problem.fixed, problem.u_fixed, np.atleast_2d(starts))
     ll, g, B = problem.evaluate(starts)
-    k = int(np.argmax(ll))
-    if not np.isfinite(ll[k]):
+    if not np.any(np.isfinite(ll)):
         from ..errors import FreqscootError
         raise FreqscootError("free", "bounds", "no physically valid configuration among the start points; narrow the bounds")
-    u, cur_ll, cur_g, cur_B = starts[k].copy(), float(ll[k]), float(g[k]), B[k]
+    # Local fits from the first start and the best others, all at once; the best is polished.
+    order = [0] + [int(i) for i in np.argsort(-ll) if i != 0 and np.isfinite(ll[i])][:LOCAL_STARTS - 1]
+    lls, us = maximise_held(problem, starts[order], np.full(len(order), -1), iterations=MAX_ITER)
+    u = us[int(np.argmax(lls))].copy()
+    ll, g, B = problem.evaluate(u[None, :])
+    cur_ll, cur_g, cur_B = float(ll[0]), float(g[0]), B[0]
     free = np.flatnonzero(~problem.fixed)
     lam = 1e-3
     it = 0
@@ -168,9 +177,10 @@ def maximise_held(problem: Problem, U, hold, iterations: int = 4):
     """Maximise the profile likelihood over the free parameters with one held per row, all rows at once.
 
     Row r of ``U`` (n, p) starts the fit; its column ``hold[r]`` stays at its value (the
-    profile of that parameter at that value). Gauss-Newton (Fisher scoring) steps on
-    all rows together: one batched evaluation of the central-difference Jacobians of all
-    rows (n·2p configurations) and one of the step candidates per iteration.
+    profile of that parameter at that value; −1: none held). Gauss-Newton (Fisher
+    scoring) steps on all rows together: one batched evaluation of the central-difference
+    Jacobians of the rows still improving (2(p − 1) or 2p configurations each) and one of
+    the step candidates per iteration; a row stops when its step gains < TOL_LOGLIK.
 
     Returns
     -------
@@ -191,35 +201,39 @@ def maximise_held(problem: Problem, U, hold, iterations: int = 4):
     cols = np.array([np.flatnonzero(r) for r in move])                     # (n, m)
     m = cols.shape[1]
     rr = np.arange(n)[:, None]
+    active = np.ones(n, bool)          # rows still improving; converged rows cost nothing
     for _ in range(iterations):
-        # Jacobians of every row in one batch: rows × (+h, −h) × m columns.
-        up = np.repeat(U[:, None, None, :], 2, axis=1).repeat(m, axis=2)    # (n, 2, m, p)
+        A = np.flatnonzero(active)
+        na, ra, ca = A.size, np.arange(A.size)[:, None], cols[A]
+        # Jacobians of the active rows in one batch: rows × (+h, −h) × m columns.
+        up = np.repeat(U[A][:, None, None, :], 2, axis=1).repeat(m, axis=2)    # (na, 2, m, p)
         mi = np.arange(m)[None, :]
-        up[rr, 0, mi, cols] = np.minimum(U[rr, cols] + FD_STEP, 1.0)
-        up[rr, 1, mi, cols] = np.maximum(U[rr, cols] - FD_STEP, 0.0)
+        up[ra, 0, mi, ca] = np.minimum(U[A][ra, ca] + FD_STEP, 1.0)
+        up[ra, 1, mi, ca] = np.maximum(U[A][ra, ca] - FD_STEP, 0.0)
         _, _, Bp = problem.evaluate(up.reshape(-1, p))
-        lnB = np.log(np.maximum(Bp, 1e-300)).reshape((n, 2, m) + Bp.shape[1:])
-        du = up[rr, 0, mi, cols] - up[rr, 1, mi, cols]                     # (n, m)
-        J = (lnB[:, 0] - lnB[:, 1]) / du[:, :, None, None]                   # (n, m, nc, nb)
+        lnB = np.log(np.maximum(Bp, 1e-300)).reshape((na, 2, m) + Bp.shape[1:])
+        du = up[ra, 0, mi, ca] - up[ra, 1, mi, ca]                          # (na, m)
+        J = (lnB[:, 0] - lnB[:, 1]) / du[:, :, None, None]                   # (na, m, nc, nb)
         J = np.where(np.isfinite(J), J, 0.0)
         J = np.concatenate([J, np.ones_like(J[:, :1])], axis=1)              # + ln g column
-        S = g[:, None, None] * B
+        S = g[A, None, None] * B[A]
         I = a * np.einsum("cb,nicb,njcb->nij", data.weight, J, J)
         s = a * np.einsum("cb,ncb,nicb->ni", data.weight, data.psd / S - 1.0, J)
         I = I + (1e-9 * np.einsum("nii->ni", I) + 1e-300)[:, :, None] * np.eye(m + 1)
-        step = np.zeros((n, p))
-        step[rr, cols] = np.linalg.solve(I, s[..., None])[..., 0][:, :m]
+        step = np.zeros((na, p))
+        step[ra, ca] = np.linalg.solve(I, s[..., None])[..., 0][:, :m]
         lengths = np.array([1.0, 0.5, 0.25])
-        cand = np.clip(U[:, None, :] + lengths[None, :, None] * step[:, None, :], 0.0, 1.0)   # (n, 3, p)
+        cand = np.clip(U[A][:, None, :] + lengths[None, :, None] * step[:, None, :], 0.0, 1.0)   # (na, 3, p)
         cll, cg, cB = problem.evaluate(cand.reshape(-1, p))
-        cll = cll.reshape(n, lengths.size)
+        cll = cll.reshape(na, lengths.size)
         j = np.argmax(cll, axis=1)
-        best = cll[np.arange(n), j]
-        better = best > ll
-        gain = np.max(np.where(better, best - ll, 0.0))
-        rows = np.flatnonzero(better)
-        k = rows * lengths.size + j[rows]
-        U[rows], ll[rows], g[rows], B[rows] = cand.reshape(-1, p)[k], best[rows], cg[k], cB[k]
-        if gain < TOL_LOGLIK:
+        best = cll[np.arange(na), j]
+        gain = np.where(best > ll[A], best - ll[A], 0.0)
+        up_rows = np.flatnonzero(gain > 0)
+        k = up_rows * lengths.size + j[up_rows]
+        rows = A[up_rows]
+        U[rows], ll[rows], g[rows], B[rows] = cand.reshape(-1, p)[k], best[up_rows], cg[k], cB[k]
+        active[A[gain < TOL_LOGLIK]] = False
+        if not active.any():
             break
     return ll, U

@@ -17,7 +17,7 @@ cannot see does not move the others; this repeats until the set is stable.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from ..errors import FreqscootError
 from ..road import classify
 from .fit import Problem, maximise
 from .intervals import profile_intervals, uncertainty
-from .likelihood import SpectralModel, WelchData, diagnosis_name, profile_loglik
+from .likelihood import SpectralModel, WelchData, bin_correlation, diagnosis_name, profile_loglik
 from .parameters import FreeParameter, as_free
 
 #: Default band [Hz] and Welch resolution [Hz]: the diagnosis's (paper's 1-100 Hz plots).
@@ -84,6 +84,7 @@ class Identification:
     dof: float
     evaluations: int
     batched_calls: int
+    residual_correlation_bins: float = float("nan")
     method: str = METHOD
     notes: tuple = field(default=())
 
@@ -102,9 +103,10 @@ class Identification:
             "correlation": corr,
             "loglik": {"before": self.loglik_before, "after": self.loglik},
             "band_hz": list(self.band_hz),
+            "residual_correlation_bins": self.residual_correlation_bins,
             "dof": self.dof,
             "units": {"estimate": "unit of the parameter (see parameters.*.unit)", "error_db": "dB",
-                      "gd_n0": "m³", "loglik": "nepers", "band_hz": "Hz"},
+                      "gd_n0": "m³", "loglik": "nepers", "band_hz": "Hz", "residual_correlation_bins": "bins"},
             "notes": list(self.notes),
         }
 
@@ -114,6 +116,10 @@ def _error_db(data: WelchData, S) -> dict:
     return {c: float(err(data.frequency_hz, data.psd[i], S[i])) for i, c in enumerate(data.channels)}
 
 
+#: Residual correlation length, in units of the estimator's own (1.94 bins), above which
+#: the result carries a misfit note. Assumption: twice the estimator's own is far outside
+#: its scatter for a right model (0.9-1.2× on reference runs; docs/identification.md).
+MISFIT_CORRELATION = 2.0
 #: Bins kept clear below the model's road cut-off: the Hann main lobe spreads an edge
 #: over ±2 bins; one more for the edge's cell-fraction.
 EDGE_BINS = 3
@@ -213,10 +219,14 @@ def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identif
         if v.identifiable and (v.interval_95[0] <= v.bounds[0] or v.interval_95[1] >= v.bounds[1]):
             notes.append(f"{k}: the 95 % interval reaches a bound ({v.bounds[0]:g}-{v.bounds[1]:g} {v.unit}); "
                          "widen the bounds if the value is plausible beyond it")
+    if unc.correlation_length > MISFIT_CORRELATION * bin_correlation():
+        notes.append(f"the residuals after the fit are correlated over {unc.correlation_length:.1f} bins (a right model: "
+                     f"{bin_correlation():.2f}): the model misses the data in ways the free parameters cannot absorb; "
+                     "the intervals are widened for it, but the estimates carry the model's structural error")
     return Identification(out, new_cfg, float(np.mean(list(e0.values()))), float(np.mean(list(e1.values()))), e1,
                           float(res.gd_n0), float(g0[0]), float(res.loglik), float(ll0[0]), unc.correlation,
                           (float(data.frequency_hz[0]), float(data.frequency_hz[-1])), float(data.dof),
-                          model.evaluations, model.calls, METHOD, tuple(notes))
+                          model.evaluations, model.calls, unc.correlation_length, METHOD, tuple(notes))
 
 
 def run_spectra(run, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> WelchData:
@@ -253,6 +263,4 @@ def identify(run, config=None, free=(), *, band=BAND_HZ, resolution_hz=RESOLUTIO
     cfg = diagnosis_name("operating_config")(config, run)
     data = run_spectra(run, band=band, resolution_hz=resolution_hz)
     res = identify_spectra(data, cfg, free, seed=seed)
-    if run.notes:
-        object.__setattr__(res, "notes", tuple(run.notes) + res.notes)
-    return res
+    return replace(res, notes=tuple(run.notes) + res.notes) if run.notes else res

@@ -9,16 +9,18 @@ that randomness cancels. The Whittle sum over channels is therefore a composite
 
     cov(θ̂) = H⁻¹ V H⁻¹,
     H = (ν/2) Σ_b Σ_c w J_cbᵀ J_cb                        (the Fisher information per bin),
-    V = (ν/2)² · c · Σ_b J_bᵀ Σ_e J_b                     (the variance of the score),
+    V = (ν/2)² · c_e · Σ_b J_bᵀ Σ_e(b) J_b               (the variance of the score),
 
-with ``J = ∂ln S/∂(θ, ln G_d(n0))`` at the estimate, ``c = 1 + 2(ρ₁² + ρ₂²)`` the
-neighbouring-bin correlation of 50 %-overlap Hann estimates, and ``Σ_e`` the
-(n_channels × n_channels) covariance of the normalised residuals ``Ŝ/S − 1``, pooled
-over the band (weights √(w_c w_c')). For independent channels with χ²_ν scatter,
-``Σ_e = (2/ν)·I`` and the sandwich reduces to the bin-correlation-corrected inverse
-information ``(c/(ν/2))·(Σ JᵀJ)⁻¹``; with a common road it is smaller for parameters
-seen in channel ratios and the same for the rest; misfit the model cannot explain
-inflates ``Σ_e`` and widens every interval. The road level is always a free parameter of
+with ``J = ∂ln S/∂(θ, ln G_d(n0))`` at the estimate, ``Σ_e(b)`` the (n_channels ×
+n_channels) covariance of the normalised residuals ``Ŝ/S − 1`` pooled over a moving
+window of bins (:func:`residual_covariance`), and ``c_e`` their correlation length along
+frequency in bins, never below the 50 %-overlap Hann estimator's own
+``c = 1 + 2(ρ₁² + ρ₂²)`` = 1.94 (:func:`residual_correlation_length`). For independent
+channels with χ²_ν scatter and a right model, ``Σ_e = (2/ν)·I``, ``c_e = c`` and the
+sandwich reduces to the bin-correlation-corrected inverse information
+``(c/(ν/2))·(Σ JᵀJ)⁻¹``; with a common road it is smaller for parameters seen in channel
+ratios and the same for the rest; misfit the free parameters cannot absorb inflates
+``Σ_e`` and, being smooth over many bins, ``c_e``, and widens every interval. The road level is always a free parameter of
 ``J``, so the intervals carry its uncertainty. Chosen over profile-likelihood intervals
 because one batched Jacobian gives every interval and the correlations that confounding
 is judged on; the coverage this gives is measured, not assumed
@@ -64,6 +66,7 @@ class Uncertainty:
     reasons: tuple               #: (p,) str, "" when identifiable
     correlation: np.ndarray      #: (p + 1, p + 1) correlations of (free parameters, ln g); NaN where undefined
     sigma_naive_u: np.ndarray    #: (p,) σ from the likelihood's own curvature, (c·H⁻¹)^½ [-]
+    correlation_length: float    #: c_e [bins] (:func:`residual_correlation_length`)
     hessian_inv: np.ndarray      #: H⁻¹ (q, q) of (free parameters, ln g); 0 where a parameter has no information
 
 
@@ -88,13 +91,38 @@ def residual_covariance(data, S, half_width: int = COVARIANCE_HALF_WIDTH) -> np.
     return smooth(outer) / np.maximum(smooth(norm), 1e-300)
 
 
+#: Largest lag [bins] of the residuals' correlation along frequency (Bartlett-tapered).
+MAX_LAG_BINS = 32
+
+
+def residual_correlation_length(data, S, max_lag: int = MAX_LAG_BINS) -> float:
+    """``c_e = 1 + 2 Σ_l (1 − l/(L+1))·ρ_e(l)`` [-]: the residuals' correlation length along frequency, in bins.
+
+    ``ρ_e(l)`` is the lag-l autocorrelation of the normalised residuals ``Ŝ/S − 1``,
+    pooled over channels (Bartlett's taper keeps the sum positive; Newey & West 1987).
+    For a model that is right, ``ρ_e(l)`` is the Hann estimator's own ρ²_l and ``c_e`` ≈
+    ``c`` = 1.94. Where the model misses the data smoothly over many bins (a structural
+    difference the free parameters cannot absorb), the residuals are correlated over that
+    width and ``c_e`` grows with it: fewer independent bins carry the information, and the
+    intervals widen. The result is never below ``c``.
+    """
+    r = np.sqrt(data.weight) * (data.psd / S - 1.0)
+    r = r - r.mean(axis=1, keepdims=True)
+    v = np.sum(r * r)
+    L = min(max_lag, r.shape[1] // 4)
+    rho = np.array([np.sum(r[:, l:] * r[:, :-l]) / v for l in range(1, L + 1)])
+    c_e = 1.0 + 2.0 * np.sum((1.0 - np.arange(1, L + 1) / (L + 1)) * rho)
+    return float(max(c_e, bin_correlation()))
+
+
 def sandwich(data, J, S) -> tuple[np.ndarray, np.ndarray]:
     """(H, V) of the module docstring for the Jacobian ``J`` (nc, nb, q) at the model spectra ``S``."""
     a = 0.5 * data.dof
     w = data.weight
     H = a * np.einsum("cb,cbi,cbj->ij", w, J, J)
     Jw = np.sqrt(w)[..., None] * J
-    V = a * a * bin_correlation() * np.einsum("cbi,bcd,dbj->ij", Jw, residual_covariance(data, S), Jw)
+    c_e = residual_correlation_length(data, S)
+    V = a * a * c_e * np.einsum("cbi,bcd,dbj->ij", Jw, residual_covariance(data, S), Jw)
     return H, V
 
 
@@ -142,7 +170,7 @@ def uncertainty(data, J, S, u, names, fixed) -> Uncertainty:
     naive[free[keep[:-1]]] = np.sqrt(np.diag(Hinv)[:-1] * bin_correlation())
     hinv = np.zeros((q, q))
     hinv[sub] = Hinv
-    return Uncertainty(sigma, ident, tuple(reasons), full, naive, hinv)
+    return Uncertainty(sigma, ident, tuple(reasons), full, naive, residual_correlation_length(data, S), hinv)
 
 
 #: Profile grid: offsets from the estimate in units of the sandwich σ, each side.
