@@ -179,3 +179,43 @@ def test_cli_bad_input_one_line_exit_2(run_csv, tmp_path, extra, field):
 def test_cli_target_mode_still_needs_target_and_config(tmp_path):
     code, _, err = _cli("calibrate", "--config", CASE, "--free", "frame.cg_x_m", "--out", str(tmp_path / "c.toml"))
     assert code == 2 and "--target" in err and err.count("\n") == 1
+
+
+def test_road_level_with_additive_part_is_the_maximum():
+    # With S = g·B + A the level has no closed form; the Fisher-scoring profile must be the
+    # maximum of the Whittle likelihood over g (checked on a fine grid in ln g).
+    rng = np.random.default_rng(1)
+    f = np.arange(2, 80) * 0.5
+    B = np.exp(rng.normal(size=(2, f.size)))
+    A = 0.5 * np.exp(rng.normal(size=B.shape))
+    S = (2.0 * B + A) * rng.chisquare(30, size=B.shape) / 30
+    data = WelchData(("deck", "handlebar"), f, S, 30.0)
+    ll, g = profile_loglik(data, B[None], A)
+    from freqscoot.identification import whittle
+    grid = g[0] * np.exp(np.linspace(-0.05, 0.05, 201))
+    best = grid[np.argmax([whittle(data, x * B + A) for x in grid])]
+    assert best == pytest.approx(g[0], rel=1e-3)
+
+
+def test_spectra_api_with_known_noise_floor(short_run):
+    # The diagnosis passes its fitted extensions: a noise floor in the data, given as the
+    # additive part, leaves each estimate within its standard error of the estimate without
+    # the floor; ignored, the same floor moves the estimates by more than that.
+    from freqscoot.identification import run_spectra
+    from freqscoot.diagnosis.compare import operating_config
+    data = run_spectra(short_run)
+    cfg = operating_config(CASE, short_run)
+    # A white floor per channel at the 10 % quantile of its spectrum below 50 Hz [(m/s²)²/Hz].
+    floor = np.quantile(data.psd[:, data.frequency_hz < 50], 0.1, axis=1, keepdims=True)
+    noisy = WelchData(data.channels, data.frequency_hz, data.psd + floor, data.dof, data.weight)
+    free = ["tires.damping_front_Ns_m", "speed_kmh", "rider_mass_kg"]
+    ref = identify_spectra(data, cfg, free)
+    got = identify_spectra(noisy, cfg, free, additive=np.broadcast_to(floor, data.psd.shape),
+                           multiplier=lambda f: np.ones_like(f))
+    bad = identify_spectra(noisy, cfg, free)
+    z = {k: [abs(r.parameters[k].estimate - ref.parameters[k].estimate) / ref.parameters[k].standard_error
+             for r in (got, bad)] for k in free}
+    assert all(zg < 1.0 for zg, _ in z.values()), z
+    assert max(zb for _, zb in z.values()) > 1.5, z
+    with pytest.raises(FreqscootError, match="additive"):
+        identify_spectra(data, cfg, free, additive=np.zeros((1, 3)))

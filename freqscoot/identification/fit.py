@@ -49,7 +49,8 @@ class FitResult:
 
     ``u`` (p,) the estimate in the unit box; ``theta`` (p,) in the parameters' units;
     ``loglik`` the profile log-likelihood [nepers]; ``gd_n0`` the road level [m³];
-    ``B`` (nc, nb) the expected Welch estimate at unit level; ``jacobian`` (nc, nb, p + 1)
+    ``B`` (nc, nb) the expected Welch estimate at unit level; ``S`` the model spectra
+    ``g·B + A`` [(m/s²)²/Hz]; ``jacobian`` (nc, nb, p + 1)
     ``∂ln S/∂(u, ln g)`` at the estimate; ``iterations``.
     """
 
@@ -58,6 +59,7 @@ class FitResult:
     loglik: float
     gd_n0: float
     B: np.ndarray
+    S: np.ndarray
     jacobian: np.ndarray
     iterations: int
 
@@ -86,23 +88,26 @@ class Problem:
         """(loglik (n,), ĝ (n,), B (n, nc, nb)) for unit-box points U (n, p), fixed columns imposed."""
         U = np.where(self.fixed, self.u_fixed, np.atleast_2d(U))
         B, valid = self.model.unit_psd(self.to_theta(U))
-        ll, g = profile_loglik(self.model.data, B)
+        ll, g = profile_loglik(self.model.data, B, self.model.additive)
         return np.where(valid, ll, -np.inf), g, B
 
     def jacobian(self, u, g, B):
-        """``∂ln S/∂(u_free, ln g)`` (nc, nb, p_free + 1) by central differences in one batch."""
+        """``∂ln S/∂(u_free, ln g)`` (nc, nb, p_free + 1) by central differences in one batch.
+
+        With ``S = g·B + A``: ``∂ln S/∂u = g·∂B/∂u / S`` and ``∂ln S/∂ln g = g·B/S``.
+        """
         free = np.flatnonzero(~self.fixed)
         up = np.repeat(u[None, :], 2 * free.size, axis=0)
         for i, j in enumerate(free):
             up[2 * i, j] = min(u[j] + FD_STEP, 1.0)
             up[2 * i + 1, j] = max(u[j] - FD_STEP, 0.0)
+        S = self.model.spectra(g, B)
         cols = []
         if free.size:
             _, _, Bp = self.evaluate(up)
-            lnB = np.log(np.maximum(Bp, 1e-300))
             for i, j in enumerate(free):
-                cols.append((lnB[2 * i] - lnB[2 * i + 1]) / (up[2 * i, j] - up[2 * i + 1, j]))
-        cols.append(np.ones_like(B))
+                cols.append(g * (Bp[2 * i] - Bp[2 * i + 1]) / (up[2 * i, j] - up[2 * i + 1, j]) / S)
+        cols.append(g * B / S)
         J = np.stack(cols, axis=-1)
         return np.where(np.isfinite(J), J, 0.0)
 
@@ -148,7 +153,7 @@ def maximise(problem: Problem, starts=None, *, seed: int = 0) -> FitResult:
         if not free.size:
             break
         I = information(data, J)
-        s = score(data, cur_g * cur_B, J)
+        s = score(data, problem.model.spectra(cur_g, cur_B), J)
         improved = False
         for _ in range(6):
             A = I + lam * np.diag(np.diag(I) + 1e-12)
@@ -170,7 +175,7 @@ def maximise(problem: Problem, starts=None, *, seed: int = 0) -> FitResult:
         if not improved or gain < TOL_LOGLIK:
             break
     J = problem.jacobian(u, cur_g, cur_B)
-    return FitResult(u, problem.to_theta(u), cur_ll, cur_g, cur_B, J, it)
+    return FitResult(u, problem.to_theta(u), cur_ll, cur_g, cur_B, problem.model.spectra(cur_g, cur_B), J, it)
 
 
 def maximise_held(problem: Problem, U, hold, iterations: int = 4):
@@ -211,12 +216,13 @@ def maximise_held(problem: Problem, U, hold, iterations: int = 4):
         up[ra, 0, mi, ca] = np.minimum(U[A][ra, ca] + FD_STEP, 1.0)
         up[ra, 1, mi, ca] = np.maximum(U[A][ra, ca] - FD_STEP, 0.0)
         _, _, Bp = problem.evaluate(up.reshape(-1, p))
-        lnB = np.log(np.maximum(Bp, 1e-300)).reshape((na, 2, m) + Bp.shape[1:])
+        Bp = Bp.reshape((na, 2, m) + Bp.shape[1:])
         du = up[ra, 0, mi, ca] - up[ra, 1, mi, ca]                          # (na, m)
-        J = (lnB[:, 0] - lnB[:, 1]) / du[:, :, None, None]                   # (na, m, nc, nb)
+        S = problem.model.spectra(g[A], B[A])                                # (na, nc, nb)
+        gS = (g[A, None, None] / S)[:, None]
+        J = gS * (Bp[:, 0] - Bp[:, 1]) / du[:, :, None, None]               # (na, m, nc, nb): g ∂B/∂u / S
+        J = np.concatenate([J, gS * B[A][:, None]], axis=1)                  # + ln g column: gB/S
         J = np.where(np.isfinite(J), J, 0.0)
-        J = np.concatenate([J, np.ones_like(J[:, :1])], axis=1)              # + ln g column
-        S = g[A, None, None] * B[A]
         I = a * np.einsum("cb,nicb,njcb->nij", data.weight, J, J)
         s = a * np.einsum("cb,ncb,nicb->ni", data.weight, data.psd / S - 1.0, J)
         I = I + (1e-9 * np.einsum("nii->ni", I) + 1e-300)[:, :, None] * np.eye(m + 1)

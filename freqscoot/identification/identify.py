@@ -145,7 +145,7 @@ def road_band_limit(cfg: Config, params, df_hz: float) -> float:
     return v / lam - EDGE_BINS * df_hz
 
 
-def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identification:
+def identify_spectra(data: WelchData, config, free, *, additive=None, multiplier=None, seed: int = 0) -> Identification:
     """Identify ``free`` parameters of ``config`` from Welch spectra.
 
     Parameters
@@ -158,6 +158,14 @@ def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identif
         The model at the run's operating point (speed, pressure, rider mass already set).
     free : mapping path -> (lo, hi) or None, or sequence of ``"NAME[=LO:HI]"``
         Parameters to identify (:mod:`.parameters`; None: default bounds).
+    additive : (n_channels, n_bins) ndarray, optional
+        Fixed additive part of the expected estimate on ``data``'s bins [(m/s²)²/Hz], not
+        scaled by the road level (a caller's lines and noise floor, Welch-smoothed). The
+        road level is then profiled by Fisher scoring instead of in closed form.
+    multiplier : callable, optional
+        ``multiplier(f_hz) -> (n_channels, n_f)`` or ``(n_f,)`` factor [-] on the
+        model's ``|h|²·G`` before the Welch kernel (added modes, a contact-patch filter);
+        evaluated once on the internal fine grid.
     seed : int
         Seed of the start scan's Sobol scrambling.
 
@@ -169,18 +177,23 @@ def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identif
     params: list[FreeParameter] = as_free(free, cfg)
     paths = [p.path for p in params]
     notes = []
+    if additive is not None:
+        additive = np.asarray(additive, dtype=float)
+        if additive.shape != data.psd.shape:
+            raise FreqscootError("additive", additive.shape, f"must have the spectra's shape {data.psd.shape}")
     f_cap = road_band_limit(cfg, params, data.df_hz)
     if data.frequency_hz[-1] > f_cap:
         data = data.below(f_cap)
+        additive = None if additive is None else additive[:, : data.frequency_hz.size]
         notes.append(f"band cut at {data.frequency_hz[-1]:.2f} Hz, {EDGE_BINS} bins below the model's lowest road "
                      f"cut-off v/lambda_min over the bounds (no road input above it)")
-    model = SpectralModel(data, cfg, paths)
+    model = SpectralModel(data, cfg, paths, additive=additive, multiplier=multiplier)
     lo, hi = np.array([p.lo for p in params]), np.array([p.hi for p in params])
     theta0 = np.array([float(cfg[p]) for p in paths])
     B0, valid0 = model.unit_psd(theta0[None, :])
     if not valid0[0]:
         raise FreqscootError("config", str(config), "is not a physically valid model at the run's operating point")
-    ll0, g0 = profile_loglik(data, B0)
+    ll0, g0 = profile_loglik(data, B0, model.additive)
     fixed = np.zeros(len(params), bool)
     reasons: dict = {}
     # Fit; hold what has no information or is confounded and refit; then profile, and
@@ -188,7 +201,7 @@ def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identif
     for _ in range(2 * len(params) + 2):
         prob = Problem(model, lo, hi, fixed, np.clip(theta0, lo, hi))
         res = maximise(prob, seed=seed)
-        unc = uncertainty(data, res.jacobian, res.gd_n0 * res.B, res.u, paths, fixed)
+        unc = uncertainty(data, res.jacobian, res.S, res.u, paths, fixed)
         newly = ~unc.identifiable & ~fixed
         if not newly.any():
             prof = profile_intervals(prob, res, unc)
@@ -213,8 +226,8 @@ def identify_spectra(data: WelchData, config, free, *, seed: int = 0) -> Identif
             out[p.path] = ParameterEstimate(p.path, p.unit, (p.lo, p.hi), float(theta0[j]), None, None, None, False,
                                             reasons.get(p.path, unc.reasons[j]))
     new_cfg = cfg.replace(**{k: v.estimate for k, v in out.items() if v.identifiable})
-    e0 = _error_db(data, g0[0] * B0[0])
-    e1 = _error_db(data, res.gd_n0 * res.B)
+    e0 = _error_db(data, model.spectra(g0[0], B0[0]))
+    e1 = _error_db(data, res.S)
     for k, v in out.items():
         if v.identifiable and (v.interval_95[0] <= v.bounds[0] or v.interval_95[1] >= v.bounds[1]):
             notes.append(f"{k}: the 95 % interval reaches a bound ({v.bounds[0]:g}-{v.bounds[1]:g} {v.unit}); "

@@ -149,10 +149,18 @@ class SpectralModel:
         The model at the run's operating point; parameters not freed keep its values.
     paths : sequence of str
         Dotted paths of the free parameters (the columns of the batches).
+    additive : (n_channels, nb) ndarray, optional
+        A fixed part of the expected Welch estimate not scaled by the road level
+        [(m/s²)²/Hz], already as the estimator sees it (e.g. the diagnosis's lines and
+        noise floor, ``Context.additive``).
+    multiplier : callable, optional
+        ``multiplier(f_fine) -> (n_channels, n_fine)`` or ``(n_fine,)`` factor [-] on
+        ``|h_c|²·G`` before the Welch kernel (e.g. added modes, a contact-patch filter).
     """
 
-    def __init__(self, data: WelchData, config: Config, paths):
+    def __init__(self, data: WelchData, config: Config, paths, *, additive=None, multiplier=None):
         self.data = data
+        self.additive = None if additive is None else np.broadcast_to(np.asarray(additive, float), data.psd.shape)
         self.config = config
         self.paths = tuple(paths)
         self.base = config.flat()
@@ -163,6 +171,7 @@ class SpectralModel:
         n_fine = int(np.ceil((f[-1] + margin * df) / self.cell))
         self.f_fine = (np.arange(n_fine) + 0.5) * self.cell
         self.kernel_t = np.ascontiguousarray(diagnosis_name("welch_kernel_matrix")(f, df, self.f_fine, self.cell).T)
+        self.multiplier = None if multiplier is None else np.asarray(multiplier(self.f_fine), dtype=float)
         self.evaluations = 0      #: configurations evaluated so far (for the benchmark)
         self.calls = 0            #: batched calls so far
 
@@ -186,6 +195,11 @@ class SpectralModel:
         f, h = self.f_fine[None, :], self.cell
         G = temporal_psd(np.clip(f, lo, hi), v, 1.0, w)
         return G * np.clip((hi - (f - 0.5 * h)) / h, 0.0, 1.0) * np.clip((f + 0.5 * h - lo) / h, 0.0, 1.0)
+
+    def spectra(self, g, B) -> np.ndarray:
+        """Model spectra ``S = g·B + A`` [(m/s²)²/Hz] for levels ``g`` (…,) and unit estimates ``B`` (…, nc, nb)."""
+        S = np.asarray(g)[..., None, None] * B
+        return S if self.additive is None else S + self.additive
 
     def unit_psd(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Expected Welch estimates ``B`` at unit road level for each row of ``X`` (see :meth:`_unit_psd`).
@@ -229,6 +243,8 @@ class SpectralModel:
         idx = [model.outputs.index(c) for c in self.data.channels]
         P = road_power(mf, self.f_fine, model.delay_s, idx, np.float64)          # (n, nc, n_fine)
         P *= self.road(par)[:, None, :]
+        if self.multiplier is not None:
+            P *= self.multiplier
         B = P @ self.kernel_t                                                   # (n, nc, nb)
         B[~valid] = np.nan
         self.evaluations += n
@@ -236,10 +252,28 @@ class SpectralModel:
         return B, valid
 
 
-def profile_level(data: WelchData, B: np.ndarray) -> np.ndarray:
-    """Closed-form maximum-likelihood road level ``ĝ = Σw·Ŝ/B / Σw`` [m³] per batch row (…,)."""
+def profile_level(data: WelchData, B: np.ndarray, A=None, iterations: int = 20) -> np.ndarray:
+    """Maximum-likelihood road level [m³] per batch row (…,) for ``S = g·B + A``.
+
+    Without an additive part ``A`` the closed form ``ĝ = Σw·Ŝ/B / Σw``; with one, Fisher
+    scoring in ``ln g`` from the closed form of ``Ŝ − A`` (score ``Σ w (Ŝ/S − 1)·gB/S``,
+    information ``Σ w (gB/S)²``), until the step is below 1e-9.
+    """
     w = data.weight
-    return np.sum(w * data.psd / B, axis=(-2, -1)) / np.sum(w)
+    g = np.sum(w * data.psd / B, axis=(-2, -1)) / np.sum(w)
+    if A is None:
+        return g
+    g = np.maximum(np.sum(w * np.maximum(data.psd - A, 0.01 * data.psd) / B, axis=(-2, -1)) / np.sum(w), 1e-300)
+    lg = np.log(g)
+    for _ in range(iterations):
+        gB = np.exp(lg)[..., None, None] * B
+        S = gB + A
+        f = gB / S
+        step = np.sum(w * (data.psd / S - 1.0) * f, axis=(-2, -1)) / np.maximum(np.sum(w * f * f, axis=(-2, -1)), 1e-300)
+        lg = lg + np.clip(np.nan_to_num(step), -5.0, 5.0)
+        if np.all(np.abs(np.nan_to_num(step)) < 1e-9):
+            break
+    return np.exp(lg)
 
 
 def whittle(data: WelchData, S: np.ndarray) -> np.ndarray:
@@ -250,9 +284,15 @@ def whittle(data: WelchData, S: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(ll), ll, -np.inf)
 
 
-def profile_loglik(data: WelchData, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Profile log-likelihood over the road level and the level itself, per batch row: (ℓ_p, ĝ)."""
+def profile_loglik(data: WelchData, B: np.ndarray, A=None) -> tuple[np.ndarray, np.ndarray]:
+    """Profile log-likelihood over the road level and the level itself, per batch row: (ℓ_p, ĝ).
+
+    ``B`` (…, nc, nb) the expected estimates at unit road level; ``A`` (nc, nb) an optional
+    additive part of the model [(m/s²)²/Hz] (lines, a noise floor) that the level does not scale.
+    """
     with np.errstate(all="ignore"):
-        g = profile_level(data, np.maximum(B, 1e-300))
-        ll = whittle(data, g[..., None, None] * np.maximum(B, 1e-300))
+        B = np.maximum(B, 1e-300)
+        g = profile_level(data, B, A)
+        S = g[..., None, None] * B + (0.0 if A is None else A)
+        ll = whittle(data, S)
     return ll, g
