@@ -117,8 +117,8 @@ def _error_db(data: WelchData, S) -> dict:
 
 
 #: Residual correlation length, in units of the estimator's own (1.94 bins), above which
-#: the result carries a misfit note. Assumption: twice the estimator's own is far outside
-#: its scatter for a right model (0.9-1.2× on reference runs; docs/identification.md).
+#: the result carries a misfit note. Measured: the median raw c_e is 0.55-0.7× the estimator's
+#: own on reference runs and ≈ 5× on test-bench runs (docs/identification.md).
 MISFIT_CORRELATION = 2.0
 #: Bins kept clear below the model's road cut-off: the Hann main lobe spreads an edge
 #: over ±2 bins; one more for the edge's cell-fraction.
