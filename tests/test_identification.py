@@ -219,3 +219,21 @@ def test_spectra_api_with_known_noise_floor(short_run):
     assert max(zb for _, zb in z.values()) > 1.5, z
     with pytest.raises(FreqscootError, match="additive"):
         identify_spectra(data, cfg, free, additive=np.zeros((1, 3)))
+
+
+def test_misfit_is_said_on_a_scooter_the_model_is_not(short_run):
+    # On the test bench (a structurally different scooter, freqscoot.testbench) the shared
+    # parameters cannot absorb the differences: the residuals stay correlated over many bins
+    # and the result says so. On the model's own reference they do, once every parameter that
+    # differs is free (with the rider mass held wrong the note rightly appears there too). (Coverage on the bench
+    # is far below 95 % and is reported in docs/identification.md, not asserted.)
+    from freqscoot.identification.identify import MISFIT_CORRELATION
+    from freqscoot.identification.likelihood import bin_correlation
+    from freqscoot.testbench import bench_run
+    b = bench_run(0, (), duration_s=30.0, fs=2000.0)
+    free = list(TRUTH)
+    bench = identify(b.run, b.config, free)
+    ref = identify(short_run, CASE, free)           # the free parameters are all that differ
+    limit = MISFIT_CORRELATION * bin_correlation()
+    assert bench.residual_correlation_bins > limit and any("correlated over" in n for n in bench.notes)
+    assert ref.residual_correlation_bins <= limit and not any("correlated over" in n for n in ref.notes)
