@@ -112,7 +112,7 @@ def test_road_level_profile_is_the_maximum():
 
 def test_spectra_api_matches_run_api(short_run):
     from freqscoot.identification import run_spectra
-    from freqscoot.diagnosis.compare import operating_config
+    from freqscoot.diagnosis.road_level import operating_config
     data = run_spectra(short_run)
     a = identify_spectra(data, operating_config(CASE, short_run), ["tires.damping_front_Ns_m"])
     b = identify(short_run, CASE, ["tires.damping_front_Ns_m"])
@@ -202,7 +202,7 @@ def test_spectra_api_with_known_noise_floor(short_run):
     # additive part, leaves each estimate within its standard error of the estimate without
     # the floor; ignored, the same floor moves the estimates by more than that.
     from freqscoot.identification import run_spectra
-    from freqscoot.diagnosis.compare import operating_config
+    from freqscoot.diagnosis.road_level import operating_config
     data = run_spectra(short_run)
     cfg = operating_config(CASE, short_run)
     # A white floor per channel at the 10 % quantile of its spectrum below 50 Hz [(m/s²)²/Hz].

@@ -60,22 +60,20 @@ from ..model.response import modal_form, road_power
 from ..road import temporal_psd
 
 
+#: What the identification reuses from the diagnosis's Welch-estimator stages, and where.
+_FROM_DIAGNOSIS = {"welch_kernel_matrix": "expected", "FINE_SUBDIVISION": "expected",
+                   "KERNEL_MARGIN_BINS": "expected", "BIN_CORRELATION": "spectra", "measured_spectra": "spectra",
+                   "resolved_weight": "spectra", "operating_config": "road_level", "error_db": "road_level"}
+
+
 @cache
 def diagnosis_name(name: str):
-    """``name`` from the diagnosis's Welch-estimator modules, wherever the rework puts it.
+    """``name`` from the diagnosis's Welch-estimator modules (:data:`_FROM_DIAGNOSIS`).
 
-    The diagnosis is being split (``model.py`` → ``expected.py``, ``compare.py`` →
-    ``spectra.py`` + ``road_level.py``); the lookup is lazy so that the diagnosis can
-    import this package without an import cycle.
+    Imported on first use, not at import time, so that the diagnosis can import this
+    package (for its calibration intervals) without an import cycle.
     """
-    for mod in ("expected", "spectra", "road_level", "model", "compare"):
-        try:
-            m = importlib.import_module(f"freqscoot.diagnosis.{mod}")
-        except ModuleNotFoundError:
-            continue
-        if hasattr(m, name):
-            return getattr(m, name)
-    raise ImportError(f"freqscoot.diagnosis has no {name}")
+    return getattr(importlib.import_module(f"freqscoot.diagnosis.{_FROM_DIAGNOSIS[name]}"), name)
 
 
 @dataclass(frozen=True, eq=False)
