@@ -82,6 +82,15 @@ def test_parameter_without_effect_is_unidentifiable():
     assert res.config["lambda_max_m"] == 100.0
 
 
+def test_parameter_unresolved_within_its_bounds_is_unidentifiable(short_run):
+    # The ankle damping (20 N·s·m/rad) moves the spectra, but far too little to tell 19 from 21:
+    # its profile interval covers both bounds, so it gets no number; the others keep theirs.
+    res = identify(short_run, CASE, list(TRUTH) + ["rider.ankle_damping_Nms_rad=19:21"])
+    p = res.parameters["rider.ankle_damping_Nms_rad"]
+    assert not p.identifiable and p.estimate is None and "covers both bounds" in p.reason
+    assert all(res.parameters[k].identifiable for k in TRUTH)
+
+
 def test_fit_lowers_error_and_recovers_values(short_run):
     res = identify(short_run, CASE, {k: None for k in TRUTH})
     assert res.error_db_after < res.error_db_before
