@@ -54,17 +54,19 @@ def raw_correlation_length(res, run):
 
 def timing(repeats):
     run = synthetic.reference_run(CASE, TRUTH, 1, 120.0, 2000.0)
-    print("| free parameters | fit time, best of %d [s] | model evaluations | batched calls | "
-          "error before → after [dB] |\n|---|---|---|---|---|" % repeats)
+    print("| free parameters | fit time, best of %d [s] | CPU time, best [s] | model evaluations | batched calls | "
+          "error before → after [dB] |\n|---|---|---|---|---|---|" % repeats)
     for n, free in FREE_SETS.items():
-        best = np.inf
+        best, cpu = np.inf, np.inf
         for _ in range(repeats):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             res = identify(run, CASE, free)
-            best = min(best, time.perf_counter() - t)
-        print(f"| {n}: {', '.join(free)} | {best:.2f} | {res.evaluations} | {res.batched_calls} | "
+            best, cpu = min(best, time.perf_counter() - t), min(cpu, time.process_time() - c)
+        print(f"| {n}: {', '.join(free)} | {best:.2f} | {cpu:.2f} | {res.evaluations} | {res.batched_calls} | "
               f"{res.error_db_before:.2f} → {res.error_db_after:.2f} |")
-    print("\n(120 s, 4 channels, 2 kHz reference run, Gaussian road; the time includes the Welch spectra)\n")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"\n(120 s, 4 channels, 2 kHz reference run, Gaussian road; the time includes the Welch spectra; "
+          f"1-min load average {load:.1f} on {os.cpu_count()} cores: on a loaded machine wall time exceeds CPU time)\n")
 
 
 def coverage(n, duration):
