@@ -12,5 +12,14 @@ from .errors import FreqscootError
 
 __version__ = "0.1.0"
 
-__all__ = ["CASES", "Config", "FreqscootError", "OutputPSD", "default_frequencies", "linear_model",
+
+def explore(config, **kwargs):
+    """Interactive design explorer for Jupyter (an ipywidgets container); see
+    :func:`freqscoot.explorer.app.explore`. Needs ``pip install 'freqscoot[explore]'``."""
+    from .explorer import explore as _explore
+
+    return _explore(config, **kwargs)
+
+
+__all__ = ["CASES", "Config", "FreqscootError", "OutputPSD", "default_frequencies", "explore", "linear_model",
            "load_config", "modes", "psd", "state_space"]

@@ -274,8 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_arguments(p)
     p.set_defaults(func=cmd_calibrate)
 
-    # Subcommands of the later layers register themselves (sweeps, diagnosis).
-    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli"):
+    # Subcommands of the later layers register themselves (sweeps, diagnosis, explorer).
+    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli", "freqscoot.explorer.serve"):
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -377,11 +377,15 @@ def sensitivity(config, *, riding_time_h: float = 1.0) -> dict:
     return out
 
 
-def metrics_json(config, *, riding_time_h: float = 1.0) -> dict:
-    """The ``freqscoot metrics --json`` document of one configuration."""
+def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = None) -> dict:
+    """The ``freqscoot metrics --json`` document of one configuration.
+
+    ``result``: an :func:`evaluate` result of this configuration (first point), to reuse
+    instead of evaluating again (the explorer evaluates PSDs and metrics in one call).
+    """
     from .comfort import exposure_assessment
 
-    r = evaluate(config, riding_time_h=riding_time_h)
+    r = evaluate(config, riding_time_h=riding_time_h) if result is None else result
     if not r["valid"][0]:
         raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
     g = {k: float(v[0]) for k, v in r.items() if k in METRICS}

@@ -1,0 +1,21 @@
+"""Interactive design explorer: sliders, live PSDs, modes and metrics (Jupyter or a web page).
+
+* :mod:`~freqscoot.explorer.state` — the adjustable parameters and one evaluation of a
+  design (no widgets; testable and benchmarked on its own).
+* :mod:`~freqscoot.explorer.figure` — the report's PSD panels, updated in place.
+* :mod:`~freqscoot.explorer.app` — the ipywidgets container (``pip install 'freqscoot[explore]'``).
+* :mod:`~freqscoot.explorer.serve` — ``freqscoot explore --config CASE``: the same as a
+  web page served by Voilà on 127.0.0.1.
+"""
+
+from .state import Control, Snapshot, controls, snapshot
+
+
+def explore(config, **kwargs):
+    """Interactive explorer; see :func:`freqscoot.explorer.app.explore` (needs ipywidgets)."""
+    from .app import explore as _explore
+
+    return _explore(config, **kwargs)
+
+
+__all__ = ["Control", "Snapshot", "controls", "explore", "snapshot"]

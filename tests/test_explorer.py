@@ -1,0 +1,130 @@
+"""The explorer without a browser: its controls, its numbers, its figure, its saved TOML, its CLI."""
+
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from PIL import Image
+
+import freqscoot as fs
+from freqscoot.cli import main
+from freqscoot.config import OPTIONAL_SECTIONS, SCHEMA, load_config
+from freqscoot.errors import FreqscootError
+from freqscoot.explorer import controls, snapshot
+from freqscoot.explorer.figure import PsdFigure, decade_top
+from freqscoot.metrics import metrics_json
+
+
+def test_controls_operating_point_and_present_options_only():
+    paper = [c.path for c in controls("paper-2.5bar-23kmh")]
+    assert paper == ["speed_kmh", "tire_pressure_bar", "rider_mass_kg", "road_class", "lambda_min_m"]
+    design = controls("design-suspension-isolation")
+    opts = [c.path for c in design if "." in c.path]
+    assert opts == [f"{s}.{f}" for s, fields in OPTIONAL_SECTIONS.items() for f in fields]
+    for c in design:
+        if c.kind != "choice":
+            spec = SCHEMA[c.path]                  # the range's ends are values the schema allows
+            assert (spec.lo < c.lo if spec.lo_open else spec.lo <= c.lo) and c.lo <= c.value <= c.hi <= spec.hi
+
+
+@pytest.mark.parametrize("case", ["paper-1.5bar-17kmh", "design-suspension-isolation"])
+def test_snapshot_is_the_metrics_and_psd_of_the_design(case):
+    cfg = load_config(case).replace(speed_kmh=19.0, road_class="C")
+    s = snapshot(cfg)
+    assert s.metrics == metrics_json(cfg)
+    assert s.cutoff_hz == pytest.approx(19.0 / 3.6 / cfg["lambda_min_m"])
+    assert s.wheelbase_hz == pytest.approx(19.0 / 3.6 / cfg["wheelbase_m"])
+    assert [m.label for m in s.modes] == [m.label for m in fs.modes(cfg)]
+    f = s.frequency_hz[(s.frequency_hz > 1) & (s.frequency_hz < 0.95 * s.cutoff_hz)]
+    ref = fs.psd(cfg, f, outputs=("front_hub", "rear_hub", "deck", "handlebar"))
+    for name in ref.outputs:
+        got = np.interp(f, s.frequency_hz, s.psd[name])
+        # Single-precision sweep: relative error ~1e-6 of the panel's peak (float32 has 2^-24).
+        assert np.max(np.abs(got - ref[name])) < 1e-5 * np.max(ref[name]), name
+
+
+def test_explorer_follows_its_sliders_and_reports_an_invalid_design(tmp_path):
+    app = fs.explore("design-suspension-isolation", save_path=tmp_path / "x.toml")
+    png0, m0 = app.plot.value, app.metrics_out.value
+    app.set(speed_kmh=15.0)
+    assert app.config["speed_kmh"] == 15.0
+    assert app.metrics_out.value != m0 and app.plot.value != png0
+    assert f"{metrics_json(app.config)['deck']['wk_rms']:.3f}" in app.metrics_out.value
+    app.sliders["suspension_front.stiffness_N_m"].value = 30000.0        # as the browser does
+    assert app.config["suspension_front.stiffness_N_m"] == 30000.0
+    assert math.isfinite(app.last_update_s)
+    shown = app.metrics_out.value
+    app.set(**{"suspension_front.unsprung_mass_kg": 10.0})             # 10 + 1.5 kg unsprung > 10 kg frame
+    assert "unsprung_mass_kg" in app.status.value
+    assert app.config["suspension_front.unsprung_mass_kg"] == 3.0 and app.metrics_out.value == shown
+    with pytest.raises(FreqscootError, match="not an explorer control"):
+        app.set(**{"frame.mass_kg": 9.0})
+
+
+def test_saved_design_loads_back_and_never_overwrites_the_input(tmp_path):
+    src = tmp_path / "mine.toml"
+    src.write_text(load_config("paper-2.5bar-23kmh").to_toml())
+    before = src.read_bytes()
+    app = fs.explore(src, save_path=tmp_path / "out.toml")
+    app.set(tire_pressure_bar=1.8, road_class="B")
+    out = app.save()
+    back = load_config(out)
+    drop = {"description", "case"}          # a changed design is no longer the shipped case
+    assert "case" not in back
+    assert {k: v for k, v in back.flat().items() if k not in drop} == \
+        {k: v for k, v in app.config.flat().items() if k not in drop}
+    assert "tire_pressure_bar = 1.8" in back["description"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.toml", "out.toml"]   # no temporary left
+    with pytest.raises(FreqscootError, match="overwrite an input"):
+        app.save(src)
+    app.save_path.value = str(src)
+    app._save_clicked()
+    assert "overwrite an input" in app.status.value
+    assert src.read_bytes() == before
+    unchanged = fs.explore("paper-2.5bar-23kmh")
+    assert load_config(unchanged.save(tmp_path / "same.toml")).flat() == load_config("paper-2.5bar-23kmh").flat()
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(png))).astype(int)
+
+
+def test_blitted_figure_differs_from_a_full_render_only_where_curves_and_marks_are():
+    s = snapshot("paper-2.5bar-23kmh")
+    fig = PsdFigure(s.units)
+    fig.update(snapshot(s.config.replace(speed_kmh=12.0)))
+    fig.png()
+    fig.update(s)                                   # a second update: marks replaced, not added
+    blit = _pixels(fig.png())
+    full = _pixels(fig.full_png())
+    fig.fig.canvas.restore_region(fig._background())
+    background = np.asarray(fig.fig.canvas.buffer_rgba()).astype(int)
+    drawn = np.any(blit != background, axis=-1)    # pixels the curves, marks and caption cover
+    differs = np.any(blit != full, axis=-1)        # a full render draws them in z-order among the grid lines
+    assert drawn.mean() > 0.01
+    assert not np.any(differs & ~drawn)
+    n_lines = sum(len(ax.lines) for ax in fig.axes.values())
+    assert n_lines == len(fig._marks) - sum(len(ax.texts) for ax in fig.axes.values()) + 4
+
+
+@given(st.floats(1e-12, 1e12), st.one_of(st.none(), st.integers(-12, 14)))
+def test_decade_top_is_a_power_of_ten_one_to_three_decades_above_the_peak(peak, prev):
+    previous = None if prev is None else 10.0 ** prev
+    top = decade_top(peak, previous)
+    assert math.log10(top) == pytest.approx(round(math.log10(top)))
+    assert 1.0 - 1e-9 <= math.log10(top / peak) <= 3.0 + 1e-9
+    if previous is not None and 1.0 <= math.log10(previous / peak) <= 3.0:
+        assert top == previous                    # hysteresis: a range in the band is kept
+
+
+def test_cli_explore_bad_input_is_one_line(capsys):
+    assert main(["explore", "--config", "paper-2.5bar-23kmh", "--port", "70000"]) == 2
+    assert capsys.readouterr().err.strip() == "freqscoot: error: --port = 70000: must be a TCP port, 1-65535"
+    assert main(["explore", "--config", "no-such-case"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("freqscoot: error: config = ") and "no-such-case" in err and err.count("\n") == 1
