@@ -16,7 +16,7 @@ from freqscoot.cli import main
 from freqscoot.config import OPTIONAL_SECTIONS, SCHEMA, load_config
 from freqscoot.errors import FreqscootError
 from freqscoot.explorer import controls, snapshot
-from freqscoot.explorer.figure import PsdFigure, decade_top
+from freqscoot.explorer.figure import _PEAK_DECADES, PsdFigure, decade_top
 from freqscoot.metrics import metrics_json
 
 
@@ -102,24 +102,27 @@ def test_blitted_figure_differs_from_a_full_render_only_where_curves_and_marks_a
     fig.update(s)                                   # a second update: marks replaced, not added
     blit = _pixels(fig.png())
     full = _pixels(fig.full_png())
-    fig.fig.canvas.restore_region(fig._background())
-    background = np.asarray(fig.fig.canvas.buffer_rgba()).astype(int)
+    background = fig.background().astype(int)
     drawn = np.any(blit != background, axis=-1)    # pixels the curves, marks and caption cover
     differs = np.any(blit != full, axis=-1)        # a full render draws them in z-order among the grid lines
     assert drawn.mean() > 0.01
     assert not np.any(differs & ~drawn)
-    n_lines = sum(len(ax.lines) for ax in fig.axes.values())
-    assert n_lines == len(fig._marks) - sum(len(ax.texts) for ax in fig.axes.values()) + 4
+    # Marks are replaced, not piled up: one cut-off line and label and ⌊100 Hz/(v/p)⌋ ripple lines a panel.
+    n = 1 + int(100.0 // s.wheelbase_hz)
+    assert all(len(ax.lines) == n + 1 and len(ax.texts) == 1 for ax in fig.axes.values())
 
 
 @given(st.floats(1e-12, 1e12), st.one_of(st.none(), st.integers(-12, 14)))
-def test_decade_top_is_a_power_of_ten_one_to_three_decades_above_the_peak(peak, prev):
+def test_decade_top_is_a_power_of_ten_above_the_peak_with_hysteresis(peak, prev):
     previous = None if prev is None else 10.0 ** prev
     top = decade_top(peak, previous)
     assert math.log10(top) == pytest.approx(round(math.log10(top)))
-    assert 1.0 - 1e-9 <= math.log10(top / peak) <= 3.0 + 1e-9
-    if previous is not None and 1.0 <= math.log10(previous / peak) <= 3.0:
+    lo, hi = _PEAK_DECADES
+    assert lo - 1e-9 <= math.log10(top / peak) <= hi + 1e-9
+    if previous is not None and lo <= math.log10(previous / peak) <= hi:
         assert top == previous                    # hysteresis: a range in the band is kept
+    else:
+        assert math.log10(top / peak) <= lo + 1 + 1e-9      # a new range: the nearest power of ten
 
 
 def test_cli_explore_bad_input_is_one_line(capsys):
