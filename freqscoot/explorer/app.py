@@ -68,11 +68,11 @@ def metrics_html(doc: dict) -> str:
     t = d["riding_time_h"]
     comfort = [("feet (deck)", f"Wk RMS {d['wk_rms']:.3f} m/s²", f"ISO 2631-1: {d['comfort']}",
                 f"A(8), {t:g} h/day: {d['a8']:.3f} m/s² ({d['exposure']})"),
-               ("grip (handlebar)", f"Wh RMS {h['wh_rms']:.3f} m/s²", "ISO 5349-1",
+               ("grip (handlebar)", f"Wh RMS {h['wh_rms']:.3f} m/s²", "ISO 5349-1 (no comfort scale)",
                 f"A(8), {t:g} h/day: {h['a8']:.3f} m/s² ({h['exposure']})")]
     holding = [(end, f"{doc[end]['dlc']:.4f}", f"{doc[end]['contact_loss_probability']:.2e}",
                 f"{1e3 * doc[end]['deflection_rms_m']:.3f}") for end in ("front", "rear")]
-    return ("<b>Comfort</b>" + _table(("interface", "weighted RMS", "label", "daily exposure"), comfort)
+    return ("<b>Comfort</b>" + _table(("interface", "weighted RMS", "label", "daily exposure (Directive 2002/44/EC)"), comfort)
             + "<b>Road holding</b>" + _table(("tire", "DLC [-]", "P(contact loss) [-]", "deflection RMS [mm]"),
                                              holding))
 
