@@ -50,6 +50,9 @@ autodoc_typehints = "none"      # the docstrings state types and units
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 napoleon_use_rtype = False
+# Parameter types as text, not cross-references: types such as "array (n,)" would otherwise
+# link "n" to whichever attribute of that name the package happens to have.
+napoleon_use_param = False
 # Optional extras that may be missing in a docs-only environment are mocked, so the API
 # pages build from the docstrings either way.
 autodoc_mock_imports = [m for m in ("ipywidgets", "voila", "dask", "distributed", "nptdms", "IPython")
@@ -66,6 +69,10 @@ suppress_warnings = [
     # Docstrings list their literature under "References" and cite it by author and year
     # in the text ("Welch (1967)"), not with reST citation markup.
     "ref.citation",
+    # Types in numpydoc "Attributes" sections ("ndarray, shape (n,)") become cross-references
+    # word by word; a bare "n" then matches attributes of unrelated classes. Parameter types
+    # are plain text (napoleon_use_param = False); this silences the attribute types' ambiguity.
+    "ref.python",
 ]
 
 import re  # noqa: E402
@@ -79,11 +86,25 @@ def _escape_bars(text: str) -> str:
     return "".join(p if p.startswith("``") else p.replace("|", r"\|") for p in parts)
 
 
+_RELATIVE_MOD = re.compile(r":mod:`\.([\w.]+)`")
+
+
+def absolute_module_refs(what, name, obj, lines):
+    """``:mod:`.sibling``` means, as in a relative import, a module of the same package; Sphinx
+    would search every package for it (ambiguous once two have a module of that name)."""
+    modname = name if what == "module" else getattr(obj, "__module__", None) or ""
+    package = modname if what == "module" and hasattr(obj, "__path__") else modname.rpartition(".")[0]
+    if package:
+        for i, line in enumerate(lines):
+            lines[i] = _RELATIVE_MOD.sub(lambda m: f":mod:`~{package}.{m.group(1)}`", line)
+
+
 def escape_absolute_values(app, what, name, obj, options, lines):
     """Docstrings write absolute values as plain ``|x|`` (they are read in terminals and
     ``help()`` too); reStructuredText takes ``|x|`` for a substitution reference. Escape the
     bars, except in literal blocks (after ``::``) and doctest blocks (``>>>``), which are
     shown verbatim."""
+    absolute_module_refs(what, name, obj, lines)
     literal_indent = None
     for i, line in enumerate(lines):
         indent = len(line) - len(line.lstrip())

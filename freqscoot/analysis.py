@@ -130,6 +130,8 @@ def psd(config, f=None, *, road_class: str | None = None, lambda_min_m: float | 
         the ISO 8608 one (e.g. a measured or filtered road); shape (nf,). It is taken as the
         input both tires feel: the configuration's enveloping filter is not applied to it.
 
+    Notes
+    -----
     Under ``short_wavelength = "enveloping"`` each tire feels the road averaged over its
     own contact patch (:mod:`freqscoot.enveloping`); ``road_psd`` of the result is then the
     filtered PSD under the front tire.

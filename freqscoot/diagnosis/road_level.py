@@ -4,7 +4,7 @@ The road under a measured run is unknown. The paper's own argument (Section 4) i
 the *shape* of the acceleration PSD is the same for every ISO 8608 class and only the
 *level* differs, so ``G_d(n0)`` is fitted first, by least squares in log over the
 trusted band, all channels together, and the class follows from it. :class:`Context`
-holds a measured spectrum (:mod:`~freqscoot.diagnosis.spectra`) with the machinery to evaluate a model state
+holds a measured spectrum (:mod:`.spectra`) with the machinery to evaluate a model state
 (:mod:`.expected`) as a Welch estimate and to score it; every later stage works on it.
 
 The model is compared as a Welch estimate: its PSD convolved with the full Hann kernel

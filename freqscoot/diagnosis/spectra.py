@@ -2,7 +2,7 @@
 
 Pipeline: spectra (this module) → road level (:mod:`.road_level`) → candidate causes
 (:mod:`.causes`) → acceptance (:mod:`.acceptance`) → gain (:mod:`.gain`) → report
-(:mod:`~freqscoot.diagnosis.report`); :mod:`.diagnose` runs the stages.
+(:mod:`.report`); :mod:`.diagnose` runs the stages.
 
 Statistics of the comparison
 ----------------------------

@@ -1,4 +1,4 @@
-"""``freqscoot calibrate --run RUN.csv [--meta RUN.toml] [--config CASE] --free NAME[=LO:HI] ... --out NEW.toml [--json OUT.json]``.
+"""``freqscoot calibrate --run RUN.csv [--meta RUN.toml] [--config CASE] --free NAME[=LO:HI] … --out NEW.toml [--json OUT.json]``.
 
 The ``--run`` mode of ``freqscoot calibrate`` (without ``--run`` the command fits mode
 frequencies to ``--target`` values, :mod:`freqscoot.model.calibrate`). Errors are
