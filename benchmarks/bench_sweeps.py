@@ -80,15 +80,16 @@ def lhs_points(n: int, seed: int = 1) -> dict:
     return spec.points()
 
 
-def bench_batched(n: int, repeat: int = 3, chunk: int | None = None, base=CASE) -> tuple[float, dict]:
+def bench_batched(n: int, repeat: int = 3, chunk: int | None = None, base=CASE,
+                  clock=time.perf_counter) -> tuple[float, dict]:
     pts = lhs_points(n)
     kw = {} if chunk is None else {"chunk": chunk}
     evaluate(base, {k: v[:256] for k, v in pts.items()}, return_psd=True, **kw)            # warm-up
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         r = evaluate(base, pts, return_psd=True, **kw)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return n / best, r
 
 
@@ -97,13 +98,15 @@ def bench_enveloping_ab(n: int, rounds: int, chunk: int | None = None) -> dict:
 
     The VM's speed drifts by tens of per cent over minutes, so the two are alternated and
     each round's ratio is reported; the median ratio is the figure (issue #11: within 20 %).
+    Timed in process CPU time (single-threaded BLAS), which other tenants of a loaded machine
+    disturb far less than wall-clock time.
     """
     cut = fs.load_config(CASE).replace(short_wavelength="cutoff")
     env = fs.load_config(CASE).replace(short_wavelength="enveloping", lambda_min_m=0.02)
     rows = []
     for _ in range(rounds):
-        a, _r = bench_batched(n, repeat=2, chunk=chunk, base=cut)
-        b, _r = bench_batched(n, repeat=2, chunk=chunk, base=env)
+        a, _r = bench_batched(n, repeat=2, chunk=chunk, base=cut, clock=time.process_time)
+        b, _r = bench_batched(n, repeat=2, chunk=chunk, base=env, clock=time.process_time)
         rows.append((a, b))
     ratio = [b / a for a, b in rows]
     return {"n": n, "cutoff_configs_per_s": [a for a, _ in rows], "enveloping_configs_per_s": [b for _, b in rows],
@@ -169,7 +172,7 @@ def main():
         if args.json:
             print(json.dumps(ab, indent=2))
             return
-        print("| round | cut-off [configs/s] | enveloping [configs/s] | ratio |")
+        print("| round | cut-off [configs/CPU-s] | enveloping [configs/CPU-s] | ratio |")
         print("|---|---|---|---|")
         for i, (a, b, q) in enumerate(zip(ab["cutoff_configs_per_s"], ab["enveloping_configs_per_s"], ab["ratio"])):
             print(f"| {i + 1} | {a:,.0f} | {b:,.0f} | {q:.3f} |")
