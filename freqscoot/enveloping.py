@@ -24,19 +24,19 @@ for a car tire). Two pressure distributions (``enveloping_pressure``):
   the leading and trailing edges as a pneumatic tire's is;
   ``A(n) = 3·(sin z − z·cos z)/z³``, z = π n L; first zero at n·L = 1.43, |A|² falls as
   n⁻⁴ with side lobes below −21 dB.
-* ``"uniform"``: the rectangular patch, ``A(n) = sinc(n L) = sin(πnL)/(πnL)``; |A|² falls
-  only as n⁻² with side lobes of −13 dB (first zero at n·L = 1), which the 50 Hz rear-wheel resonance amplifies.
-  The upper bound of what a patch of length L lets through, and the closed form the tests
-  check the time-domain patch average against.
+* ``"uniform"``: the rectangular patch, ``A(n) = sinc(n L) = sin(πnL)/(πnL)``; first zero at
+  n·L = 1, |A|² falls only as n⁻² with side lobes of −13 dB, which the 50 Hz rear-wheel
+  resonance amplifies. Its main lobe is narrower than the parabolic one (it passes less
+  for n·L < 1.4, more beyond); it is the closed form the tests check the time-domain patch
+  average against.
 
 Contact length from the static deflection δ and the unloaded radius R: the chord the road
 plane cuts from the undeformed circle, ``L = 2·sqrt(2·R·δ − δ²)`` (≈ 2·sqrt(2Rδ) for δ ≪ R).
-For the paper's 8.5-inch tire (R = 0.108 m) at 2.5 bar: L ≈ 68 mm front, 80 mm rear.
+For the paper's 8.5-inch tire (R = 0.108 m) at 2.5 bar: L ≈ 66 mm front, 79 mm rear.
 
 ISO 8608 puts no short-wavelength limit on the model spectrum of paper Eq. 2 (its classes are
-G_d(n0) and w): under
-``short_wavelength = "enveloping"`` ``lambda_min_m`` is only the numerical limit of the
-synthesis (keep it well below L; the shipped design case uses 0.02 m), and the answer does
+G_d(n0) and w): under ``short_wavelength = "enveloping"`` ``lambda_min_m`` is only the
+numerical limit of the synthesis (keep it well below L; the shipped design case uses 0.02 m), and the answer does
 not depend on it (``tests/test_enveloping.py``). Under ``"cutoff"`` (the paper cases) the
 road is the unfiltered spectrum cut at λ_min, as in the paper's simulation environment.
 """
