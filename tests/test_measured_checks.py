@@ -40,29 +40,38 @@ def one_line(err) -> str:
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-def test_non_finite_channel_sample(tmp_path, bad):
+def test_non_finite_channel_sample_splits_the_run(tmp_path, bad):
+    # Issue #9: a dropped sample no longer refuses the run; it is a gap, said in a note.
     cols = sim_columns()
     cols["handlebar"][123] = bad
-    with pytest.raises(FreqscootError, match="at sample 123") as err:
-        read_run(write_run(tmp_path, cols))
-    assert err.value.field == "handlebar"
-    assert "finite" in one_line(err)
+    run = read_run(write_run(tmp_path, cols))
+    (gap,) = [n for n in run.notes if n.kind == "gap"]
+    assert "first at sample 123" in gap and "handlebar" in gap and gap.numbers["n_nonfinite"] == 1
+    assert len(run.segment_ranges) == 2 and run.n_samples == N - 1
 
 
 def test_non_finite_mapped_channel_names_column(tmp_path):
     cols = {"time_s": np.arange(N) / FS, **accelerations(names=("acc_z",))}
     cols["acc_z"][5] = np.nan
-    with pytest.raises(FreqscootError) as err:
-        read_run(write_run(tmp_path, cols, {**SIM_META, "channels": {"acc_z": "deck"}}))
-    assert err.value.field == "deck (column 'acc_z')"
+    run = read_run(write_run(tmp_path, cols, {**SIM_META, "channels": {"acc_z": "deck"}}))
+    (gap,) = [n for n in run.notes if n.kind == "gap"]
+    assert "deck (column 'acc_z')" in gap
 
 
 def test_non_finite_time(tmp_path):
     cols = sim_columns()
     cols["time_s"][7] = np.nan
-    with pytest.raises(FreqscootError, match="at sample 7") as err:
+    run = read_run(write_run(tmp_path, cols))
+    (gap,) = [n for n in run.notes if n.kind == "gap"]
+    assert "first at sample 7" in gap and "time_s" in gap
+
+
+def test_nothing_usable_says_how_much(tmp_path):
+    cols = sim_columns()
+    cols["deck"][:] = np.nan
+    with pytest.raises(FreqscootError, match=r"nothing usable: 0 of 4000 samples") as err:
         read_run(write_run(tmp_path, cols))
-    assert err.value.field == "time_s"
+    one_line(err)
 
 
 # --- timestamps ------------------------------------------------------------------------------
@@ -84,12 +93,11 @@ def test_backwards_timestamp(tmp_path):
         read_run(write_run(tmp_path, cols))
 
 
-def test_dropped_sample_is_non_uniform(tmp_path):
+def test_dropped_sample_is_a_gap(tmp_path):
     cols = {k: np.delete(v, 2000) for k, v in sim_columns().items()}
-    with pytest.raises(FreqscootError, match="sampling must be uniform") as err:
-        read_run(write_run(tmp_path, cols))
-    assert err.value.field == "time_s"
-    one_line(err)
+    run = read_run(write_run(tmp_path, cols))
+    (gap,) = [n for n in run.notes if n.kind == "gap"]
+    assert gap.numbers["n_time_gaps"] == 1 and run.segment_ranges == ((0, 2000), (2000, N - 1))
 
 
 def test_printed_timestamp_rounding_is_not_jitter(tmp_path):

@@ -269,10 +269,13 @@ def test_mapped_column_missing_from_csv(tmp_path):
     assert err.value.field == "channels.acc_x"
 
 
-def test_location_mapped_twice(tmp_path):
+def test_location_mapped_twice_is_a_multiaxis_sensor_needing_gravity(tmp_path):
+    # Two columns on one location form one multi-axis sensor (issue #9); zero-mean axes carry
+    # no gravity, so the up direction must be given.
     meta = {**SIM_META, "channels": {"acc_z": "deck", "bar_z": "deck"}}
-    with pytest.raises(FreqscootError, match="already mapped"):
+    with pytest.raises(FreqscootError, match=r"gravity removed.*\[orientation\] deck") as err:
         read_run(write_run(tmp_path, mapped_columns(), meta))
+    assert err.value.field == "orientation.deck"
 
 
 def test_no_channel_at_all(tmp_path):
@@ -408,9 +411,9 @@ def test_blank_field_is_reported_as_missing_sample(tmp_path):
     fields[3] = ""  # deck, sample 10
     lines[11] = ",".join(fields)
     path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(FreqscootError, match="at sample 10") as err:
-        read_run(path)
-    assert err.value.field == "deck"
+    run = read_run(path)   # issue #9: a gap, not a refusal
+    (gap,) = [n for n in run.notes if n.kind == "gap"]
+    assert "first at sample 10" in gap and "deck" in gap
 
 
 def test_resolution_check_on_read(tmp_path):

@@ -38,7 +38,6 @@ other key of the sidecar (``case``, ``road_class``, ``seed``, ...) is kept in
 
 from __future__ import annotations
 
-import csv
 import tomllib
 from collections import Counter
 from dataclasses import dataclass, replace
@@ -53,9 +52,12 @@ from freqscoot.measured.checks import (
     MAX_CLIPPED_FRACTION,
     MAX_TIMING_JITTER,
     STANDARD_GRAVITY,
+    check_clipping,
     check_duration,
+    check_monotonic_time,
     check_record,
     check_unmapped_columns,
+    remove_offset,
 )
 
 __all__ = [
@@ -75,7 +77,7 @@ TIME_COLUMNS = ("time_s", "time", "t")
 REQUIRED_KEYS = ("speed_kmh", "tire_pressure_bar", "rider_mass_kg")
 #: Sidecar keys the reader acts on; any other key is kept as metadata, unless it is so close
 #: to one of these that it is almost surely a misspelling (``unit`` for ``units``).
-READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels")
+READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels", "orientation", "start_time")
 
 # Spellings accepted for the two supported units, with their factor to m/s^2.
 _UNIT_FACTORS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "g": STANDARD_GRAVITY}
@@ -102,7 +104,17 @@ class MeasuredRun:
         ``{"data": <data file>, "meta": <sidecar>}``.
     notes : tuple of str
         What the checks found or changed (offsets removed, unit conversions, ignored
-        columns, mild clipping, ...).
+        columns, mild clipping, ...); each is a :class:`~freqscoot.measured.notes.Note`
+        (a ``str`` with ``kind`` and ``numbers``) when made by the reader.
+    segments : tuple of (int, int)
+        ``[start, stop)`` ranges of gap-free segments in the arrays; empty = one segment.
+        Across a segment boundary ``time_s`` jumps (the gap) and the samples do not join.
+    speed_profile : SpeedProfile or None
+        The speed trace, on the run's clock.
+    speed_samples_m_s : ndarray, shape (n,), or None
+        Speed [m/s] at every (used) sample; ``speed_kmh`` is then its mean.
+    clock_origin_s : float
+        What was subtracted from the file's time column [s] (integer ns/µs/ms clocks start at 0).
     """
 
     time_s: np.ndarray
@@ -114,6 +126,32 @@ class MeasuredRun:
     metadata: dict[str, Any]
     source: dict[str, Path]
     notes: tuple[str, ...] = ()
+    segments: tuple = ()
+    speed_profile: Any = None
+    speed_samples_m_s: np.ndarray | None = None
+    clock_origin_s: float = 0.0
+
+    @property
+    def segment_ranges(self) -> tuple[tuple[int, int], ...]:
+        """``[start, stop)`` sample ranges of the uniform, gap-free segments (one if no gap)."""
+        return tuple(self.segments) if self.segments else ((0, self.n_samples),)
+
+    def segment_channels(self) -> list[dict[str, np.ndarray]]:
+        """The channels cut into their segments (views), one dict per segment."""
+        return [{c: x[a:b] for c, x in self.channels.items()} for a, b in self.segment_ranges]
+
+    @property
+    def speed_distribution(self) -> dict | None:
+        """``{"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}`` of a speed trace, else None."""
+        return None if self.speed_samples_m_s is None else self.metadata.get("_speed_distribution")
+
+    def speed_bins(self):
+        """Speeds ``v_k`` [m/s] and time weights ``w_k`` of the used samples; one bin at ``speed_kmh`` without a trace."""
+        from freqscoot.measured.speed import speed_bins
+
+        if self.speed_samples_m_s is None:
+            return np.array([self.speed_kmh / 3.6]), np.array([1.0])
+        return speed_bins(self.speed_samples_m_s)
 
     @property
     def n_samples(self) -> int:
@@ -176,37 +214,11 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
         raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
 
 
-def _is_content(line: str) -> bool:
-    stripped = line.strip()
-    return bool(stripped) and not stripped.startswith("#")
-
-
 def _read_csv(path: Path) -> _Table:
-    # utf-8-sig drops the byte-order mark that spreadsheet exports put before the header.
-    lines = [line for line in path.read_text(encoding="utf-8-sig").splitlines() if _is_content(line)]
-    if not lines:
-        raise FreqscootError("path", str(path), "CSV file is empty (needs a header row and data rows)")
-    names = [name.strip() for name in next(csv.reader(lines[:1]))]
-    duplicated = sorted({n for n in names if names.count(n) > 1})
-    if duplicated or "" in names:
-        bad = ", ".join(map(repr, duplicated)) if duplicated else "an empty name"
-        raise FreqscootError("path", str(path), f"CSV header must name each column once (found {bad})")
-    if len(lines) < 2:
-        raise FreqscootError("path", str(path), "CSV file has a header but no data rows")
-    try:
-        data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
-    except ValueError:
-        # The fast parser refuses blanks and text; genfromtxt turns them into NaN so the
-        # finite-sample check can name the channel and sample instead of a parser error.
-        try:
-            data = np.genfromtxt(lines[1:], delimiter=",", dtype=float, ndmin=2)
-        except ValueError as exc:
-            raise _malformed(path, exc) from None
-    if data.shape[1] != len(names):
-        raise FreqscootError(
-            "path", str(path), f"CSV rows have {data.shape[1]} values but the header names {len(names)} columns"
-        )
-    return _Table({name: data[:, j] for j, name in enumerate(names)}, {}, [])
+    from freqscoot.measured.formats import read_text_table
+
+    table = read_text_table(path)
+    return _Table(table.columns, {}, list(table.notes))
 
 
 def _read_mat(path: Path) -> _Table:
@@ -263,7 +275,8 @@ def _read_tdms(path: Path) -> _Table:
     return _Table(columns, increments, notes)
 
 
-_READERS: dict[str, Callable[[Path], _Table]] = {".csv": _read_csv, ".mat": _read_mat, ".tdms": _read_tdms}
+_READERS: dict[str, Callable[[Path], _Table]] = {".csv": _read_csv, ".mat": _read_mat, ".tdms": _read_tdms,
+                                               ".txt": _read_csv}
 
 
 def _check_misspelt_keys(sidecar: dict, meta_path: Path) -> None:
@@ -283,43 +296,80 @@ def _required_number(sidecar: dict, key: str, meta_path: Path) -> float:
     return check_positive(key, sidecar[key])
 
 
+def _resolve(name: str, columns: dict) -> str | None:
+    """The column a sidecar name means: as the header writes it, or without its unit part."""
+    from freqscoot.measured.formats import base_name
+
+    if name in columns:
+        return name
+    hits = [c for c in columns if base_name(c) == name]
+    return hits[0] if len(hits) == 1 else None
+
+
 def _time_column(sidecar: dict, columns: dict, source: str) -> str | None:
+    from freqscoot.measured.formats import app_layout, base_name, time_factor
+
     name = sidecar.get("time_column")
     if name is None:
-        return next((c for c in TIME_COLUMNS if c in columns), None)
-    if not isinstance(name, str) or name not in columns:
+        layout = app_layout(columns)
+        preferred = {"phyphox": ("Time (s)",), "sensor_logger": ("seconds_elapsed",)}.get(layout, ())
+        found = next((c for c in (*preferred, *TIME_COLUMNS) if c in columns), None)
+        if found is None:   # a time unit in the header: "TimestampAcc [ns]", "Time (s)", "time_ms"
+            found = next((c for c in columns if time_factor(c) is not None
+                          and base_name(c).lower().startswith(("time", "t_", "timestamp"))), None)
+        return found
+    col = _resolve(name, columns) if isinstance(name, str) else None
+    if col is None:
         raise FreqscootError("time_column", name, f"must be a column of {source}; columns: {', '.join(columns)}")
-    return name
+    return col
 
 
-def _channel_map(sidecar: dict, columns: dict, time_name: str | None, source: str) -> dict[str, str]:
-    """``{location: column}`` in ``LOCATIONS`` order."""
+def _check_not_spectrum(columns: dict, time_name: str | None, source: str) -> None:
+    """A `freqscoot psd` output (or any spectrum) given as a run: say so, do not 'diagnose' it."""
+    from freqscoot.measured.formats import base_name, header_unit
+
+    first = next(iter(columns))
+    names = [first] if time_name is None else [time_name]
+    for name in names:
+        base, unit = base_name(name).lower(), header_unit(name)
+        if base in ("frequency_hz", "frequency", "freq", "f", "f_hz") or unit == "hz":
+            raise FreqscootError("path", source, f"this is a spectrum, not a time record (first column {name!r} is a "
+                                 "frequency); give the accelerometer time record the spectrum was made from")
+
+
+_SPEED = "speed"
+
+
+def _channel_map(sidecar: dict, columns: dict, time_name: str | None, source: str) -> dict[str, list[str]]:
+    """``{location: [column, ...]}`` in ``LOCATIONS`` order (several columns = a triaxial sensor),
+    plus ``"speed": [column]`` when a column is mapped to the speed."""
     table = sidecar.get("channels")
     if table is None:
-        mapping = {c: c for c in columns if c in LOCATIONS}
+        mapping = {c: [c] for c in columns if c in LOCATIONS}
     elif not isinstance(table, dict):
         raise FreqscootError("channels", table, "must be a table mapping column name = location")
     else:
-        mapping = {}
+        mapping: dict[str, list[str]] = {}
         for column, location in table.items():
             field = f"channels.{column}"
-            if location not in LOCATIONS:
-                raise FreqscootError(field, location, f"unknown location; allowed: {', '.join(LOCATIONS)}")
-            if location in mapping:
-                raise FreqscootError(field, location, f"location already mapped from column {mapping[location]!r}")
-            if column not in columns:
+            if location not in LOCATIONS and location != _SPEED:
+                raise FreqscootError(field, location, f"unknown location; allowed: {', '.join(LOCATIONS)} (or 'speed')")
+            col = _resolve(column, columns)
+            if col is None:
                 raise FreqscootError(field, location, f"column {column!r} not in {source}; columns: {', '.join(columns)}")
-            if column == time_name:
+            if col == time_name:
                 raise FreqscootError(field, location, f"column {column!r} is the time column")
-            mapping[location] = column
-    if not mapping:
+            if location == _SPEED and _SPEED in mapping:
+                raise FreqscootError(field, location, f"speed already mapped from column {mapping[_SPEED][0]!r}")
+            mapping.setdefault(location, []).append(col)
+    if not any(loc in mapping for loc in LOCATIONS):
         raise FreqscootError(
             "channels",
             None,
             f"no accelerometer channel in {source}: name columns {', '.join(LOCATIONS)} or add a "
             f"[channels] table to the sidecar; columns: {', '.join(columns)}",
         )
-    return {loc: mapping[loc] for loc in LOCATIONS if loc in mapping}
+    return {loc: mapping[loc] for loc in (*LOCATIONS, _SPEED) if loc in mapping}
 
 
 def _unit_factor(field: str, value: Any) -> float:
@@ -329,24 +379,86 @@ def _unit_factor(field: str, value: Any) -> float:
     return _UNIT_FACTORS[key]
 
 
-def _unit_factors(sidecar: dict, mapping: dict[str, str], columns: dict) -> dict[str, float]:
-    """Factor to m/s^2 per location."""
-    spec = sidecar.get("units", "m/s2")
+def _unit_spec(sidecar: dict, column: str, location: str):
+    """(field, value) of the sidecar's unit for a column, or None."""
+    from freqscoot.measured.formats import base_name
+
+    spec = sidecar.get("units")
+    if spec is None:
+        return None
     if isinstance(spec, str):
-        factor = _unit_factor("units", spec)
-        return {loc: factor for loc in mapping}
+        return ("units", spec)
     if not isinstance(spec, dict):
         raise FreqscootError("units", spec, "must be 'm/s2', 'g' or a table of them per column/location")
-    for key in spec:
-        if key != "default" and key not in columns and key not in LOCATIONS:
-            raise FreqscootError(f"units.{key}", spec[key], "key must be a column, a location or 'default'")
-    default = _unit_factor("units.default", spec["default"]) if "default" in spec else 1.0
-    factors = {}
-    for loc, col in mapping.items():
-        # The column name wins over the location: it is what the logger wrote.
-        key = col if col in spec else loc if loc in spec else None
-        factors[loc] = default if key is None else _unit_factor(f"units.{key}", spec[key])
-    return factors
+    for key in (column, base_name(column), location, "default"):
+        if key in spec:
+            return (f"units.{key}", spec[key])
+    return None
+
+
+def _check_unit_keys(sidecar: dict, columns: dict) -> None:
+    from freqscoot.measured.formats import base_name
+
+    spec = sidecar.get("units")
+    if isinstance(spec, dict):
+        known = set(columns) | {base_name(c) for c in columns} | set(LOCATIONS) | {"default", _SPEED}
+        for key in spec:
+            if key not in known:
+                raise FreqscootError(f"units.{key}", spec[key], "key must be a column, a location or 'default'")
+    elif spec is not None and not isinstance(spec, str):
+        raise FreqscootError("units", spec, "must be 'm/s2', 'g' or a table of them per column/location")
+
+
+def _acceleration_factor(sidecar: dict, column: str, location: str) -> float:
+    """Factor to m/s² of a column: the sidecar's unit, else the header's, else m/s²."""
+    from freqscoot.measured.formats import acceleration_factor, header_unit
+
+    given = _unit_spec(sidecar, column, location)
+    stated = header_unit(column)
+    header_factor = acceleration_factor(stated)
+    if given is None:
+        return 1.0 if header_factor is None else header_factor
+    factor = _unit_factor(*given)
+    if header_factor is not None and header_factor != factor:
+        raise FreqscootError(given[0], given[1], f"contradicts the header of column {column!r} ({stated}); "
+                             "remove it from the sidecar or fix the header")
+    return factor
+
+
+def _speed_factor(sidecar: dict, column: str) -> float:
+    from freqscoot.measured.formats import header_unit, speed_factor
+
+    given = _unit_spec(sidecar, column, _SPEED)
+    unit = given[1] if given is not None and given[0] != "units" else header_unit(column)
+    factor = speed_factor(unit) if isinstance(unit, str) else None
+    if factor is None:
+        raise FreqscootError(f"units.{column}", unit, "a speed column needs its unit, 'km/h' or 'm/s', in [units] "
+                             "or in its header")
+    return factor
+
+
+def _seconds(column: np.ndarray, name: str, table_increment: bool = False) -> tuple[np.ndarray, float, str]:
+    """Time [s] of a time column by its header unit, the origin subtracted [s], and the unit."""
+    from freqscoot.measured.formats import header_unit, time_factor
+
+    factor = time_factor(name) or 1.0
+    unit = header_unit(name) if time_factor(name) else "s"
+    if column.dtype.kind == "i":
+        # Integer clocks (ns since boot or epoch): subtract the first in integers, exactly.
+        origin = int(column[0])
+        return (column - origin).astype(float) * factor, origin * factor, unit
+    return column.astype(float) * factor, 0.0, unit
+
+
+def _speed_trace(sidecar, columns, mapping, time_raw, origin_s, speed_file):
+    from freqscoot.measured.speed import check_speed_trace, read_speed_file
+
+    if speed_file is not None:
+        return read_speed_file(speed_file, clock_origin_s=origin_s, start_time=sidecar.get("start_time"))
+    if _SPEED in mapping:
+        col = mapping[_SPEED][0]
+        return check_speed_trace(time_raw, columns[col] * _speed_factor(sidecar, col), f"column {col!r}", "speed")
+    return None
 
 
 def read_run(
@@ -356,36 +468,50 @@ def read_run(
     resolution_hz: float | None = None,
     max_jitter: float = MAX_TIMING_JITTER,
     max_clipped_fraction: float = MAX_CLIPPED_FRACTION,
+    speed: str | PathLike | None = None,
+    fs: float | None = None,
 ) -> MeasuredRun:
     """Read, check and convert one run (CSV, MATLAB or TDMS data + TOML sidecar).
 
     Parameters
     ----------
     path : path-like
-        Data file; the suffix (``.csv``, ``.mat``, ``.tdms``) selects the format.
+        Data file; the suffix (``.csv``/``.txt``, ``.mat``, ``.tdms``) selects the format.
     meta : path-like, optional
         Sidecar TOML; default ``path`` with suffix ``.toml``.
     resolution_hz : float, optional
         If given, also check that the run is long enough for a Welch PSD at this bin
-        spacing [Hz] (:func:`~freqscoot.measured.checks.check_duration`).
+        spacing [Hz] (:func:`~freqscoot.measured.checks.check_duration`); segments
+        shorter than one Welch window are dropped with a note.
     max_jitter, max_clipped_fraction : float, optional
-        Thresholds of :func:`~freqscoot.measured.checks.check_uniform_sampling` and
-        :func:`~freqscoot.measured.checks.check_clipping`.
+        Timestamps within ``max_jitter`` of an interval from a uniform grid are used as
+        they are (no resampling); :func:`~freqscoot.measured.checks.check_clipping`'s limit.
+    speed : path-like, optional
+        Speed trace (CSV-like on the run's clock, or GPX), :mod:`freqscoot.measured.speed`.
+    fs : float, optional
+        Resample onto this rate [Hz] (default: the record's own mean rate, when resampling
+        is needed at all).
 
     Returns
     -------
     MeasuredRun
-        Channels in m/s^2 (``g`` converted with ``STANDARD_GRAVITY`` = 9.80665 m/s^2),
-        mean removed, with the checks' notes.
+        Channels in m/s² (``g`` converted with ``STANDARD_GRAVITY`` = 9.80665 m/s²),
+        triaxial sensors projected on the vertical, uniform in time, mean removed, cut
+        into gap-free segments, with the notes of everything done.
 
     Raises
     ------
     FreqscootError
         One line naming the field, channel or file: unsupported format, unreadable
         file, missing sidecar or sidecar key, unknown location, mapped column missing,
-        NaN/Inf samples, bad timestamps, sample-rate mismatch, heavy clipping, record
-        too short.
+        nothing usable left, bad timestamps, sample-rate mismatch, heavy clipping,
+        record too short, bad speed trace.
     """
+    from freqscoot.measured.clocks import clock_statistics, find_segments, resample_segments
+    from freqscoot.measured.notes import Note, kind_of, note
+    from freqscoot.measured.speed import MIN_SPEED_KMH, speed_statistics
+    from freqscoot.measured.triaxial import vertical_from_axes
+
     data_path = Path(path)
     reader = _READERS.get(data_path.suffix.lower())
     if reader is None:
@@ -395,26 +521,36 @@ def read_run(
     meta_path = Path(meta) if meta is not None else data_path.with_suffix(".toml")
     sidecar = read_sidecar(meta_path)
     _check_misspelt_keys(sidecar, meta_path)
-    operating_point = {key: _required_number(sidecar, key, meta_path) for key in REQUIRED_KEYS}
+    operating_point = {key: _required_number(sidecar, key, meta_path) for key in REQUIRED_KEYS
+                       if key != "speed_kmh" or key in sidecar}
     declared_rate = sidecar.get("sample_rate_hz")
     if declared_rate is not None:
         declared_rate = check_positive("sample_rate_hz", declared_rate)
+    if fs is not None:
+        fs = check_positive("--fs", fs)
 
     table = reader(data_path)
     notes = list(table.notes)
     columns = table.columns
+    if not columns:
+        raise FreqscootError("path", str(data_path), "holds no numeric column")
     time_name = _time_column(sidecar, columns, data_path.name)
+    _check_not_spectrum(columns, time_name, data_path.name)
     mapping = _channel_map(sidecar, columns, time_name, data_path.name)
+    _check_unit_keys(sidecar, columns)
+    used = [c for cols in mapping.values() for c in cols]
 
-    n = columns[next(iter(mapping.values()))].size
-    for col in [time_name, *mapping.values()]:
+    n = columns[used[0]].size
+    for col in [time_name, *used]:
         if col is not None and columns[col].size != n:
             raise FreqscootError(col, f"{columns[col].size} samples", f"all channels must have the same length ({n})")
 
+    origin_s = 0.0
     if time_name is not None:
-        time_s, time_label = columns[time_name], time_name
+        time_s, origin_s, _ = _seconds(columns[time_name], time_name)
+        time_label = time_name
     else:
-        stated = {table.increments[c] for c in mapping.values() if c in table.increments}
+        stated = {table.increments[c] for c in used if c in table.increments}
         if len(stated) > 1:
             raise FreqscootError("wf_increment", sorted(stated), "mapped channels must share one sampling interval")
         if stated:
@@ -428,38 +564,246 @@ def read_run(
                 f"{data_path.name} has no time column ({', '.join(TIME_COLUMNS)}) and the sidecar no sample_rate_hz",
             )
         time_s = np.arange(n) / rate
-        notes.append(f"no time column: time built from {time_label} ({rate:g} Hz)")
+        notes.append(note("rate", f"no time column: time built from {time_label} ({rate:g} Hz)", rate_hz=rate))
 
-    factors = _unit_factors(sidecar, mapping, columns)
-    converted = [loc for loc, f in factors.items() if f != 1.0]
+    locations = [loc for loc in mapping if loc != _SPEED]
+    factors = {col: _acceleration_factor(sidecar, col, loc) for loc in locations for col in mapping[loc]}
+    converted = [col for col, f in factors.items() if f != 1.0]
     if converted:
-        notes.append(f"converted from g to m/s² (× {STANDARD_GRAVITY}): {', '.join(converted)}")
-    labels = {loc: loc if col == loc else f"{loc} (column {col!r})" for loc, col in mapping.items()}
-    checked = check_record(
-        time_s,
-        {loc: columns[col] * factors[loc] for loc, col in mapping.items()},
-        declared_rate_hz=declared_rate,
-        time_name=time_label,
-        labels=labels,
-        max_jitter=max_jitter,
-        max_clipped_fraction=max_clipped_fraction,
-    )
-    notes += checked.notes
-    notes += check_unmapped_columns(columns, [time_name, *mapping.values()])
+        labels_c = [loc if mapping[loc] == [loc] else f"{loc} ({', '.join(mapping[loc])})"
+                    for loc in locations if any(c in converted for c in mapping[loc])]
+        notes.append(note("units", f"converted from g to m/s² (× {STANDARD_GRAVITY}): {', '.join(labels_c)}"))
+    raw = {col: columns[col] * factors[col] for col in factors}
+    labels = {loc: loc if mapping[loc] == [loc] else
+              f"{loc} (column {mapping[loc][0]!r})" if len(mapping[loc]) == 1 else
+              f"{loc} ({', '.join(mapping[loc])})" for loc in locations}
 
-    for arr in (checked.time_s, *checked.channels.values()):
+    def labels_of(col):
+        loc = _loc_of(mapping, col)
+        return labels[loc] if len(mapping[loc]) == 1 else f"{loc} (column {col!r})"
+
+    profile = _speed_trace(sidecar, columns, mapping, time_s, origin_s, speed)
+    if profile is None and "speed_kmh" not in operating_point:
+        _required_number(sidecar, "speed_kmh", meta_path)      # the usual "missing" message
+
+    # --- usable samples: every mapped channel finite, moving, time finite.
+    finite_t = np.isfinite(time_s)
+    valid = finite_t.copy()
+    for col in factors:
+        valid &= np.isfinite(raw[col])
+    n_nonfinite = int(n - valid.sum())
+    first_bad = ""
+    if n_nonfinite:
+        i = int(np.argmax(~valid))
+        where = [time_label] if not finite_t[i] else [labels_of(col) for col in factors if not np.isfinite(raw[col][i])]
+        first_bad = f" (first at sample {i}, counted from 0: {', '.join(where)})"
+    slow = np.zeros(n, dtype=bool)
+    if profile is not None:
+        v_raw = profile.at(np.where(finite_t, time_s, 0.0))
+        slow = valid & ~(v_raw >= MIN_SPEED_KMH / 3.6)
+        valid &= ~slow
+
+    simple = n_nonfinite == 0 and not slow.any() and fs is None
+    if simple and time_name is not None:
+        # The laboratory path: one uniform clock, every sample usable -- checked as before.
+        check_monotonic_time(time_s, time_label)
+        interval = (time_s[-1] - time_s[0]) / (n - 1)
+        off = np.abs(time_s - (time_s[0] + interval * np.arange(n))) / interval
+        simple = bool(off.max() <= max_jitter)
+
+    channel_notes: list = []
+    if simple:
+        segments = [(0, n)]
+        verticals, axis_notes = _verticals(mapping, locations, raw, segments, n / max(time_s[-1] - time_s[0], 1e-300),
+                                           sidecar, vertical_from_axes)
+        for col in factors:
+            if len(mapping[_loc_of(mapping, col)]) > 1:
+                channel_notes += check_clipping(f"{_loc_of(mapping, col)} (column {col!r})", raw[col],
+                                                max_fraction=max_clipped_fraction)
+        checked = check_record(time_s, verticals, declared_rate_hz=declared_rate, time_name=time_label, labels=labels,
+                               max_jitter=max_jitter, max_clipped_fraction=max_clipped_fraction)
+        out_t, out_ch, out_seg, rate = checked.time_s, checked.channels, (), checked.sample_rate_hz
+        notes += axis_notes + channel_notes + checked.notes
+    else:
+        segments, n_gaps, med = find_segments(time_s, valid)
+        usable = sum(b - a for a, b in segments)
+        if usable < 4:
+            raise FreqscootError("path", str(data_path), f"nothing usable: {usable} of {n} samples are finite, "
+                                 f"moving and between gaps ({n_nonfinite} NaN/Inf/missing, {int(slow.sum())} below "
+                                 f"{MIN_SPEED_KMH:g} km/h)")
+        stats = clock_statistics(time_s, segments)
+        rate_in = stats.rate_hz
+        target = fs or declared_rate or rate_in
+        if fs is None and declared_rate is not None:
+            mismatch = abs(rate_in / declared_rate - 1)
+            if mismatch > 0.01:
+                raise FreqscootError("sample_rate_hz", declared_rate,
+                                     f"disagrees with the {time_label} column ({rate_in:.6g} Hz mean over the "
+                                     f"segments, {mismatch:.2%} off, allowed 1%); fix the sidecar or give --fs")
+        for col in factors:
+            sel = np.concatenate([raw[col][a:b] for a, b in segments])
+            channel_notes += check_clipping(f"{labels[_loc_of(mapping, col)]}" if len(mapping[_loc_of(mapping, col)]) == 1
+                                            else f"{_loc_of(mapping, col)} (column {col!r})", sel,
+                                            max_fraction=max_clipped_fraction)
+        verticals, axis_notes = _verticals(mapping, locations, raw, segments, rate_in, sidecar, vertical_from_axes)
+        out_t, res_ch, out_seg, m = resample_segments(time_s, verticals, segments, target, rate_in)
+        rate = float(target)
+        notes += axis_notes + channel_notes
+        t_span = float(sum(time_s[b - 1] - time_s[a] for a, b in segments))
+        dropped_s = float(np.nansum(np.diff(time_s))) - t_span if finite_t.all() else float("nan")
+        if n_nonfinite or n_gaps or slow.any():
+            what = []
+            if n_nonfinite:
+                what.append(f"{n_nonfinite} NaN/Inf/missing sample(s){first_bad}")
+            if n_gaps:
+                what.append(f"{n_gaps} time gap(s) > 1.5 median intervals")
+            if slow.any():
+                what.append(f"{int(slow.sum())} sample(s) below {MIN_SPEED_KMH:g} km/h")
+            notes.append(note("gap", f"{', '.join(what)}: run split into {len(out_seg)} segment(s), "
+                              f"{out_t.size / rate:.4g} s usable of {n / rate_in:.4g} s",
+                              n_segments=len(out_seg), usable_s=out_t.size / rate, record_s=n / rate_in,
+                              n_nonfinite=n_nonfinite, n_time_gaps=n_gaps, dropped_s=dropped_s))
+        how = "cubic spline" + (f", anti-alias FIR and decimation by {m}" if m > 1 else "")
+        notes.append(note("resampled", f"{time_label}: resampled onto a uniform {rate:.6g} Hz grid ({how}); clock "
+                          f"{rate_in:.6g} Hz mean, median interval {stats.median_interval_s:.6g} s, jitter "
+                          f"{stats.jitter_rms:.3g} rms / {stats.jitter_max:.3g} max interval(s) off a uniform grid, "
+                          f"interval spread {stats.interval_spread:.3g}",
+                          rate_in_hz=rate_in, rate_hz=rate, jitter_rms=stats.jitter_rms,
+                          jitter_max=stats.jitter_max, interval_spread=stats.interval_spread, decimation=m))
+        out_ch = {}
+        for loc in locations:
+            out_ch[loc], offset_notes = remove_offset(labels[loc], res_ch[loc])
+            notes += offset_notes
+        out_seg = tuple(out_seg) if len(out_seg) > 1 else ()
+    notes = [n_ if isinstance(n_, Note) else Note(n_, kind_of(n_)) for n_ in notes]
+    notes = _units_warnings(notes)
+    notes += [Note(x, "ignored") for x in check_unmapped_columns(columns, [time_name, *used])]
+
+    speed_samples = None
+    if profile is not None:
+        speed_samples = profile.at(out_t)
+        share = float(slow.sum() / max(1, slow.sum() + valid.sum()))
+        dist = speed_statistics(speed_samples, share)
+        mean_kmh = dist["mean_kmh"]
+        if "speed_kmh" in operating_point:
+            notes.append(note("speed", f"speed from the trace ({profile.source}) replaces the sidecar's speed_kmh = "
+                              f"{operating_point['speed_kmh']:g}", sidecar_kmh=operating_point["speed_kmh"]))
+        operating_point["speed_kmh"] = mean_kmh
+        notes.append(note("speed", f"speed trace {profile.source}: mean {mean_kmh:.1f} km/h, 10-90 % "
+                          f"{dist['p10_kmh']:.1f}-{dist['p90_kmh']:.1f} km/h; {share:.1%} of the record below "
+                          f"{MIN_SPEED_KMH:g} km/h excluded", **dist))
+        sidecar = {**sidecar, "_speed_distribution": dist}
+    if rate < 250.0:
+        notes.append(note("band", f"sample rate {rate:.6g} Hz: spectra are usable up to 0.4·fs = {0.4 * rate:.4g} Hz",
+                          fmax_hz=0.4 * rate, rate_hz=rate))
+
+    for arr in (out_t, *out_ch.values(), *([speed_samples] if speed_samples is not None else [])):
         arr.setflags(write=False)
     run = MeasuredRun(
-        time_s=checked.time_s,
-        sample_rate_hz=checked.sample_rate_hz,
-        channels=checked.channels,
+        time_s=out_t,
+        sample_rate_hz=rate,
+        channels=out_ch,
         metadata=sidecar,
-        source={"data": data_path, "meta": meta_path},
+        source={"data": data_path, "meta": meta_path, **({"speed": Path(speed)} if speed is not None else {})},
         notes=tuple(notes),
+        segments=out_seg,
+        speed_profile=profile,
+        speed_samples_m_s=speed_samples,
+        clock_origin_s=origin_s,
         **operating_point,
     )
     if resolution_hz is not None:
-        extra = check_duration(run, resolution_hz)
-        if extra:
-            run = replace(run, notes=run.notes + tuple(extra))
+        run = _drop_short_segments(run, resolution_hz)
     return run
+
+
+def _loc_of(mapping: dict, column: str) -> str:
+    return next(loc for loc, cols in mapping.items() if column in cols)
+
+
+def _verticals(mapping, locations, raw, segments, rate, sidecar, vertical_from_axes):
+    """One vertical per location: the column itself, or the triaxial projection."""
+    orientation = sidecar.get("orientation", {})
+    if not isinstance(orientation, dict):
+        raise FreqscootError("orientation", orientation, "must be a table: location = [gx, gy, gz]")
+    out, notes = {}, []
+    for loc in locations:
+        cols = mapping[loc]
+        if len(cols) == 1:
+            if loc in orientation:
+                raise FreqscootError(f"orientation.{loc}", orientation[loc], "needs a triaxial sensor (several "
+                                     "columns mapped to the location)")
+            out[loc] = raw[cols[0]]
+            continue
+        out[loc], n_ = vertical_from_axes(loc, {c: raw[c] for c in cols}, segments, rate, orientation.get(loc))
+        notes += n_
+    return out, notes
+
+
+def _units_warnings(notes: list) -> list:
+    """A removed offset of ≈ 1 where gravity would be 9.81: the data are in g, read as m/s²."""
+    from freqscoot.measured.notes import note
+
+    out = []
+    for n_ in notes:
+        out.append(n_)
+        if n_.kind == "offset" and "sensor offset" in n_:
+            try:
+                value = abs(float(n_.split("offset of ")[1].split()[0]))
+            except (IndexError, ValueError):
+                continue
+            if 0.85 <= value <= 1.15:
+                out.append(note("units", f"{n_.split(':')[0]}: the removed offset is {value:.3g} where gravity would be "
+                                "9.81 m/s² -- the data look like g; set units = \"g\" in the sidecar", offset=value))
+    return out
+
+
+def _drop_short_segments(run: MeasuredRun, resolution_hz: float) -> MeasuredRun:
+    """Drop segments shorter than one Welch window at ``resolution_hz`` (noted), then check the duration."""
+    from freqscoot.measured.notes import note
+    from freqscoot.spectra.welch import segment_length
+
+    ranges = run.segment_ranges
+    if len(ranges) == 1:
+        extra = [note("resolution", x) for x in check_duration(run, resolution_hz)]
+        return replace(run, notes=run.notes + tuple(extra)) if extra else run
+    nperseg = segment_length(run.sample_rate_hz, resolution_hz)
+    keep = [(a, b) for a, b in ranges if b - a >= nperseg]
+    extra = []
+    if len(keep) < len(ranges):
+        if not keep:
+            longest = max(b - a for a, b in ranges) / run.sample_rate_hz
+            raise FreqscootError("resolution_hz", resolution_hz,
+                                 f"no gap-free segment is as long as one Welch window ({nperseg / run.sample_rate_hz:.4g} s);"
+                                 f" the longest is {longest:.4g} s of {run.duration_s:.4g} s usable -- ask for a coarser "
+                                 "resolution")
+        lost = sum(b - a for a, b in ranges) - sum(b - a for a, b in keep)
+        extra.append(note("gap", f"{len(ranges) - len(keep)} segment(s) shorter than one Welch window "
+                          f"({nperseg / run.sample_rate_hz:.4g} s) dropped, {lost / run.sample_rate_hz:.4g} s",
+                          dropped_segments=len(ranges) - len(keep), dropped_s=lost / run.sample_rate_hz))
+    # Pooled Welch: count the windows the kept segments hold.
+    from scipy import stats as _stats
+
+    from freqscoot.spectra.welch import welch_dof
+    step = nperseg - nperseg // 2
+    k = sum((b - a - nperseg // 2) // step for a, b in keep)
+    if k < 8:
+        nu = welch_dof(1, nperseg) * k
+        spread = _stats.chi2.ppf(0.975, nu) / _stats.chi2.ppf(0.025, nu)
+        extra.append(note("resolution", f"resolution_hz = {resolution_hz:g}: only {k} Welch segment(s) fit in the "
+                          f"gap-free segments (dof ≈ {nu:.3g}); the 95 % interval spans a factor {spread:.3g}",
+                          n_windows=k, dof=nu))
+    if keep != list(ranges):
+        idx = np.concatenate([np.arange(a, b) for a, b in keep])
+        pos, new = 0, []
+        for a, b in keep:
+            new.append((pos, pos + b - a))
+            pos += b - a
+        chans = {c: x[idx] for c, x in run.channels.items()}
+        t = run.time_s[idx]
+        spd = None if run.speed_samples_m_s is None else run.speed_samples_m_s[idx]
+        for arr in (t, *chans.values(), *([spd] if spd is not None else [])):
+            arr.setflags(write=False)
+        run = replace(run, time_s=t, channels=chans, segments=tuple(new) if len(new) > 1 else (),
+                      speed_samples_m_s=spd)
+    return replace(run, notes=run.notes + tuple(extra)) if extra else run

@@ -1,0 +1,299 @@
+"""Text data files as people export them: encodings, delimiters, decimal commas, preambles, units.
+
+:func:`read_text_table` reads a delimited text file into numeric columns keyed by the
+header's names, and says how it read it (``format`` notes). What it detects:
+
+* **Encoding**: UTF-8 with or without byte-order mark, UTF-16 (LE/BE, with BOM, as
+  spreadsheet "Unicode text" exports write it, or without BOM when every other byte is
+  NUL), else Windows-1252 / Latin-1 (headers with µ, ° or ² from older loggers). Latin-1
+  maps every byte, so decoding never fails.
+* **Delimiter and decimal mark**: comma, semicolon or tab; decimal point or, with ``;`` or
+  tab, decimal comma -- the combination under which the first data rows all parse as
+  numbers with the most columns.
+* **Preamble**: any lines before the header (``Sensor: bmi160``, ``Vendor: BOSCH``) are
+  skipped; the header is the last non-numeric line before the numeric rows. Blank lines
+  and lines starting with ``#`` are skipped.
+* **Trailing separator** on every row (``1;2;3;``): the empty last column is dropped.
+* **Units in headers**: ``AccX [m/s^2]``, ``Acceleration z (m/s^2)``, ``acc_z [g]``,
+  ``a_z/g``, ``TimestampAcc [ns]``, ``Time (s)``, ``time_ms``: :func:`header_unit` and
+  :func:`base_name` split a name into its base and its unit.
+
+Phone-app layouts (:func:`app_layout`)
+--------------------------------------
+* **phyphox** ("Acceleration with g" / "Linear Acceleration", export "CSV (Comma, decimal
+  point)", "(Tabulator, ...)", "(Semicolon, decimal comma)", file ``Raw Data.csv``):
+  quoted header ``"Time (s)","Acceleration x (m/s^2)","Acceleration y (m/s^2)",
+  "Acceleration z (m/s^2)","Absolute acceleration (m/s^2)"`` (``Linear Acceleration x
+  (m/s^2)`` ... for the gravity-free experiment), values like ``1.006282043E1``. Location
+  export: ``"Time (s)","Latitude (°)","Longitude (°)","Height (m)","Velocity (m/s)",...``.
+* **Sensor Logger** (zip export, ``Accelerometer.csv`` = gravity removed,
+  ``TotalAcceleration.csv`` = with gravity on Android): header ``time,seconds_elapsed,z,y,x``,
+  ``time`` in ns since the epoch, ``seconds_elapsed`` [s], axes in m/s². ``Location.csv``:
+  ``time,seconds_elapsed,...,speed,...`` with ``speed`` in m/s (negative = invalid).
+
+References: phyphox export formats as written by the app (phyphox.org, "Export"); Sensor
+Logger units reference (github.com/tszheichoi/awesome-sensor-logger, UNITS.md).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from freqscoot.errors import FreqscootError
+from freqscoot.measured.notes import Note, note
+
+__all__ = ["TextTable", "decode_bytes", "read_text_table", "base_name", "header_unit", "time_factor",
+           "acceleration_factor", "speed_factor", "app_layout", "TIME_UNITS", "SAMPLE_LINES"]
+
+#: Content lines examined to find the delimiter, decimal mark and header.
+SAMPLE_LINES = 200
+
+#: Time units by their header spelling, factor to seconds.
+TIME_UNITS = {"ns": 1e-9, "nanoseconds": 1e-9, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "microseconds": 1e-6,
+              "ms": 1e-3, "milliseconds": 1e-3, "s": 1.0, "sec": 1.0, "seconds": 1.0}
+# Acceleration units by spelling (lower case), factor to m/s^2 (g = 9.80665 m/s^2, CGPM 1901).
+_ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "ms^-2": 1.0, "ms-2": 1.0, "m s^-2": 1.0,
+                "g": 9.80665}
+# Speed units by spelling (lower case), factor to m/s.
+_SPEED_UNITS = {"m/s": 1.0, "km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "mph": 0.44704}
+# A unit at the end of a name: "x [unit]", "x (unit)", "x/unit", or a suffix "_ms", "_kmh", "_g".
+_BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*$")
+_SLASH = re.compile(r"^(.*?[A-Za-z0-9_])\s*/\s*(g|s|ms|ns|us|µs)$")
+_SUFFIXES = {"_ns": "ns", "_us": "us", "_ms": "ms", "_s": "s", "_kmh": "km/h", "_m_s": "m/s", "_g": "g",
+             "_m_s2": "m/s2", "_ms2": "m/s2"}
+
+
+@dataclass
+class TextTable:
+    """Numeric columns of a text file with what was learnt reading it."""
+
+    columns: dict  #: name as the header writes it -> ndarray (float64, or int64 for integer columns)
+    notes: list = field(default_factory=list)
+    delimiter: str = ","
+    decimal: str = "."
+    encoding: str = "utf-8"
+    preamble: tuple = ()     #: lines before the header
+
+
+def decode_bytes(raw: bytes) -> tuple[str, str]:
+    """Text of a file's bytes and the encoding used (see module docstring); never raises."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        return raw[3:].decode("utf-8", errors="replace"), "utf-8 (BOM)"
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return raw.decode("utf-16", errors="replace"), "utf-16"
+    head = raw[:4096]
+    if len(head) >= 4 and head[1::2].count(0) > 0.4 * len(head[1::2]) and head[0::2].count(0) < 0.1 * len(head[0::2]):
+        return raw.decode("utf-16-le", errors="replace"), "utf-16-le"
+    if len(head) >= 4 and head[0::2].count(0) > 0.4 * len(head[0::2]) and head[1::2].count(0) < 0.1 * len(head[1::2]):
+        return raw.decode("utf-16-be", errors="replace"), "utf-16-be"
+    try:
+        return raw.decode("utf-8"), "utf-8"
+    except UnicodeDecodeError:
+        pass
+    try:
+        return raw.decode("cp1252"), "cp1252"
+    except UnicodeDecodeError:   # cp1252 leaves 5 bytes undefined; Latin-1 maps them all
+        return raw.decode("latin-1"), "latin-1"
+
+
+def base_name(name: str) -> str:
+    """A column name without its unit part: ``"AccX [m/s^2]"`` -> ``"AccX"``."""
+    m = _BRACKET.match(name) or _SLASH.match(name)
+    return m.group(1).strip() if m and m.group(1).strip() else name.strip()
+
+
+def header_unit(name: str) -> str | None:
+    """The unit a column name states, lower case (``"m/s^2"``, ``"ns"``, ``"km/h"``), or None."""
+    m = _BRACKET.match(name) or _SLASH.match(name)
+    if m and m.group(1).strip():
+        return m.group(2).strip().lower() or None
+    low = name.strip().lower()
+    for suffix, unit in sorted(_SUFFIXES.items(), key=lambda kv: -len(kv[0])):
+        if low.endswith(suffix) and len(low) > len(suffix):
+            return unit
+    return None
+
+
+def time_factor(name: str) -> float | None:
+    """Factor to seconds of a time column by its header unit, or None if it states none."""
+    unit = header_unit(name)
+    return TIME_UNITS.get(unit) if unit is not None else None
+
+
+def acceleration_factor(unit: str | None) -> float | None:
+    """Factor to m/s² of an acceleration unit spelling, None if unknown or absent."""
+    if unit is None:
+        return None
+    return _ACCEL_UNITS.get(unit.strip().lower().replace(" ", ""), _ACCEL_UNITS.get(unit.strip().lower()))
+
+
+def speed_factor(unit: str | None) -> float | None:
+    """Factor to m/s of a speed unit spelling, None if unknown or absent."""
+    if unit is None:
+        return None
+    return _SPEED_UNITS.get(unit.strip().lower().replace(" ", ""))
+
+
+def app_layout(names) -> str | None:
+    """``"phyphox"``, ``"sensor_logger"`` or None from a file's column names."""
+    names = list(names)
+    if "Time (s)" in names and any(n.startswith(("Acceleration ", "Linear Acceleration ", "Velocity")) for n in names):
+        return "phyphox"
+    if {"time", "seconds_elapsed"} <= set(names):
+        return "sensor_logger"
+    return None
+
+
+def _fields(line: str, delimiter: str) -> list[str]:
+    try:
+        row = next(csv.reader([line], delimiter=delimiter, quotechar='"', skipinitialspace=True))
+    except (csv.Error, StopIteration):
+        return [line]
+    row = [f.strip() for f in row]
+    if len(row) > 1 and row[-1] == "":       # trailing separator
+        row = row[:-1]
+    return row
+
+
+def _is_number(text: str, decimal: str) -> bool:
+    if decimal == ",":
+        if "." in text:
+            return False
+        text = text.replace(",", ".")
+    try:
+        float(text)
+    except ValueError:
+        return text == ""        # a blank field is a missing sample, still a data row
+    return True
+
+
+def _sniff(lines: list[str]) -> tuple[str, str, int, int] | None:
+    """(delimiter, decimal, header index, n data fields) over content lines, or None."""
+    best = None
+    for delimiter in (",", ";", "\t"):
+        rows = [_fields(line, delimiter) for line in lines]
+        for decimal in ((".",) if delimiter == "," else (".", ",")):
+            numeric = [any(f != "" for f in r) and all(_is_number(f, decimal) for f in r) for r in rows]
+            # Header: the last non-numeric line before a run of numeric lines reaching the sample's end.
+            tail = len(numeric)
+            while tail > 0 and numeric[tail - 1]:
+                tail -= 1
+            if tail == 0 or tail == len(numeric):
+                continue
+            header = tail - 1
+            counts = [len(r) for r in rows[tail:]]
+            width = max(counts)
+            score = (min(len(rows[header]), width) > 1, width, decimal == ".")
+            if best is None or score > best[0]:
+                best = (score, delimiter, decimal, header, width)
+    return None if best is None else best[1:]
+
+
+def _malformed(path: Path, exc: Exception) -> FreqscootError:
+    detail = " ".join(str(exc).split())[:200]
+    return FreqscootError("path", str(path), f"cannot be read ({type(exc).__name__}: {detail})")
+
+
+def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
+    """Read a delimited text file (module docstring) into numeric columns.
+
+    Parameters
+    ----------
+    path : path-like
+        The file; only opened for reading.
+    what : str
+        Word used in messages ("CSV", "speed file").
+
+    Returns
+    -------
+    TextTable
+        ``columns`` keyed by the header's names (stripped), in file order; non-numeric
+        fields are NaN (the run's gap handling decides what that means).
+
+    Raises
+    ------
+    FreqscootError
+        Empty file, no header, a name used twice, rows longer than the header (with what
+        to change when a decimal comma meets a comma delimiter), unparseable rows.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    text, encoding = decode_bytes(path.read_bytes())
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    notes: list[Note] = []
+    if encoding not in ("utf-8", "utf-8 (BOM)"):
+        notes.append(note("format", f"{path.name}: decoded as {encoding}", ))
+    # Content lines of the head, with their physical line numbers (what pandas counts).
+    head_lines, numbers, start, lineno = [], [], 0, 0
+    while len(head_lines) < SAMPLE_LINES and start < len(text):
+        end = text.find("\n", start)
+        end = len(text) if end < 0 else end
+        line = text[start:end]
+        if line.strip() and not line.lstrip().startswith("#"):
+            head_lines.append(line)
+            numbers.append(lineno)
+        start, lineno = end + 1, lineno + 1
+    if not head_lines:
+        raise FreqscootError("path", str(path), f"{what} file is empty (needs a header row and data rows)")
+    sniffed = _sniff(head_lines)
+    if sniffed is None:
+        if len(head_lines) == 1 or all(not _is_number(f, ".") for f in _fields(head_lines[-1], ",")):
+            raise FreqscootError("path", str(path), f"{what} file has a header but no data rows")
+        raise FreqscootError("path", str(path), f"{what} file needs a header row naming the columns before the numbers")
+    delimiter, decimal, header, width = sniffed
+    names = _fields(head_lines[header], delimiter)
+    duplicated = sorted({n for n in names if names.count(n) > 1})
+    if duplicated or "" in names:
+        bad = ", ".join(map(repr, duplicated)) if duplicated else "an empty name"
+        raise FreqscootError("path", str(path), f"{what} header must name each column once (found {bad})")
+    counts = [len(_fields(line, delimiter)) for line in head_lines[header + 1:]]
+    if width > len(names) and min(counts) < width:
+        raise _malformed(path, ValueError(f"rows have {min(counts)} to {width} values; the header names {len(names)}"))
+    if width > len(names):
+        hint = ""
+        if delimiter == "," and width >= 2 * len(names) - 1:
+            hint = ("; the values look like decimal commas in a comma-separated file: export with ';' or a tab as "
+                    "separator, or with a decimal point")
+        raise FreqscootError("path", str(path),
+                             f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
+    preamble = tuple(head_lines[:header])
+    try:
+        frame = pd.read_csv(io.StringIO(text), sep=delimiter, decimal=decimal, header=None,
+                            skiprows=numbers[header] + 1, comment="#", skip_blank_lines=True, quotechar='"',
+                            skipinitialspace=True, index_col=False, names=range(len(names) + 1),
+                            low_memory=False)
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OverflowError) as exc:
+        raise _malformed(path, exc) from None
+    del text
+    extra = frame.iloc[:, len(names)]
+    if extra.notna().any():
+        raise _malformed(path, ValueError(f"a row has more than the header's {len(names)} values"))
+    if width < len(names) or frame.shape[0] == 0:
+        if frame.shape[0] == 0:
+            raise FreqscootError("path", str(path), f"{what} file has a header but no data rows")
+        raise FreqscootError("path", str(path),
+                             f"{what} rows have {width} values but the header names {len(names)} columns")
+    columns = {}
+    for j, name in enumerate(names):
+        col = frame.iloc[:, j]
+        if col.dtype.kind in "iu":
+            columns[name] = col.to_numpy(dtype=np.int64)
+        elif col.dtype.kind == "f":
+            columns[name] = col.to_numpy(dtype=float)
+        else:
+            columns[name] = pd.to_numeric(col, errors="coerce").to_numpy(dtype=float)
+    if delimiter != "," or decimal != "." or preamble or head_lines[header].rstrip().endswith(delimiter):
+        parts = [f"delimiter {'tab' if delimiter == chr(9) else repr(delimiter)}", f"decimal {decimal!r}"]
+        if preamble:
+            parts.append(f"{len(preamble)} preamble line(s) skipped")
+        if head_lines[min(header + 1, len(head_lines) - 1)].rstrip().endswith(delimiter):
+            parts.append("trailing separator ignored")
+        notes.append(note("format", f"{path.name}: read with " + ", ".join(parts), preamble_lines=len(preamble)))
+    return TextTable(columns, notes, delimiter, decimal, encoding, preamble)

@@ -1,0 +1,147 @@
+"""Triaxial sensors: the vertical from the gravity direction (static tilt, or per window when it moves).
+
+A sensor mounted with a tilt θ measures on its "vertical" axis ``a_v·cos θ`` plus the
+lateral and longitudinal accelerations times ``sin θ``: a 15° mount loses 0.3 dB of the
+vertical and leaks 26 % (-12 dB) of the lateral content in. With all three axes the
+vertical is recovered exactly as the projection of the measured specific force on the
+gravity direction::
+
+    a_v(t) = a(t) · ĝ,      ĝ = ā / |ā|,
+
+``ā`` the record's mean (its lowest-frequency content: on a ride the mean acceleration is
+zero, so the mean specific force is gravity, pointing up in sensor axes). The tilt is the
+angle between ĝ and the sensor axis nearest to it.
+
+On a handlebar the sensor turns with the steering, so ĝ moves: when the direction of the
+mean over ``WINDOW_S`` windows strays more than ``MOVING_DEG`` from the record's, ĝ(t) is
+estimated as the zero-phase low-pass (``LOWPASS_HZ``) of a(t), normalised, and a_v =
+a(t)·ĝ(t). The low-pass lies below the diagnosis band (1 Hz), so the vertical content in
+the band is not projected away.
+
+Records with gravity removed by the phone ("linear acceleration") have ā ≈ 0: their
+orientation must be given, ``[orientation] deck = [gx, gy, gz]``, the direction in sensor
+axes that points up (what a resting sensor reads as gravity), any length.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freqscoot.errors import FreqscootError
+from freqscoot.measured.notes import note
+
+__all__ = ["WINDOW_S", "MOVING_DEG", "LOWPASS_HZ", "vertical_from_axes", "tilt_deg"]
+
+#: Window [s] over which the gravity direction is compared with the record's.
+WINDOW_S = 2.0
+#: Largest spread [deg] of the window gravity directions for a static mount: 5° changes the
+#: projected vertical by cos 5° = -0.03 dB and lets in 9 % of the lateral (assumption: a
+#: rigid mount, traffic-speed cornering leans the scooter by less).
+MOVING_DEG = 5.0
+#: Low-pass [Hz] of the moving gravity estimate (a fourth of the 1 Hz band edge).
+LOWPASS_HZ = 0.25
+_G = 9.80665
+
+
+def tilt_deg(direction: np.ndarray) -> tuple[float, int]:
+    """Angle [deg] between a direction and the sensor axis nearest to it, and that axis (0, 1, 2)."""
+    u = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    k = int(np.argmax(np.abs(u)))
+    return float(np.degrees(np.arccos(min(1.0, abs(u[k]))))), k
+
+
+def _window_angles(A: np.ndarray, g: np.ndarray, fs: float, segments) -> np.ndarray:
+    n = max(2, int(WINDOW_S * fs))
+    ang = []
+    for a, b in segments:
+        for s in range(a, b - n + 1, n):
+            m = A[:, s:s + n].mean(axis=1)
+            c = float(m @ g / max(np.linalg.norm(m), 1e-12))
+            ang.append(math.degrees(math.acos(max(-1.0, min(1.0, c)))))
+    return np.asarray(ang)
+
+
+def _lowpass_direction(A: np.ndarray, fs: float, segments) -> np.ndarray:
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(2, LOWPASS_HZ, fs=fs, output="sos")
+    out = np.full_like(A, np.nan)
+    for a, b in segments:
+        seg = A[:, a:b]
+        if seg.shape[1] > 12:
+            out[:, a:b] = sosfiltfilt(sos, seg, axis=1)
+        else:
+            out[:, a:b] = seg.mean(axis=1, keepdims=True)
+    return out / np.linalg.norm(out, axis=0, keepdims=True)
+
+
+def vertical_from_axes(location: str, axes: dict, segments, fs: float, orientation=None):
+    """The vertical [m/s²] of a triaxial (or biaxial) sensor, with its note.
+
+    Parameters
+    ----------
+    location : str
+        Location name (for messages).
+    axes : dict of str to ndarray, shape (n,)
+        Column name -> acceleration [m/s²] (gravity included unless ``orientation``).
+    segments : list of (int, int)
+        Usable ``[start, stop)`` sample ranges (all axes finite).
+    fs : float
+        Approximate sample rate [Hz] (for the window length and the low-pass).
+    orientation : sequence of float, optional
+        Up direction in sensor axes (same order as ``axes``), for gravity-free records.
+
+    Returns
+    -------
+    vertical : ndarray, shape (n,)
+        ``a·ĝ`` [m/s²]; NaN outside the segments.
+    notes : list of Note
+        ``tilt`` / ``orientation`` (and ``units`` when the gravity magnitude is ≈ 1, i.e. g).
+
+    Raises
+    ------
+    FreqscootError
+        Gravity removed and no orientation given; an orientation of the wrong length or zero.
+    """
+    names = list(axes)
+    A = np.stack([np.asarray(axes[c], dtype=float) for c in names])
+    sel = np.concatenate([np.arange(a, b) for a, b in segments]) if segments else np.arange(0)
+    label = f"{location} ({', '.join(names)})"
+    notes = []
+    if orientation is not None:
+        u = np.asarray(orientation, dtype=float)
+        if u.shape != (len(names),) or not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0:
+            raise FreqscootError(f"orientation.{location}", list(np.atleast_1d(orientation)),
+                                 f"must be {len(names)} finite numbers, not all zero (up direction in the axes "
+                                 f"{', '.join(names)})")
+        u = u / np.linalg.norm(u)
+        tilt, k = tilt_deg(u)
+        notes.append(note("orientation", f"{label}: vertical = projection on the given orientation "
+                          f"({', '.join(f'{x:.3f}' for x in u)}), {tilt:.1f}° from axis {names[k]}",
+                          tilt_deg=tilt))
+        return u @ A, notes
+    mean = A[:, sel].mean(axis=1) if sel.size else np.zeros(len(names))
+    magnitude = float(np.linalg.norm(mean))
+    if abs(magnitude - 1.0) < 0.15:
+        notes.append(note("units", f"{label}: gravity magnitude {magnitude:.3f} read as m/s² -- the data look like g; "
+                          "set units = \"g\" in the sidecar", gravity_m_s2=magnitude))
+    elif magnitude < 0.3 * _G:
+        raise FreqscootError(f"orientation.{location}", None,
+                             f"{label} has gravity removed (mean |a| = {magnitude:.3g} m/s², gravity would be 9.81): "
+                             f"give the sensor's up direction, [orientation] {location} = [gx, gy, gz]")
+    g = mean / magnitude
+    tilt, k = tilt_deg(g)
+    angles = _window_angles(A, g, fs, segments)
+    spread = float(angles.max()) if angles.size else 0.0
+    if spread > MOVING_DEG:
+        ghat = _lowpass_direction(A, fs, segments)
+        notes.append(note("tilt", f"{label}: gravity direction moves by up to {spread:.1f}° over the run (mean "
+                          f"tilt {tilt:.1f}° from {names[k]}); vertical projected per window on the "
+                          f"{LOWPASS_HZ:g} Hz low-pass of the acceleration", tilt_deg=tilt, moving_deg=spread))
+        return np.einsum("in,in->n", A, ghat), notes
+    notes.append(note("tilt", f"{label}: vertical = projection on the gravity direction, static tilt {tilt:.1f}° "
+                      f"from axis {names[k]} (direction moves ≤ {spread:.1f}°, |g| = {magnitude:.3f} m/s²)",
+                      tilt_deg=tilt, moving_deg=spread, gravity_m_s2=magnitude))
+    return g @ A, notes
