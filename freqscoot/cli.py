@@ -19,6 +19,8 @@ import tomli_w
 
 from .errors import FreqscootError
 
+SPEED_PROFILE_HELP = ("speed trace (time + speed columns, units in the header): a ride at varying speed, "
+                      "the time-weighted mixture of steady-speed results")
 CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspension-isolation) or path to a TOML file"
 
 
@@ -68,7 +70,13 @@ def cmd_psd(args) -> None:
 
     check_not_input("--csv", args.csv, [_config_path(args.config)])
     f = default_frequencies(args.fmin, args.fmax, args.df)
-    r = psd(args.config, f, road_class=args.road_class, lambda_min_m=args.lambda_min, outputs=POINTS)
+    if args.speed_profile:
+        from .spectra.speed_mixture import read_speed_profile, speed_mixture_psd
+        check_not_input("--csv", args.csv, [Path(args.speed_profile)])
+        r = speed_mixture_psd(args.config, f, *read_speed_profile(args.speed_profile), road_class=args.road_class,
+                              lambda_min_m=args.lambda_min, outputs=POINTS)
+    else:
+        r = psd(args.config, f, road_class=args.road_class, lambda_min_m=args.lambda_min, outputs=POINTS)
     _write_csv(args.csv, ["frequency_hz", *POINTS], [f] + [r[p] for p in POINTS], "--csv")
     print(f"wrote {args.csv}: {f.size} frequencies, PSDs in (m/s²)²/Hz", file=sys.stderr)
 
@@ -109,7 +117,11 @@ def cmd_metrics(args) -> None:
     from .metrics import metrics_json
 
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
-    doc = metrics_json(args.config, riding_time_h=args.riding_time)
+    profile = None
+    if args.speed_profile:
+        from .spectra.speed_mixture import read_speed_profile
+        profile = read_speed_profile(args.speed_profile)
+    doc = metrics_json(args.config, riding_time_h=args.riding_time, speed_profile=profile)
     if args.json:
         print(json.dumps(doc, indent=2))
         return
@@ -183,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--df", type=float, default=0.05, help="frequency step [Hz] (default 0.05)")
     _road_options(p)
     p.add_argument("--csv", required=True, metavar="OUT", help="output CSV: frequency_hz,front_hub,rear_hub,deck,handlebar")
+    p.add_argument("--speed-profile", metavar="FILE", help=SPEED_PROFILE_HELP)
     p.set_defaults(func=cmd_psd)
 
     p = sub.add_parser("simulate", help="time-domain reference run on a random ISO 8608 road, to CSV + TOML sidecar")
@@ -205,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h] (default 1)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--speed-profile", metavar="FILE", help=SPEED_PROFILE_HELP)
     p.set_defaults(func=cmd_metrics)
 
     p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies")
@@ -216,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_calibrate)
 
     # Subcommands of the later layers register themselves (sweeps, diagnosis).
-    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli"):
+    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli", "freqscoot.measured.inspect"):
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -273,11 +273,19 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     return out
 
 
-def metrics_json(config, *, riding_time_h: float = 1.0) -> dict:
-    """The ``freqscoot metrics --json`` document of one configuration."""
+def metrics_json(config, *, riding_time_h: float = 1.0, speed_profile=None) -> dict:
+    """The ``freqscoot metrics --json`` document of one configuration.
+
+    ``speed_profile`` (speeds [m/s], time weights), if given, makes it the document of a
+    ride at varying speed (:func:`freqscoot.spectra.speed_mixture.mix_metrics`)."""
     from .comfort import exposure_assessment
 
-    r = evaluate(config, riding_time_h=riding_time_h)
+    if speed_profile is None:
+        r = evaluate(config, riding_time_h=riding_time_h)
+    else:
+        from .spectra.speed_mixture import check_speed_bins, mix_metrics
+        v, w = check_speed_bins(*speed_profile)
+        r = mix_metrics(evaluate(config, {"speed_kmh": v * 3.6}, riding_time_h=riding_time_h), w, riding_time_h)
     if not r["valid"][0]:
         raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
     g = {k: float(v[0]) for k, v in r.items() if k in METRICS}

@@ -42,6 +42,7 @@ __all__ = [
     "check_record_length",
     "welch_dof",
     "welch_psd",
+    "pooled_welch_psd",
     "cross_spectrum",
     "coherence",
 ]
@@ -397,16 +398,83 @@ def welch_psd(
         axis=-1,
     )
     nu = welch_dof(plan.n_segments, plan.nperseg, window=plan.window, overlap=plan.noverlap / plan.nperseg)
+    return _with_interval(freq, psd, nu, plan.nperseg, plan.n_segments, confidence)
+
+
+def _with_interval(freq, psd, nu: float, nperseg: int, n_segments: int, confidence: float) -> WelchPSD:
+    """The WelchPSD with its chi-square interval (Bendat & Piersol 2010, eq. 8.159)."""
     nu_f = np.full(freq.shape, nu)
     # DC and Nyquist coefficients are real, so each periodogram there is chi-square with
     # one degree of freedom instead of two.
     nu_f[0] /= 2
-    if plan.nperseg % 2 == 0:
+    if nperseg % 2 == 0:
         nu_f[-1] /= 2
     alpha = 1.0 - confidence
     lower = nu_f * psd / stats.chi2.ppf(1 - alpha / 2, nu_f)
     upper = nu_f * psd / stats.chi2.ppf(alpha / 2, nu_f)
-    return WelchPSD(freq, psd, lower, upper, nu, plan.nperseg, plan.n_segments, float(confidence))
+    return WelchPSD(freq, psd, lower, upper, float(nu), nperseg, n_segments, float(confidence))
+
+
+def pooled_welch_psd(
+    segments,
+    fs: float,
+    *,
+    resolution_hz: float | None = None,
+    nperseg: int | None = None,
+    window: Any = "hann",
+    overlap: float = 0.5,
+    confidence: float = 0.95,
+    detrend: str | bool | Callable = "constant",
+) -> WelchPSD:
+    """Welch PSD pooled over gap-free segments of one record.
+
+    Each segment is cut into windows as in :func:`welch_psd`; the modified periodograms
+    of all windows of all segments are averaged with equal weight (so segment ``i``
+    weighs ``K_i / Σ K``), and no window straddles a gap. Segments of different lengths
+    are independent, so the degrees of freedom add: ``ν = Σ_i ν(K_i)`` with ``ν(K)`` of
+    :func:`welch_dof` (Percival & Walden 1993, eq. 292b, per segment). Segments shorter
+    than one window hold none and are left out (``n_segments`` counts the windows used).
+
+    Parameters
+    ----------
+    segments : sequence of array_like, each shape (n_i,) or (n_channels, n_i)
+        The gap-free pieces [unit], same channels in each.
+    fs : float
+        Sample rate [Hz].
+    resolution_hz, nperseg, window, overlap, confidence, detrend
+        As for :func:`welch_psd`; with neither ``resolution_hz`` nor ``nperseg``, the
+        default segment length of the longest piece.
+
+    Returns
+    -------
+    WelchPSD
+        As :func:`welch_psd`, ``dof`` the pooled ν, ``n_segments`` the windows averaged.
+
+    Raises
+    ------
+    FreqscootError
+        If no piece holds one window ("record too short", for the longest piece).
+    """
+    fs = check_positive("fs", fs)
+    pieces = [_as_signal("x", x) for x in segments]
+    if not pieces:
+        raise FreqscootError("segments", 0, "need at least one segment")
+    longest = max(p.shape[-1] for p in pieces)
+    length = check_record_length(longest, fs, resolution_hz=resolution_hz, nperseg=nperseg)
+    total, k_total, nu = None, 0, 0.0
+    plan = None
+    for p in pieces:
+        if p.shape[-1] < length:
+            continue
+        plan = _plan(p.shape[-1], fs, None, length, window, overlap)
+        freq, psd = signal.welch(p, fs, window=plan.window, nperseg=plan.nperseg, noverlap=plan.noverlap,
+                                 detrend=_check_detrend(detrend), return_onesided=True, scaling="density", axis=-1)
+        total = psd * plan.n_segments if total is None else total + psd * plan.n_segments
+        k_total += plan.n_segments
+        nu += welch_dof(plan.n_segments, plan.nperseg, window=plan.window, overlap=plan.noverlap / plan.nperseg)
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
+        raise FreqscootError("confidence", confidence, "must be in (0, 1), e.g. 0.95")
+    return _with_interval(freq, total / k_total, nu, plan.nperseg, k_total, confidence)
 
 
 def _spectral_options(n_samples, fs, resolution_hz, nperseg, window, overlap, detrend) -> dict:

@@ -1,0 +1,73 @@
+"""``freqscoot inspect RUN.csv [--meta RUN.toml] [--speed FILE] [--fs HZ]``: what would be read.
+
+Prints the file's columns (with the units their headers state), how it was parsed, then
+-- if the sidecar allows -- the mapping, rate, jitter, gaps, tilt and speed statistics,
+i.e. every data note, so a sidecar can be fixed before diagnosing. Registered by
+:func:`add_parser` (the main CLI's plug-in loop).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _layout_lines(path: Path) -> list[str]:
+    from .formats import app_layout, header_unit, read_text_table
+
+    if path.suffix.lower() not in (".csv", ".txt"):
+        return []
+    table = read_text_table(path)
+    rows = len(next(iter(table.columns.values())))
+    delim = "tab" if table.delimiter == "\t" else repr(table.delimiter)
+    head = f"file: {path.name}: {rows} rows, encoding {table.encoding}, delimiter {delim}, decimal {table.decimal!r}"
+    lines = [head + (f", {len(table.preamble)} preamble line(s)" if table.preamble else "")]
+    layout = app_layout(table.columns)
+    if layout:
+        lines.append(f"layout: {layout}")
+    for name, col in table.columns.items():
+        unit = header_unit(name)
+        finite = col[col == col] if col.dtype.kind == "f" else col
+        rng = f"{float(finite.min()):.6g} .. {float(finite.max()):.6g}" if finite.size else "no finite value"
+        lines.append(f"  column {name!r}: unit {unit or '-'}, {rng}")
+    return lines
+
+
+def cmd_inspect(args) -> None:
+    """Handler: print the layout, then the read run's summary and notes."""
+    from . import read_run
+
+    path = Path(args.run)
+    if not path.is_file():
+        from ..errors import FreqscootError
+        raise FreqscootError("path", str(path), "data file not found")
+    for line in _layout_lines(path):
+        print(line)
+    run = read_run(path, args.meta, speed=args.speed, fs=args.fs)
+    mapping = run.metadata.get("channels")
+    print(f"channels: {', '.join(run.locations)}" + (f" (from [channels] {dict(mapping)})" if mapping else ""))
+    ranges = run.segment_ranges
+    print(f"rate: {run.sample_rate_hz:.6g} Hz; {run.n_samples} samples = {run.duration_s:.4g} s usable in "
+          f"{len(ranges)} segment(s) (longest {max(b - a for a, b in ranges) / run.sample_rate_hz:.4g} s)")
+    dist = run.speed_distribution
+    if dist:
+        print(f"speed: mean {dist['mean_kmh']:.1f} km/h, p10 {dist['p10_kmh']:.1f}, p90 {dist['p90_kmh']:.1f}, "
+              f"{dist['share_excluded']:.1%} excluded")
+    else:
+        print(f"speed: {run.speed_kmh:g} km/h (sidecar)")
+    print(f"operating point: {run.tire_pressure_bar:g} bar, {run.rider_mass_kg:g} kg")
+    for n in run.notes:
+        print(f"note [{getattr(n, 'kind', 'format')}]: {n}")
+
+
+def add_parser(subparsers):
+    """Register ``inspect`` on an argparse ``subparsers`` object; returns the parser."""
+    p = subparsers.add_parser("inspect", help="what would be read from a run: columns, mapping, rate, jitter, gaps, "
+                              "tilt, speed")
+    p.add_argument("run", metavar="RUN.csv", help="measured run (.csv, .txt, .mat, .tdms)")
+    p.add_argument("--meta", metavar="RUN.toml", help="sidecar (default: RUN with suffix .toml)")
+    p.add_argument("--speed", metavar="FILE", help="speed trace: CSV on the run's clock, or GPX (sidecar start_time)")
+    p.add_argument("--fs", type=float, metavar="HZ", help="resample onto this rate (default: the record's own)")
+    p.set_defaults(func=cmd_inspect)
+    return p
+
+
