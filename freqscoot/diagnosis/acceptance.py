@@ -18,21 +18,25 @@ import numpy as np
 from ..errors import FreqscootError
 from .causes import CAUSES
 from .expected import ModelState
-from .road_level import Context
+from .road_level import Context, speed_ratios
 from .spectra import measured_spectra
 
 
 def halves(run, band, resolution_hz, cache):
     """Contexts of the first and second half of the record, or None if a half is too short."""
     n = run.n_samples if hasattr(run, "n_samples") else len(run.time_s)
+    ranges = getattr(run, "segment_ranges", ((0, n),))
+    # Each half keeps the gap-free segments (cut at the middle sample), for the pooled Welch.
+    first = [(a, min(b, n // 2)) for a, b in ranges if a < n // 2]
+    second = [(max(a, n // 2) - n // 2, b - n // 2) for a, b in ranges if b > n // 2]
     try:
         a = measured_spectra({c: x[: n // 2] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz)
+                             band=band, resolution_hz=resolution_hz, segments=first)
         b = measured_spectra({c: x[n // 2:] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz)
+                             band=band, resolution_hz=resolution_hz, segments=second)
     except FreqscootError:
         return None
-    return Context(a, cache), Context(b, cache)
+    return Context(a, cache, speed_ratios(run)), Context(b, cache, speed_ratios(run))
 
 
 def holdout_gain(cause: str, halves, state: ModelState):

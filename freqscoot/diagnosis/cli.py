@@ -23,7 +23,8 @@ def cmd_diagnose(args) -> None:
 
     run_path = Path(args.run)
     meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
-    inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else [])
+    inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else []) + \
+        ([Path(args.speed)] if args.speed else [])
     if not str(args.json).lower().endswith(".json"):
         raise FreqscootError("--json", args.json, "must end in .json")
     check_not_input("--json", args.json, inputs)
@@ -33,9 +34,9 @@ def cmd_diagnose(args) -> None:
         check_not_input("--report", args.report, inputs + [Path(args.json)])
     if args.config:
         load_config(args.config)                     # unknown case / bad file: one-line error now
-    run = read_run(run_path, meta)
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
     resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    run = read_run(run_path, meta, speed=args.speed, fs=args.fs, resolution_hz=resolution)
     d = diagnose(run, args.config, band=band, resolution_hz=resolution)
     result = d.to_dict()
     write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
@@ -65,5 +66,8 @@ def add_parser(subparsers):
     p.add_argument("--resolution", type=float, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
     p.add_argument("--fmin", type=float, metavar="HZ", help="trusted band low edge (default 1 Hz)")
     p.add_argument("--fmax", type=float, metavar="HZ", help="trusted band high edge (default 100 Hz, capped at 0.4·fs)")
+    p.add_argument("--speed", metavar="FILE", help="speed trace: CSV on the run's clock (time + speed columns, units "
+                   "in the header) or GPX (aligned by the sidecar's start_time); speed_kmh then optional")
+    p.add_argument("--fs", type=float, metavar="HZ", help="resample the run onto this rate (default: its own mean rate)")
     p.set_defaults(func=cmd_diagnose)
     return p

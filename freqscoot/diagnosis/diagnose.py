@@ -29,11 +29,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FreqscootError
+from ..measured.notes import as_records
 from .acceptance import best_candidate, halves
 from .causes import CAUSES, DESCRIPTIONS
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain
-from .road_level import Context, operating_config, road_summary
+from .road_level import Context, operating_config, road_summary, speed_ratios
 from .spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
 
 
@@ -50,6 +51,7 @@ class Diagnosis:
     extensions: list
     steps: list = field(default_factory=list)   #: [(Candidate, error dict after)] in acceptance order
     data_notes: tuple = ()                        #: what reading and checking the run did (offsets removed, …)
+    speed_distribution: dict | None = None        #: of a speed trace: mean, p10, p90 [km/h], share excluded [-]
 
     @property
     def causes(self) -> list:
@@ -69,9 +71,12 @@ class Diagnosis:
             "band_hz": list(self.context.spectra.band),
             "config": str(self.state_before.config.source),
             "data_notes": list(self.data_notes),
+            "data_note_kinds": as_records(self.data_notes),
             "operating_point": {"speed_kmh": float(self.state_before.config["speed_kmh"]),
                                 "tire_pressure_bar": float(self.state_before.config["tire_pressure_bar"]),
-                                "rider_mass_kg": float(self.state_before.config["rider_mass_kg"])},
+                                "rider_mass_kg": float(self.state_before.config["rider_mass_kg"]),
+                                **({"speed_distribution": self.speed_distribution} if self.speed_distribution
+                                   else {})},
         })
 
 
@@ -119,7 +124,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
             raise FreqscootError("causes", c, f"must be among {', '.join(CAUSES)}")
     cfg = operating_config(config, run)
     cache: dict = {}
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz), cache)
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz,
+                                   segments=getattr(run, "segment_ranges", None)), cache, speed_ratios(run))
     split = halves(run, band, resolution_hz, cache) if holdout else None
     state0 = ctx.initial_state(cfg)
     state = state0
@@ -150,4 +156,5 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         steps.append((cand, new_err))
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
-    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, tuple(getattr(run, "notes", ())))
+    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, tuple(getattr(run, "notes", ())),
+                     getattr(run, "speed_distribution", None))

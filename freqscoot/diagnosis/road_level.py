@@ -49,6 +49,14 @@ def operating_config(config, run) -> Config:
                        rider_mass_kg=float(run.rider_mass_kg))
 
 
+def speed_ratios(run):
+    """``(v_k / v_mean, w_k)`` of a run with a speed trace, else None (one steady speed)."""
+    if getattr(run, "speed_samples_m_s", None) is None:
+        return None
+    v, w = run.speed_bins()
+    return v / (float(run.speed_kmh) / 3.6), w
+
+
 class Context:
     """A measured spectrum with the machinery to evaluate and score model states on it.
 
@@ -56,8 +64,11 @@ class Context:
     the road, modes, lines or noise cost array arithmetic only.
     """
 
-    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None):
+    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None, speed_bins=None):
         self.spectra = spectra
+        # Varying speed (issue #9): (v_k / v_mean, w_k) of the ride; the road input is the
+        # time-weighted mixture over them at the state's speed (None: one steady speed).
+        self.speed_bins = speed_bins
         self.channels = spectra.channels
         self.f = spectra.frequency_hz
         self.df = spectra.df_hz
@@ -89,15 +100,15 @@ class Context:
             self._cache[key] = T
         return T
 
-    def road(self, state: ModelState, f=None) -> np.ndarray:
+    def road(self, state: ModelState, f=None, speed_m_s: float | None = None) -> np.ndarray:
         """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter.
 
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
-        and the speed.
+        and the speed. ``speed_m_s`` overrides the state's speed (one bin of a mixture).
         """
-        v = state.speed_m_s
+        v = state.speed_m_s if speed_m_s is None else speed_m_s
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
         if f is None:
             f, h = self.f_fine, self.cell
@@ -111,7 +122,13 @@ class Context:
 
     def broadband_unit(self, state: ModelState) -> np.ndarray:
         """Broadband model at unit road level, Welch-smoothed, on the bins (n_channels, nb)."""
-        M = self.transfer(state.config) * self.road(state)[None, :]
+        if self.speed_bins is None:
+            M = self.transfer(state.config) * self.road(state)[None, :]
+        else:
+            from ..spectra.speed_mixture import mix_over_speeds
+            ratios, weights = self.speed_bins
+            M = mix_over_speeds(lambda v: self.transfer(state.config.replace(speed_kmh=v * 3.6))
+                                * self.road(state, speed_m_s=v)[None, :], state.speed_m_s * ratios, weights)
         for m in state.modes:
             p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
             M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..analysis import POINTS
 from ..errors import FreqscootError
-from ..spectra.welch import welch_psd
+from ..spectra.welch import pooled_welch_psd, welch_psd
 from .expected import sidelobe_leakage
 
 #: Default trusted band [Hz]: the paper's 1-100 Hz plots (capped at 0.4·fs).
@@ -57,15 +57,24 @@ class MeasuredSpectra:
     full: object
 
 
-def measured_spectra(channels: dict, fs: float, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> MeasuredSpectra:
-    """Welch PSD (Hann, 50 % overlap) of ``channels`` {location: (n,) m/s²} within ``band`` [Hz]."""
+def measured_spectra(channels: dict, fs: float, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ,
+                     segments=None) -> MeasuredSpectra:
+    """Welch PSD (Hann, 50 % overlap) of ``channels`` {location: (n,) m/s²} within ``band`` [Hz].
+
+    ``segments`` ([start, stop) sample ranges of gap-free pieces, e.g. ``run.segment_ranges``):
+    the PSD is pooled over them (:func:`~freqscoot.spectra.welch.pooled_welch_psd`), no window
+    straddling a gap, ν counted from the windows used."""
     names = tuple(c for c in POINTS if c in channels)
     if not names:
         raise FreqscootError("channels", sorted(channels), f"no channel mapped to a location ({', '.join(POINTS)})")
     lo, hi = float(band[0]), min(float(band[1]), 0.4 * fs)
     if not 0 < lo < hi:
         raise FreqscootError("band", band, f"must satisfy 0 < low < high <= 0.4·fs = {0.4 * fs:g} Hz")
-    w = welch_psd(np.stack([np.asarray(channels[c], dtype=float) for c in names]), fs, resolution_hz=resolution_hz)
+    X = np.stack([np.asarray(channels[c], dtype=float) for c in names])
+    if segments is not None and len(segments) > 1:
+        w = pooled_welch_psd([X[:, a:b] for a, b in segments], fs, resolution_hz=resolution_hz)
+    else:
+        w = welch_psd(X, fs, resolution_hz=resolution_hz)
     sel = (w.frequency_hz >= lo) & (w.frequency_hz <= hi)
     if sel.sum() < 16:
         raise FreqscootError("band", band, "holds fewer than 16 Welch bins; widen it or refine resolution_hz")

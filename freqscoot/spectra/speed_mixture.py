@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import FreqscootError
 
-__all__ = ["check_speed_bins", "speed_mixture_psd", "read_speed_profile", "mix_metrics"]
+__all__ = ["check_speed_bins", "mix_over_speeds", "speed_mixture_psd", "read_speed_profile", "mix_metrics"]
 
 
 def check_speed_bins(speeds_m_s, weights) -> tuple[np.ndarray, np.ndarray]:
@@ -36,6 +36,20 @@ def check_speed_bins(speeds_m_s, weights) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise FreqscootError("speed_bins", w.tolist(), "weights must be finite, >= 0 and not all zero")
     return v, w / w.sum()
+
+
+def mix_over_speeds(term, speeds_m_s, weights):
+    """``Σ_k w_k · term(v_k)`` over speed bins: the mixture of any steady-speed quantity.
+
+    ``term(v)`` returns an array (any shape) for speed ``v`` [m/s]; e.g. the diagnosis's
+    ``|h(f; v)|²·G(f; v)`` on its fine grid. Speeds and weights as for :func:`check_speed_bins`.
+    """
+    v, w = check_speed_bins(speeds_m_s, weights)
+    total = None
+    for vk, wk in zip(v, w):
+        x = wk * np.asarray(term(float(vk)))
+        total = x if total is None else total + x
+    return total
 
 
 def speed_mixture_psd(config, f, speeds_m_s, weights, *, road_class: str | None = None,
@@ -62,20 +76,16 @@ def speed_mixture_psd(config, f, speeds_m_s, weights, *, road_class: str | None 
     from ..analysis import OutputPSD, psd
     from ..config import load_config
 
-    v, w = check_speed_bins(speeds_m_s, weights)
     cfg = load_config(config)
-    total = road = None
-    for vk, wk in zip(v, w):
-        r = psd(cfg.replace(speed_kmh=float(vk * 3.6)), f, road_class=road_class, lambda_min_m=lambda_min_m,
-                outputs=outputs)
-        if total is None:
-            total = {o: wk * r.psd[o] for o in r.outputs}
-            road, first = wk * r.road_psd, r
-        else:
-            for o in r.outputs:
-                total[o] = total[o] + wk * r.psd[o]
-            road = road + wk * r.road_psd
-    return OutputPSD(first.frequency_hz, total, first.units, first.outputs, road, None)
+
+    def steady(v):
+        r = psd(cfg.replace(speed_kmh=v * 3.6), f, road_class=road_class, lambda_min_m=lambda_min_m, outputs=outputs)
+        return np.vstack([r.road_psd] + [r.psd[o] for o in r.outputs])
+
+    first = psd(cfg, f, road_class=road_class, lambda_min_m=lambda_min_m, outputs=outputs)
+    mixed = mix_over_speeds(steady, speeds_m_s, weights)
+    return OutputPSD(first.frequency_hz, {o: mixed[1 + i] for i, o in enumerate(first.outputs)}, first.units,
+                     first.outputs, mixed[0], None)
 
 
 def read_speed_profile(path) -> tuple[np.ndarray, np.ndarray]:
