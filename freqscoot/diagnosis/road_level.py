@@ -100,6 +100,28 @@ class Context:
             self._cache[key] = T
         return T
 
+    def transfer_speeds(self, cfg, speeds_m_s) -> np.ndarray:
+        """``|h_c(f; v_k)|²`` on the fine grid for several speeds, (K, n_channels, n_fine).
+
+        Speed enters the model only through the wheelbase delay ``τ = p/v``, so the modal
+        form is built once and the delays are batched (:func:`~freqscoot.model.response.road_power`).
+        """
+        from ..analysis import linear_model
+        from ..model.response import modal_form, road_power
+
+        key = ("speeds", self.f_fine.size, float(self.df), self.channels, tuple(np.round(speeds_m_s, 12)),
+               tuple(sorted((k, v) for k, v in cfg.flat().items() if k != "speed_kmh")))
+        T = self._cache.get(key)
+        if T is None:
+            model = linear_model(cfg)
+            idx = [model.outputs.index(c) for c in self.channels]
+            tau = float(model.wheelbase_m) / np.asarray(speeds_m_s, dtype=float)
+            T = road_power(modal_form(model), self.f_fine, tau, idx, dtype=np.float64)
+            if len(self._cache) > 256:
+                self._cache.clear()
+            self._cache[key] = T
+        return T
+
     def road(self, state: ModelState, f=None, speed_m_s: float | None = None) -> np.ndarray:
         """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter.
 
@@ -127,8 +149,9 @@ class Context:
         else:
             from ..spectra.speed_mixture import mix_over_speeds
             ratios, weights = self.speed_bins
-            M = mix_over_speeds(lambda v: self.transfer(state.config.replace(speed_kmh=v * 3.6))
-                                * self.road(state, speed_m_s=v)[None, :], state.speed_m_s * ratios, weights)
+            speeds = state.speed_m_s * ratios
+            T = dict(zip(speeds, self.transfer_speeds(state.config, speeds)))
+            M = mix_over_speeds(lambda v: T[v] * self.road(state, speed_m_s=v)[None, :], speeds, weights)
         for m in state.modes:
             p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
             M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)

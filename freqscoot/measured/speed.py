@@ -42,7 +42,7 @@ MIN_SPEED_KMH = 6.0
 #: mixture by far less than the estimate's scatter.
 BIN_WIDTH_KMH = 1.0
 #: At most this many bins (wider bins for wide speed ranges): each costs one transfer evaluation.
-MAX_BINS = 24
+MAX_BINS = 12
 
 _TIME_NAMES = ("time", "time_s", "t", "seconds_elapsed", "timestamp")
 _SPEED_NAMES = ("speed", "velocity", "speed_kmh", "speed_m_s", "v")

@@ -1,0 +1,242 @@
+"""Realistic ride recordings built from the time-domain reference (issue #9 "Tests").
+
+Every fixture starts from :func:`freqscoot.simulation.simulate` at 1 kHz (the
+oversampled truth), is read at jittered instants by cubic-spline interpolation at a
+phone rate, rotated into a tilted triaxial frame with gravity and lateral/longitudinal
+content added, given per-axis sensor noise, punched with NaN bursts and a time gap, and
+written in one of the layouts people export. Its *clean equivalent* is the same
+simulation read at exact uniform instants at the same rate, vertical only, same noise
+density, written as ``freqscoot simulate`` would. Nothing here is a recording.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+from scipy.interpolate import CubicSpline
+from scipy.signal import butter, sosfiltfilt
+
+from freqscoot.simulation import simulate
+
+G = 9.80665
+CASE = "paper-2.5bar-23kmh"
+SIM_FS = 1000.0
+EDGE_S = 0.5                 # [s] margin at both ends of the reference, beyond the anti-alias filter's reach
+NOISE_DENSITY = 200e-6 * G   # [m/s²/√Hz] per axis: a phone MEMS accelerometer (150-300 µg/√Hz)
+OP = {"tire_pressure_bar": 2.5, "rider_mass_kg": 80.0}
+
+
+@lru_cache(maxsize=8)
+def truth(duration_s: float = 60.0, seed: int = 3, speed_kmh: float | None = None):
+    """The 1 kHz reference: time [s] and deck/handlebar vertical accelerations [m/s²]."""
+    from freqscoot.config import load_config
+    cfg = load_config(CASE) if speed_kmh is None else load_config(CASE).replace(speed_kmh=speed_kmh)
+    res = simulate(cfg, duration_s, SIM_FS, seed)
+    return res.time_s, {p: np.asarray(res.outputs[p]) for p in ("deck", "handlebar")}
+
+
+UPSAMPLE = 8   # the reference is upsampled to 8 kHz before the spline reads it: interpolation error < -80 dB
+
+
+def as_sensor(t, x, fs):
+    """A 1 kHz reference as a sensor with output rate ``fs`` sees it, ready to be read anywhere.
+
+    A sharp linear-phase low-pass at 0.45·fs (a MEMS accelerometer's digital anti-alias
+    filter; 801-tap FIR, flat to 0.43·fs), then an 8× polyphase upsampling, so that the
+    cubic spline of :func:`read_at` adds no error of its own.
+    """
+    from scipy.signal import fftconvolve, firwin, resample_poly
+
+    y = fftconvolve(x, firwin(801, 0.45 * fs, fs=SIM_FS), mode="same")
+    return t[0] + np.arange(y.size * UPSAMPLE) / (SIM_FS * UPSAMPLE), resample_poly(y, UPSAMPLE, 1)
+
+
+@lru_cache(maxsize=16)
+def sensed(fs: float, duration_s: float = 60.0, seed: int = 3):
+    """The reference of :func:`truth` through :func:`as_sensor`, with ``EDGE_S`` to spare at both ends
+    (the filter's edge transients, 0.4 s, fall outside the stretch the fixtures read)."""
+    t, x = truth(duration_s + 2 * EDGE_S, seed)
+    out = {p: as_sensor(t, v, fs) for p, v in x.items()}
+    return next(iter(out.values()))[0], {p: v[1] for p, v in out.items()}
+
+
+def instants(duration_s: float, fs: float, jitter: float, rng) -> np.ndarray:
+    """Sample instants [s] at ``fs`` with Gaussian jitter of ``jitter`` intervals rms (kept increasing)."""
+    n = int(duration_s * fs) - 2
+    t = (np.arange(n) + 0.5 + jitter * np.clip(rng.standard_normal(n), -3, 3)) / fs
+    return t + EDGE_S
+
+
+def read_at(t_true, x_true, t):
+    """The truth read at instants ``t`` (cubic spline of the 1 kHz record: error < -80 dB below 100 Hz)."""
+    return CubicSpline(t_true, x_true)(t)
+
+
+def lowpass_noise(n, fs, rms, fc, rng):
+    x = sosfiltfilt(butter(2, fc, fs=fs, output="sos"), rng.standard_normal(n))
+    return rms * x / np.std(x)
+
+
+def rotation(tilt_x_deg: float, tilt_y_deg: float) -> np.ndarray:
+    """Sensor axes in world axes (columns): a sensor tilted about x then y."""
+    a, b = np.radians(tilt_x_deg), np.radians(tilt_y_deg)
+    rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+    return rx @ ry
+
+
+def triaxial(vertical, t, fs, R, rng, *, gravity=True):
+    """Sensor-axis accelerations (3, n) [m/s²]: world [longitudinal, lateral, vertical (+g)] seen through R."""
+    n = t.size
+    world = np.vstack([lowpass_noise(n, fs, 0.3, 8.0, rng), lowpass_noise(n, fs, 0.5, 15.0, rng),
+                       vertical + (G if gravity else 0.0)])
+    sensor = R.T @ world
+    return sensor + NOISE_DENSITY * np.sqrt(fs / 2) * rng.standard_normal(sensor.shape)
+
+
+def up_vector(R) -> np.ndarray:
+    """World up in sensor axes: what [orientation] must say."""
+    return R.T @ np.array([0.0, 0.0, 1.0])
+
+
+def nan_bursts(x, fs, rng, count=2, length_s=0.1):
+    x = x.copy()
+    for _ in range(count):
+        i = int(rng.integers(int(5 * fs), x.shape[-1] - int(5 * fs)))
+        x[..., i:i + int(length_s * fs)] = np.nan
+    return x
+
+
+def clean_equivalent(directory: Path, fs: float, locations=("deck",), seed: int = 3, name="clean"):
+    """The same ride read at exact uniform instants, vertical only, same noise: a simulate-layout run."""
+    rng = np.random.default_rng(1000 + seed)
+    t_true, x_true = sensed(fs, seed=seed)
+    t = (np.arange(int(60.0 * fs) - 2) + 0.5) / fs + EDGE_S
+    cols = {"time_s": t}
+    for loc in locations:
+        cols[loc] = read_at(t_true, x_true[loc], t) + NOISE_DENSITY * np.sqrt(fs / 2) * rng.standard_normal(t.size)
+    path = directory / f"{name}.csv"
+    np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="",
+               fmt=["%.9f"] + ["%.9g"] * len(locations))
+    (directory / f"{name}.toml").write_text(tomli_w.dumps({**OP, "speed_kmh": 23.0}))
+    return path
+
+
+def comma_two_locations(directory: Path, seed: int = 3):
+    """500 Hz, 2 % jitter, deck tilted 15°/4°, handlebar 8°/-20°, NaN bursts on the deck: comma CSV."""
+    fs, rng = 500.0, np.random.default_rng(seed)
+    t_true, x_true = sensed(fs, seed=seed)
+    t = instants(60.0, fs, 0.02, rng)
+    deck = nan_bursts(triaxial(read_at(t_true, x_true["deck"], t), t, fs, rotation(15, 4), rng), fs, rng)
+    bar = triaxial(read_at(t_true, x_true["handlebar"], t), t, fs, rotation(8, -20), rng)
+    names = ["time_s", "deck_x", "deck_y", "deck_z", "bar_x", "bar_y", "bar_z"]
+    path = directory / "comma.csv"
+    np.savetxt(path, np.column_stack([t, *deck, *bar]), delimiter=",", header=",".join(names), comments="",
+               fmt=["%.6f"] + ["%.7g"] * 6)
+    meta = {**OP, "speed_kmh": 23.0,
+            "channels": {"deck_x": "deck", "deck_y": "deck", "deck_z": "deck",
+                         "bar_x": "handlebar", "bar_y": "handlebar", "bar_z": "handlebar"}}
+    path.with_suffix(".toml").write_text(tomli_w.dumps(meta))
+    return path, fs, ("deck", "handlebar")
+
+
+def semicolon_decimal_comma(directory: Path, seed: int = 3):
+    """198 Hz ns clock with 1 % jitter, preamble, trailing ';', decimal comma, a 2 s gap and a NaN burst."""
+    fs, rng = 198.0, np.random.default_rng(seed + 1)
+    t_true, x_true = sensed(fs, seed=seed)
+    t = instants(60.0, fs, 0.01, rng)
+    acc = nan_bursts(triaxial(read_at(t_true, x_true["deck"], t), t, fs, rotation(15, 0), rng), fs, rng, count=1)
+    keep = (t < 30.0) | (t > 32.0)                      # the logger paused for 2 s
+    t, acc = t[keep], acc[:, keep]
+    ns = 3544556172608021 + np.round(t * 1e9).astype(np.int64)
+    rows = [f"{k};{x:.4f};{y:.4f};{z:.4f};".replace(".", ",") for k, x, y, z in zip(ns, *acc)]
+    rows = [r.replace("nan", "NaN") for r in rows]
+    text = "Sensor: test accelerometer\nVendor: freqscoot tests\n" \
+           "TimestampAcc [ns]; AccX [m/s^2]; AccY [m/s^2]; AccZ [m/s^2]\n" + "\n".join(rows) + "\n"
+    path = directory / "semicolon_Acc.csv"
+    path.write_text(text, encoding="utf-8")
+    meta = {**OP, "speed_kmh": 23.0, "time_column": "TimestampAcc [ns]",
+            "channels": {"AccX [m/s^2]": "deck", "AccY": "deck", "AccZ": "deck"}}
+    (directory / "semicolon.toml").write_text(tomli_w.dumps(meta))
+    return path, fs, ("deck",)
+
+
+def _java_e(x: float) -> str:
+    """Java-style scientific notation as phyphox writes it: 1.006282043E1, -3.5E-1, 0.000000000E0."""
+    if x == 0:
+        return "0.000000000E0"
+    m, e = f"{x:.9E}".split("E")
+    return f"{m}E{int(e)}"
+
+
+def phyphox(directory: Path, seed: int = 3):
+    """phyphox "Acceleration with g", CSV (Comma, decimal point): quoted header, Java E notation, 400 Hz."""
+    fs, rng = 400.0, np.random.default_rng(seed + 2)
+    t_true, x_true = sensed(fs, seed=seed)
+    t = instants(60.0, fs, 0.015, rng)
+    acc = triaxial(read_at(t_true, x_true["deck"], t), t, fs, rotation(-10, 12), rng)
+    t = t - t[0]
+    absolute = np.sqrt(np.sum(acc ** 2, axis=0))
+    header = '"Time (s)","Acceleration x (m/s^2)","Acceleration y (m/s^2)","Acceleration z (m/s^2)",' \
+             '"Absolute acceleration (m/s^2)"'
+    rows = [",".join(_java_e(v) for v in r) for r in zip(t, *acc, absolute)]
+    path = directory / "Raw Data.csv"
+    path.write_text(header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    meta = {**OP, "speed_kmh": 23.0, "channels": {"Acceleration x": "deck", "Acceleration y": "deck",
+                                                  "Acceleration z": "deck"}}
+    (directory / "phyphox.toml").write_text(tomli_w.dumps(meta))
+    return path, fs, ("deck",)
+
+
+def sensor_logger(directory: Path, seed: int = 3):
+    """Sensor Logger Accelerometer.csv (gravity removed): time [ns epoch], seconds_elapsed, z, y, x; 100 Hz."""
+    fs, rng = 100.0, np.random.default_rng(seed + 3)
+    t_true, x_true = sensed(fs, seed=seed)
+    t = instants(60.0, fs, 0.03, rng)
+    R = rotation(20, 5)
+    acc = triaxial(read_at(t_true, x_true["deck"], t), t, fs, R, rng, gravity=False)
+    ns = 1698501144401773000 + np.round((t - t[0] + 0.2) * 1e9).astype(np.int64)
+    rows = [f"{k},{s:.9f},{z:.9g},{y:.9g},{x:.9g}" for k, s, x, y, z in zip(ns, t - t[0] + 0.2, *acc)]
+    path = directory / "Accelerometer.csv"
+    path.write_text("time,seconds_elapsed,z,y,x\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    meta = {**OP, "speed_kmh": 23.0, "channels": {"x": "deck", "y": "deck", "z": "deck"},
+            "orientation": {"deck": [float(v) for v in up_vector(R)]}}
+    (directory / "sensor_logger.toml").write_text(tomli_w.dumps(meta))
+    return path, fs, ("deck",)
+
+
+def varying_speed_ride(directory: Path, seed: int = 5, fs: float = 500.0):
+    """A ride at piecewise speeds 14/22/18/26/16 km/h (12 s each), deck only, and its 1 Hz GPS trace.
+
+    Each piece is a steady-speed time-domain simulation (its own road stretch, so the
+    reader sees the joins, 2.5 intervals apart, as gaps); no sensor noise, so that the only
+    thing the model is not told is the speed; the GPS
+    speed is the true speed at 1 Hz plus 0.15 m/s rms noise (a phone's Doppler speed).
+    Returns the run CSV, the trace CSV, and the time-weighted mean speed [km/h].
+    """
+    rng = np.random.default_rng(seed)
+    speeds = [14.0, 22.0, 18.0, 26.0, 16.0]
+    piece = 12.0
+    ts, xs, vs = [], [], []
+    for k, v in enumerate(speeds):
+        from freqscoot.config import load_config
+        res = simulate(load_config(CASE).replace(speed_kmh=v), piece + 2 * EDGE_S, SIM_FS, seed * 100 + k)
+        t = instants(piece, fs, 0.01, rng)
+        ts.append(t - EDGE_S + k * piece)
+        xs.append(read_at(*as_sensor(res.time_s, np.asarray(res.outputs["deck"]), fs), t))
+        vs.append(np.full(t.size, v))
+    t, x = np.concatenate(ts), np.concatenate(xs)
+    path = directory / "varying.csv"
+    np.savetxt(path, np.column_stack([t, x]), delimiter=",", header="time_s,deck", comments="", fmt=["%.6f", "%.7g"])
+    mean_kmh = float(np.mean(np.concatenate(vs)))
+    (directory / "varying.toml").write_text(tomli_w.dumps({**OP}))
+    (directory / "varying_mean.toml").write_text(tomli_w.dumps({**OP, "speed_kmh": mean_kmh}))
+    gps_t = np.arange(0.0, len(speeds) * piece, 1.0)
+    true_v = np.array(speeds)[np.minimum((gps_t // piece).astype(int), len(speeds) - 1)] / 3.6
+    gps_v = np.maximum(0.0, true_v + 0.15 * rng.standard_normal(gps_t.size))
+    trace = directory / "varying_gps.csv"
+    trace.write_text("time [s],Speed [m/s]\n" + "\n".join(f"{a:.3f},{b:.3f}" for a, b in zip(gps_t, gps_v)) + "\n")
+    return path, trace, mean_kmh
