@@ -649,8 +649,6 @@ def read_run(
         out_t, res_ch, out_seg, m = resample_segments(time_s, verticals, segments, target, rate_in)
         rate = float(target)
         notes += axis_notes + channel_notes
-        t_span = float(sum(time_s[b - 1] - time_s[a] for a, b in segments))
-        dropped_s = float(np.nansum(np.diff(time_s))) - t_span if finite_t.all() else float("nan")
         if n_nonfinite or n_gaps or slow.any():
             what = []
             if n_nonfinite:
@@ -659,10 +657,11 @@ def read_run(
                 what.append(f"{n_gaps} time gap(s) > 1.5 median intervals")
             if slow.any():
                 what.append(f"{int(slow.sum())} sample(s) below {MIN_SPEED_KMH:g} km/h")
+            record_s = float(np.nanmax(time_s) - np.nanmin(time_s)) + 1.0 / rate_in
             notes.append(note("gap", f"{', '.join(what)}: run split into {len(out_seg)} segment(s), "
-                              f"{out_t.size / rate:.4g} s usable of {n / rate_in:.4g} s",
-                              n_segments=len(out_seg), usable_s=out_t.size / rate, record_s=n / rate_in,
-                              n_nonfinite=n_nonfinite, n_time_gaps=n_gaps, dropped_s=dropped_s))
+                              f"{out_t.size / rate:.4g} s usable of {record_s:.4g} s",
+                              n_segments=len(out_seg), usable_s=out_t.size / rate, record_s=record_s,
+                              n_nonfinite=n_nonfinite, n_time_gaps=n_gaps))
         how = "cubic spline" + (f", anti-alias FIR and decimation by {m}" if m > 1 else "")
         notes.append(note("resampled", f"{time_label}: resampled onto a uniform {rate:.6g} Hz grid ({how}); clock "
                           f"{rate_in:.6g} Hz mean, median interval {stats.median_interval_s:.6g} s, jitter "

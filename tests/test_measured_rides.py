@@ -1,0 +1,179 @@
+"""Real ride recordings in (issue #9): realistic fixtures read, noted, and diagnosed like their clean equivalents.
+
+Every fixture is built by tests/ride_fixtures.py from the time-domain reference; the
+"clean equivalent" is the same simulated ride read at exact uniform instants, vertical
+only, same sensor-noise density, in the `freqscoot simulate` layout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freqscoot.diagnosis import diagnose
+from freqscoot.errors import FreqscootError
+from freqscoot.measured import read_run
+
+try:
+    import ride_fixtures as rf
+except ImportError:  # pragma: no cover
+    from tests import ride_fixtures as rf
+
+FIXTURES = {
+    # name: (maker, sidecar, note kinds the reader must report)
+    "comma_two_locations": (rf.comma_two_locations, "comma.toml", {"tilt", "gap", "resampled", "offset"}),
+    "semicolon_decimal_comma": (rf.semicolon_decimal_comma, "semicolon.toml",
+                                {"format", "tilt", "gap", "resampled", "offset", "band"}),
+    "phyphox": (rf.phyphox, "phyphox.toml", {"tilt", "resampled", "offset", "ignored"}),
+    "sensor_logger": (rf.sensor_logger, "sensor_logger.toml", {"orientation", "resampled", "band"}),
+}
+# Fixture parameters the notes must give back: (jitter [intervals rms], rotations [deg] per location).
+JITTER = {"comma_two_locations": 0.02, "semicolon_decimal_comma": 0.01, "phyphox": 0.015, "sensor_logger": 0.03}
+TILTS = {"comma_two_locations": [(15, 4), (8, -20)], "semicolon_decimal_comma": [(15, 0)], "phyphox": [(-10, 12)],
+         "sensor_logger": [(20, 5)]}
+
+
+def _true_tilt(rx, ry) -> float:
+    up = rf.up_vector(rf.rotation(rx, ry))
+    return float(np.degrees(np.arccos(np.max(np.abs(up)))))
+
+
+@pytest.fixture(scope="module")
+def rides(tmp_path_factory):
+    """Each fixture read and diagnosed, with its clean equivalent."""
+    d = tmp_path_factory.mktemp("rides")
+    out = {}
+    for name, (maker, meta, _) in FIXTURES.items():
+        path, fs, locs = maker(d)
+        run = read_run(path, d / meta, resolution_hz=0.5)
+        clean = read_run(rf.clean_equivalent(d, fs, locs, name=f"clean_{name}"), resolution_hz=0.5)
+        out[name] = (run, diagnose(run, rf.CASE).to_dict(), clean, diagnose(clean, rf.CASE).to_dict(), fs)
+    return out
+
+
+@pytest.mark.parametrize("name", list(FIXTURES))
+def test_fixture_accepted_and_notes_say_what_was_done(rides, name):
+    run, _, clean, _, fs = rides[name]
+    kinds = {n.kind for n in run.notes}
+    assert FIXTURES[name][2] <= kinds, (kinds, [str(n) for n in run.notes])
+    assert run.locations == clean.locations
+    (res,) = [n for n in run.notes if n.kind == "resampled"]
+    assert res.numbers["rate_hz"] == pytest.approx(fs, rel=1e-3)
+    # The fixture's jitter is Gaussian (clipped at 3 sigma: rms x 0.987) over >= 6000 samples: the
+    # estimate's own scatter is < 2 %, so 6 % is a 3-sigma-plus bound.
+    assert res.numbers["jitter_rms"] == pytest.approx(0.987 * JITTER[name], rel=0.06)
+    tilts = [n.numbers["tilt_deg"] for n in run.notes if n.kind in ("tilt", "orientation")]
+    # Gravity direction from a 60 s mean: lateral content of 0.5 m/s² rms below 15 Hz moves the mean
+    # by ~0.01 m/s² (0.07°); 0.5° is far outside that.
+    assert tilts == pytest.approx([_true_tilt(*r) for r in TILTS[name]], abs=0.5)
+    if name == "semicolon_decimal_comma":
+        (gap,) = [n for n in run.notes if n.kind == "gap"]
+        assert gap.numbers["n_time_gaps"] == 1 and gap.numbers["n_nonfinite"] > 0
+        # 2 s pause + one NaN burst of 19 samples; each of the 3 segments may lose up to an interval at its end.
+        assert gap.numbers["record_s"] - gap.numbers["usable_s"] == pytest.approx(2.0 + 19 / 198, abs=3.5 / 198)
+
+
+@pytest.mark.parametrize("name", list(FIXTURES))
+def test_diagnosis_agrees_with_the_clean_equivalent(rides, name):
+    _, res, _, ref, _ = rides[name]
+    assert sorted(f["cause"] for f in res["findings"]) == sorted(f["cause"] for f in ref["findings"])
+    assert abs(10 * np.log10(res["road"]["gd_n0"] / ref["road"]["gd_n0"])) < 1.0
+    for c, e in res["error_db"]["per_channel"].items():
+        for when in ("before", "after"):
+            assert abs(e[when] - ref["error_db"]["per_channel"][c][when]) < 0.5, (c, when, e,
+                                                                                 ref["error_db"]["per_channel"][c])
+
+
+@pytest.fixture(scope="module")
+def varying(tmp_path_factory):
+    d = tmp_path_factory.mktemp("varying")
+    path, trace, mean_kmh = rf.varying_speed_ride(d)
+    # Band to 70 Hz: above the fastest piece's road cut-off (26 km/h / 0.1 m = 72 Hz) a noise-free
+    # record holds only the timestamps' rounding floor (README: use --fmax below v/λ_min).
+    band = (1.0, 70.0)
+    with_trace = read_run(path, d / "varying.toml", speed=trace, resolution_hz=0.5)
+    mean_only = read_run(path, d / "varying_mean.toml", resolution_hz=0.5)
+    return (with_trace, diagnose(with_trace, rf.CASE, band=band).to_dict(),
+            diagnose(mean_only, rf.CASE, band=band).to_dict(), mean_kmh)
+
+
+def test_varying_speed_with_its_trace_finds_nothing(varying):
+    run, res, _, mean_kmh = varying
+    assert res["findings"] == [], [(f["cause"], f["frequency_hz"]) for f in res["findings"]]
+    dist = res["operating_point"]["speed_distribution"]
+    # GPS noise of 0.15 m/s on 60 fixes: the mean is within 0.1 km/h of the truth (3 sigma).
+    assert dist["mean_kmh"] == pytest.approx(mean_kmh, abs=0.1)
+    assert dist["p10_kmh"] < 15.0 and dist["p90_kmh"] > 25.0 and dist["share_excluded"] == 0.0
+    assert any(n.kind == "speed" for n in run.notes)
+
+
+def test_varying_speed_with_only_the_mean_is_worse(varying):
+    _, res, res_mean, _ = varying
+    assert res_mean["findings"], "one mean speed should not explain a 14-26 km/h ride"
+    assert res_mean["error_db"]["before"] > res["error_db"]["before"]
+
+
+# --- speed traces that cannot be used: one clear line each ------------------------------------
+
+
+def _run_with_trace(tmp_path, trace_text, suffix=".csv", meta_extra=None):
+    import tomli_w
+    t = np.arange(4000) / 1000.0
+    x = np.random.default_rng(0).standard_normal(t.size)
+    run = tmp_path / "r.csv"
+    np.savetxt(run, np.column_stack([t, x]), delimiter=",", header="time_s,deck", comments="", fmt="%.6f")
+    run.with_suffix(".toml").write_text(tomli_w.dumps({**rf.OP, **(meta_extra or {})}))
+    trace = tmp_path / f"trace{suffix}"
+    trace.write_text(trace_text)
+    return run, trace
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("time [s],Speed [m/s]\n0,5\n1,-1\n2,5\n3,5\n", "speed must be >= 0"),
+    ("time [s],Speed [m/s]\n0,\n1,\n2,NaN\n3,\n", "no finite value"),
+    ("time [s],speed\n0,5\n1,5\n2,5\n", "needs its unit in the header"),
+])
+def test_bad_speed_trace_one_line(tmp_path, text, match):
+    run, trace = _run_with_trace(tmp_path, text)
+    with pytest.raises(FreqscootError, match=match) as err:
+        read_run(run, speed=trace)
+    assert "\n" not in str(err.value)
+
+
+GPX = """<?xml version="1.0" encoding="UTF-8"?>
+<gpx version="1.1" creator="freqscoot tests" xmlns="http://www.topografix.com/GPX/1/1">
+<trk><trkseg>{points}</trkseg></trk></gpx>
+"""
+
+
+def _gpx(times, lat0=40.0):
+    pts = "".join(f'<trkpt lat="{lat0 + 4.5e-5 * i:.7f}" lon="-111.6"><time>{t}</time></trkpt>'
+                  for i, t in enumerate(times))
+    return GPX.format(points=pts)
+
+
+def test_gpx_trace_aligned_by_start_time(tmp_path):
+    pytest.importorskip("gpxpy")
+    times = [f"2021-07-15T13:19:{s:02d}Z" for s in range(0, 8)]
+    run, trace = _run_with_trace(tmp_path, _gpx(times), ".gpx", {"start_time": "2021-07-15T13:19:02Z"})
+    r = read_run(run, speed=trace)
+    # 4.5e-5 degrees of latitude per second = 5.0 m/s = 18 km/h.
+    assert r.speed_kmh == pytest.approx(18.0, rel=0.01)
+    assert r.speed_profile.time_s[0] == pytest.approx(-2.0)
+
+
+def test_gpx_non_monotonic_time_one_line(tmp_path):
+    pytest.importorskip("gpxpy")
+    times = ["2021-07-15T13:19:00Z", "2021-07-15T13:19:01Z", "2021-07-15T13:19:00Z", "2021-07-15T13:19:03Z"]
+    run, trace = _run_with_trace(tmp_path, _gpx(times), ".gpx", {"start_time": "2021-07-15T13:19:00Z"})
+    with pytest.raises(FreqscootError, match="GPX time must increase") as err:
+        read_run(run, speed=trace)
+    assert "\n" not in str(err.value) and "point 2" in str(err.value)
+
+
+def test_gpx_needs_start_time(tmp_path):
+    pytest.importorskip("gpxpy")
+    run, trace = _run_with_trace(tmp_path, _gpx(["2021-07-15T13:19:00Z", "2021-07-15T13:19:01Z"]), ".gpx")
+    with pytest.raises(FreqscootError, match="start_time") as err:
+        read_run(run, speed=trace)
+    assert err.value.field == "start_time"
