@@ -751,8 +751,9 @@ def _units_warnings(notes: list) -> list:
                 value = abs(float(n_.split("offset of ")[1].split()[0]))
             except (IndexError, ValueError):
                 continue
-            if 0.85 <= value <= 1.15:
-                out.append(note("units", f"{n_.split(':')[0]}: the removed offset is {value:.3g} where gravity would be "
+            label = n_.split(": removed")[0]
+            if 0.85 <= value <= 1.15 and not any(m.kind == "units" and m.startswith(label) for m in notes):
+                out.append(note("units", f"{label}: the removed offset is {value:.3g} where gravity would be "
                                 "9.81 m/s² -- the data look like g; set units = \"g\" in the sidecar", offset=value))
     return out
 

@@ -1,0 +1,226 @@
+"""Files as people export them (issue #9 item 3, 6): encodings, layouts, mistakes caught; fuzzed readers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from freqscoot.errors import FreqscootError
+from freqscoot.measured import read_run, read_sidecar
+from freqscoot.measured.formats import base_name, decode_bytes, header_unit, read_text_table
+from freqscoot.measured.speed import read_speed_file
+
+OP = {"speed_kmh": 20.0, "tire_pressure_bar": 2.5, "rider_mass_kg": 80.0}
+
+
+def _signal(n=2000, fs=500.0, seed=0):
+    t = np.arange(n) / fs
+    return t, np.random.default_rng(seed).standard_normal((3, n))
+
+
+def _write(tmp_path, text: str | bytes, meta: dict, name="RUN.csv"):
+    path = tmp_path / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+    path.with_suffix(".toml").write_text(tomli_w.dumps(meta))
+    return path
+
+
+@pytest.mark.parametrize(("name", "base", "unit"), [
+    ("AccX [m/s^2]", "AccX", "m/s^2"), ("Acceleration z (m/s^2)", "Acceleration z", "m/s^2"),
+    ("acc_z [g]", "acc_z", "g"), ("a_z/g", "a_z", "g"), ("TimestampAcc [ns]", "TimestampAcc", "ns"),
+    ("Time (s)", "Time", "s"), ("time_ms", "time_ms", "ms"), ("speed_kmh", "speed_kmh", "km/h"), ("deck", "deck", None),
+])
+def test_header_units(name, base, unit):
+    assert base_name(name) == base and header_unit(name) == unit
+
+
+@pytest.mark.parametrize("encoding", ["utf-8-sig", "utf-16", "cp1252"])
+def test_encodings_as_exported(tmp_path, encoding):
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f};{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
+    text = "Logger: Ω-µ test, 20 °C\ntime [s];a_z [m/s²]\n" + rows + "\n"
+    if encoding == "cp1252":
+        text = text.replace("Ω", "O")     # not in cp1252
+    path = _write(tmp_path, text.encode(encoding), {**OP, "channels": {"a_z": "deck"}})
+    run = read_run(path)
+    assert run.n_samples == t.size and run.sample_rate_hz == pytest.approx(500.0)
+    np.testing.assert_allclose(run.channels["deck"], x[0] - x[0].mean(), atol=1e-6)
+
+
+def test_tab_delimited_with_decimal_comma_and_ms_clock(tmp_path):
+    t, x = _signal()
+    rows = "\n".join(f"{round(a * 1000)}\t{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
+    run = read_run(_write(tmp_path, "time_ms\tdeck\n" + rows + "\n", OP))
+    assert run.sample_rate_hz == pytest.approx(500.0) and run.n_samples == t.size
+
+
+def test_g_units_from_the_header(tmp_path):
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(t, x[0]))
+    run = read_run(_write(tmp_path, "time_s,acc_z [g]\n" + rows + "\n", {**OP, "channels": {"acc_z": "deck"}}))
+    np.testing.assert_allclose(np.std(run.channels["deck"]), 9.80665 * np.std(x[0]), rtol=1e-6)
+
+
+def test_sidecar_unit_contradicting_the_header_is_refused(tmp_path):
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match="contradicts the header"):
+        read_run(_write(tmp_path, "time_s,acc_z [g]\n" + rows + "\n", {**OP, "units": "m/s2",
+                                                                     "channels": {"acc_z": "deck"}}))
+
+
+# --- common mistakes caught, not diagnosed ---------------------------------------------------------
+
+
+def test_g_data_read_as_m_s2_warns_naming_units_g(tmp_path):
+    t, x = _signal()
+    acc = 0.05 * x + np.array([[0.26], [0.0], [0.966]])        # gravity 1 (in g) on a 15° tilt
+    rows = "\n".join(f"{a:.6f},{b:.6f},{c:.6f},{d:.6f}" for a, b, c, d in zip(t, *acc))
+    run = read_run(_write(tmp_path, "time_s,ax,ay,az\n" + rows + "\n",
+                          {**OP, "channels": {"ax": "deck", "ay": "deck", "az": "deck"}}))
+    (warn,) = [n for n in run.notes if n.kind == "units"]
+    assert 'units = "g"' in warn
+
+
+def test_single_axis_offset_of_one_warns_naming_units_g(tmp_path):
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(t, 1.0 + 0.05 * x[0]))
+    run = read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP))
+    assert any(n.kind == "units" and 'units = "g"' in n for n in run.notes)
+
+
+def test_spectrum_given_as_a_run(tmp_path):
+    from freqscoot.cli import main
+    out = tmp_path / "psd.csv"
+    assert main(["psd", "--config", "paper-2.5bar-23kmh", "--fmax", "50", "--df", "0.5", "--csv", str(out)]) == 0
+    out.with_suffix(".toml").write_text(tomli_w.dumps({**OP, "sample_rate_hz": 1000.0}))
+    with pytest.raises(FreqscootError, match="this is a spectrum, not a time record"):
+        read_run(out)
+
+
+def test_decimal_commas_in_a_comma_separated_file_say_what_to_change(tmp_path):
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match="decimal commas in a comma-separated file: export with ';'"):
+        read_run(_write(tmp_path, "time_s,deck\n" + rows.replace(";", ",") + "\n", OP))
+
+
+def test_clipping_refused_in_a_resampled_triaxial_run(tmp_path):
+    t, x = _signal()
+    t = t + 0.02 / 500 * np.random.default_rng(1).standard_normal(t.size)    # jitter: the resampling path
+    az = np.clip(9.81 + 3 * x[2], None, 12.0)                                # flat tops at the range
+    rows = "\n".join(f"{a:.7f},{b:.5f},{c:.5f},{d:.5f}" for a, b, c, d in zip(t, 0.1 * x[0], 0.1 * x[1], az))
+    with pytest.raises(FreqscootError, match="clipped.*re-measure with a larger range"):
+        read_run(_write(tmp_path, "time_s,ax,ay,az\n" + rows + "\n",
+                        {**OP, "channels": {"ax": "deck", "ay": "deck", "az": "deck"}}))
+
+
+def test_short_segments_dropped_with_a_note(tmp_path):
+    t, x = _signal(n=20000, fs=1000.0)
+    v = x[0].copy()
+    v[[3000, 3500]] = np.nan                   # a 0.5 s piece between two NaN: shorter than a 2 s window
+    rows = "\n".join(f"{a:.6f},{'' if np.isnan(b) else f'{b:.6f}'}" for a, b in zip(t, v))
+    run = read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP), resolution_hz=0.5)
+    assert any(n.kind == "gap" and "shorter than one Welch window" in n for n in run.notes)
+    assert len(run.segment_ranges) == 2 and run.n_samples == 20000 - 2 - 499
+
+
+def test_inspect_prints_what_would_be_read(tmp_path, capsys):
+    from freqscoot.cli import main
+    t, x = _signal()
+    rows = "\n".join(f"{round(a * 1e9) + 10**15};{b:.5f};{c:.5f};{9.81 + d:.5f};" for a, b, c, d in zip(t, *x))
+    path = _write(tmp_path, "Sensor: x\nVendor: y\nTimestampAcc [ns]; AccX [m/s^2]; AccY [m/s^2]; AccZ [m/s^2]\n" + rows,
+                  {"tire_pressure_bar": 2.5, "rider_mass_kg": 80.0, "speed_kmh": 20.0,
+                   "channels": {"AccX": "deck", "AccY": "deck", "AccZ": "deck"}})
+    assert main(["inspect", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "column 'TimestampAcc [ns]': unit ns" in out and "rate: 500 Hz" in out and "note [tilt]" in out
+
+
+# --- fuzzing: any corruption ends in a one-line FreqscootError, never a traceback ---------------------
+
+_T, _X = _signal(n=300)
+VALID_CSV = ("time_s;deck;handlebar\n" + "\n".join(f"{a:.6f};{b:.5f};{c:.5f}" for a, b, c in zip(_T, _X[0], _X[1]))
+             + "\n").encode()
+VALID_TOML = tomli_w.dumps({**OP, "channels": {"deck": "deck"}, "units": {"default": "m/s2"}}).encode()
+VALID_SPEED = ("TimestampGNSS [ns]; Speed [m/s];\n" + "\n".join(f"{i * 10**9}; {5 + 0.1 * i:.3f};" for i in range(20))
+               + "\n").encode()
+
+
+def _corrupt(data: bytes):
+    """Random edits: overwrite, insert or delete bytes (any value, so also invalid UTF-8), or truncate."""
+    edit = st.tuples(st.sampled_from(["set", "insert", "delete", "truncate"]), st.integers(0, len(data) - 1),
+                     st.binary(min_size=1, max_size=4))
+    return st.lists(edit, min_size=1, max_size=6).map(lambda edits: _apply(data, edits))
+
+
+def _apply(data: bytes, edits) -> bytes:
+    b = bytearray(data)
+    for op, i, chunk in edits:
+        i = min(i, max(len(b) - 1, 0))
+        if op == "set":
+            b[i:i + len(chunk)] = chunk
+        elif op == "insert":
+            b[i:i] = chunk
+        elif op == "delete":
+            del b[i:i + len(chunk)]
+        else:
+            del b[i:]
+    return bytes(b)
+
+
+def _one_line_or_fine(call):
+    try:
+        call()
+    except FreqscootError as exc:
+        assert "\n" not in str(exc)
+
+
+FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@FUZZ
+@given(data=_corrupt(VALID_CSV))
+def test_fuzz_csv_reader(tmp_path, data):
+    path = tmp_path / "RUN.csv"
+    path.write_bytes(data)
+    path.with_suffix(".toml").write_bytes(VALID_TOML)
+    _one_line_or_fine(lambda: read_run(path))
+
+
+@FUZZ
+@given(data=_corrupt(VALID_TOML))
+def test_fuzz_toml_reader(tmp_path, data):
+    path = tmp_path / "RUN.csv"
+    path.write_bytes(VALID_CSV)
+    path.with_suffix(".toml").write_bytes(data)
+    _one_line_or_fine(lambda: read_sidecar(path.with_suffix(".toml")))
+    _one_line_or_fine(lambda: read_run(path))
+
+
+@FUZZ
+@given(data=_corrupt(VALID_SPEED))
+def test_fuzz_speed_file_reader(tmp_path, data):
+    path = tmp_path / "speed.csv"
+    path.write_bytes(data)
+    _one_line_or_fine(lambda: read_speed_file(path))
+
+
+def test_decoding_never_fails():
+    for raw in (b"\xff\xfe\x00", b"\x81\x8d\x8f\x90\x9d", b"\xef\xbb\xbf\xff", bytes(range(256))):
+        text, _ = decode_bytes(raw)
+        assert isinstance(text, str)
+
+
+def test_uncorrupted_files_read():
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "speed.csv"
+        p.write_bytes(VALID_SPEED)
+        prof = read_speed_file(p)
+        assert prof.speed_m_s[0] == pytest.approx(5.0) and prof.time_s[-1] == pytest.approx(19.0)
+        assert read_text_table(p).columns["Speed [m/s]"].size == 20
