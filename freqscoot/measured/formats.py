@@ -225,8 +225,10 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
     import pandas as pd
 
     path = Path(path)
-    text, encoding = decode_bytes(path.read_bytes())
-    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    raw = path.read_bytes()
+    text, encoding = decode_bytes(raw)
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     notes: list[Note] = []
     if encoding not in ("utf-8", "utf-8 (BOM)"):
         notes.append(note("format", f"{path.name}: decoded as {encoding}", ))
@@ -265,13 +267,17 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
                              f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:header])
     try:
-        frame = pd.read_csv(io.StringIO(text), sep=delimiter, decimal=decimal, header=None,
+        # The parser reads the bytes (decoding them itself) when they are UTF-8: a StringIO of
+        # the decoded text would be encoded back first, a third of the read time.
+        source = (io.BytesIO(raw[3:] if encoding == "utf-8 (BOM)" else raw) if encoding.startswith("utf-8")
+                  else io.StringIO(text))
+        frame = pd.read_csv(source, sep=delimiter, decimal=decimal, header=None,
                             skiprows=numbers[header] + 1, comment="#", skip_blank_lines=True, quotechar='"',
                             skipinitialspace=True, index_col=False, names=range(len(names) + 1),
                             low_memory=False)
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OverflowError) as exc:
         raise _malformed(path, exc) from None
-    del text
+    del text, raw, source
     extra = frame.iloc[:, len(names)]
     if extra.notna().any():
         raise _malformed(path, ValueError(f"a row has more than the header's {len(names)} values"))

@@ -53,14 +53,18 @@ def tilt_deg(direction: np.ndarray) -> tuple[float, int]:
 
 
 def _window_angles(A: np.ndarray, g: np.ndarray, fs: float, segments) -> np.ndarray:
+    """Angles [deg] between the mean of each whole window and ``g`` (unit vector)."""
     n = max(2, int(WINDOW_S * fs))
-    ang = []
+    means = []
     for a, b in segments:
-        for s in range(a, b - n + 1, n):
-            m = A[:, s:s + n].mean(axis=1)
-            c = float(m @ g / max(np.linalg.norm(m), 1e-12))
-            ang.append(math.degrees(math.acos(max(-1.0, min(1.0, c)))))
-    return np.asarray(ang)
+        k = (b - a) // n
+        if k:
+            means.append(A[:, a:a + k * n].reshape(A.shape[0], k, n).mean(axis=2))
+    if not means:
+        return np.zeros(0)
+    m = np.concatenate(means, axis=1)
+    c = (g @ m) / np.maximum(np.linalg.norm(m, axis=0), 1e-12)
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
 def _lowpass_direction(A: np.ndarray, fs: float, segments) -> np.ndarray:
@@ -107,7 +111,6 @@ def vertical_from_axes(location: str, axes: dict, segments, fs: float, orientati
     """
     names = list(axes)
     A = np.stack([np.asarray(axes[c], dtype=float) for c in names])
-    sel = np.concatenate([np.arange(a, b) for a, b in segments]) if segments else np.arange(0)
     label = f"{location} ({', '.join(names)})"
     notes = []
     if orientation is not None:
@@ -122,7 +125,8 @@ def vertical_from_axes(location: str, axes: dict, segments, fs: float, orientati
                           f"({', '.join(f'{x:.3f}' for x in u)}), {tilt:.1f}° from axis {names[k]}",
                           tilt_deg=tilt))
         return u @ A, notes
-    mean = A[:, sel].mean(axis=1) if sel.size else np.zeros(len(names))
+    count = sum(b - a for a, b in segments)
+    mean = sum(A[:, a:b].sum(axis=1) for a, b in segments) / count if count else np.zeros(len(names))
     magnitude = float(np.linalg.norm(mean))
     if abs(magnitude - 1.0) < 0.15:
         notes.append(note("units", f"{label}: gravity magnitude {magnitude:.3f} read as m/s² -- the data look like g; "
