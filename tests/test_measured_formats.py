@@ -224,3 +224,13 @@ def test_uncorrupted_files_read():
         prof = read_speed_file(p)
         assert prof.speed_m_s[0] == pytest.approx(5.0) and prof.time_s[-1] == pytest.approx(19.0)
         assert read_text_table(p).columns["Speed [m/s]"].size == 20
+
+
+def test_sensor_logger_location_as_speed_trace(tmp_path):
+    rows = "\n".join(f"{1698501144401773000 + i * 10**9},{i + 0.2:.6f},40.0,-111.6,1400,{-1 if i == 3 else 5.0},90,5"
+                     for i in range(10))
+    p = tmp_path / "Location.csv"
+    p.write_text("time,seconds_elapsed,latitude,longitude,altitude,speed,bearing,horizontalAccuracy\n" + rows + "\n")
+    prof = read_speed_file(p)
+    assert prof.time_s[0] == pytest.approx(0.2) and prof.time_s.size == 9      # the invalid fix is dropped
+    assert np.all(prof.speed_m_s == 5.0)

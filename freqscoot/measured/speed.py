@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from freqscoot.errors import FreqscootError
-from freqscoot.measured.formats import base_name, header_unit, read_text_table, speed_factor, time_factor
+from freqscoot.measured.formats import (app_layout, base_name, header_unit, read_text_table, speed_factor,
+                                        time_factor)
 
 __all__ = ["MIN_SPEED_KMH", "BIN_WIDTH_KMH", "MAX_BINS", "SpeedProfile", "check_speed_trace", "read_speed_file",
            "speed_bins", "speed_statistics", "parse_start_time"]
@@ -173,10 +174,13 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None) -> Sp
         return _read_gpx(path, start_time)
     table = read_text_table(path, what="speed file")
     names = list(table.columns)
-    tname = _pick(names, _TIME_NAMES, "time", path, exclude=("utc",))
+    layout = app_layout(names)
+    tname = "seconds_elapsed" if layout == "sensor_logger" else _pick(names, _TIME_NAMES, "time", path,
+                                                                        exclude=("utc",))
     sname = _pick(names, _SPEED_NAMES, "speed", path)
     tf = time_factor(tname) or 1.0
-    unit = header_unit(sname) or {"speed_kmh": "km/h", "speed_m_s": "m/s"}.get(base_name(sname).lower())
+    unit = header_unit(sname) or {"speed_kmh": "km/h", "speed_m_s": "m/s"}.get(base_name(sname).lower()) or \
+        ("m/s" if layout == "sensor_logger" else None)       # Sensor Logger: speed in m/s (UNITS.md)
     factor = speed_factor(unit)
     if factor is None:
         raise FreqscootError("--speed", sname, f"speed column of {path.name} needs its unit in the header, e.g. "
@@ -184,7 +188,10 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None) -> Sp
     traw = table.columns[tname]
     # Integer clocks (ns since boot/epoch) are shifted in integers first: float64 cannot hold them exactly.
     t = (traw - int(round(clock_origin_s / tf))) * tf if traw.dtype.kind == "i" else traw * tf - clock_origin_s
-    return check_speed_trace(t, table.columns[sname] * factor, path.name, "--speed")
+    v = table.columns[sname] * factor
+    if layout == "sensor_logger":
+        v = np.where(v < 0, np.nan, v)      # Sensor Logger writes a negative speed for an invalid fix
+    return check_speed_trace(t, v, path.name, "--speed")
 
 
 def speed_bins(speed_m_s: np.ndarray, *, width_kmh: float = BIN_WIDTH_KMH, max_bins: int = MAX_BINS):
