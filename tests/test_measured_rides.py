@@ -177,3 +177,17 @@ def test_gpx_needs_start_time(tmp_path):
     with pytest.raises(FreqscootError, match="start_time") as err:
         read_run(run, speed=trace)
     assert err.value.field == "start_time"
+
+
+def test_diagnose_cli_with_a_speed_trace(tmp_path, capsys):
+    import json
+
+    from freqscoot.cli import main
+    path, trace, _ = rf.varying_speed_ride(tmp_path)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(path), "--meta", str(tmp_path / "varying.toml"), "--speed", str(trace),
+                 "--fmax", "70", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert set(doc["operating_point"]["speed_distribution"]) == {"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}
+    assert {"speed", "resampled"} <= {n["kind"] for n in doc["data_note_kinds"]}
+    assert "note: speed trace varying_gps.csv" in capsys.readouterr().err

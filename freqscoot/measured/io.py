@@ -3,10 +3,19 @@
 A *run* is a data file plus a TOML *sidecar* with the operating conditions. The data
 file holds a time vector and one acceleration vector per channel:
 
-* **CSV** (``.csv``): comma-separated, one header row of column names, then one row per
-  sample; blank lines and lines starting with ``#`` are skipped. This is exactly what
-  ``freqscoot simulate`` writes: ``RUN.csv`` with header
+* **CSV** (``.csv``, ``.txt``): one header row of column names, then one row per sample;
+  blank lines and lines starting with ``#`` are skipped. Encoding, delimiter, decimal
+  comma, preamble lines, trailing separators and units in the header are detected
+  (:mod:`freqscoot.measured.formats`; phyphox and Sensor Logger exports included).
+  ``freqscoot simulate`` writes ``RUN.csv`` with header
   ``time_s,front_hub,rear_hub,deck,handlebar`` [s, m/s^2].
+
+Real recordings (issue #9): non-uniform clocks are resampled and NaN runs or pauses split
+the run into segments (:mod:`~freqscoot.measured.clocks`), several columns on one location
+form a triaxial sensor projected on the vertical (:mod:`~freqscoot.measured.triaxial`), a
+speed trace may come as a column, a file or a GPX track (:mod:`~freqscoot.measured.speed`);
+every step leaves a :class:`~freqscoot.measured.notes.Note` with its kind. A record with
+one uniform clock and no missing sample is read exactly as before.
 * **MATLAB** (``.mat``, v4 to v7; v7.3/HDF5 is not supported): top-level numeric vectors
   (``1 x n`` or ``n x 1``), one named like a time column and one per channel, e.g.
   ``save('RUN.mat', 'time_s', 'deck', 'handlebar', '-v7')``. Variables that are not
@@ -19,7 +28,7 @@ file holds a time vector and one acceleration vector per channel:
 
 The sidecar (default: the data file's path with suffix ``.toml``; ``meta=`` overrides)::
 
-    speed_kmh = 15.0              # required, > 0
+    speed_kmh = 15.0              # required, > 0, unless a speed trace is given
     tire_pressure_bar = 2.5       # required, > 0
     rider_mass_kg = 75.0          # required, > 0
     sample_rate_hz = 1000.0       # optional; checked against the time column
