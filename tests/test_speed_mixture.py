@@ -15,11 +15,14 @@ from freqscoot.spectra.welch import pooled_welch_psd, welch_dof, welch_psd
 CASE = "paper-2.5bar-23kmh"
 
 
-def test_pooled_welch_of_one_segment_is_welch():
+def test_pooled_welch_of_one_segment_is_scipys_welch():
+    from scipy import signal
     x = np.random.default_rng(0).standard_normal((2, 20000))
-    a, b = welch_psd(x, 100.0, resolution_hz=0.5), pooled_welch_psd([x], 100.0, resolution_hz=0.5)
-    np.testing.assert_array_equal(a.psd, b.psd)
-    assert a.dof == b.dof and a.n_segments == b.n_segments
+    a = pooled_welch_psd([x], 100.0, resolution_hz=0.5)
+    f, p = signal.welch(x, 100.0, window="hann", nperseg=256, noverlap=128, axis=-1)
+    np.testing.assert_allclose(a.psd, p, rtol=1e-12)
+    assert a.n_segments == (20000 - 128) // 128 and a.dof == pytest.approx(welch_dof(a.n_segments, 256))
+    assert welch_psd(x, 100.0, resolution_hz=0.5).dof == a.dof
 
 
 def test_pooled_welch_counts_dof_from_segments_used():

@@ -381,24 +381,9 @@ def welch_psd(
         than one segment ("record too short for the resolution asked", with the minimum
         duration), or an option is out of range.
     """
-    fs = check_positive("fs", fs)
-    arr = _as_signal("x", x)
-    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
-        raise FreqscootError("confidence", confidence, "must be in (0, 1), e.g. 0.95")
-    plan = _plan(arr.shape[-1], fs, resolution_hz, nperseg, window, overlap)
-    freq, psd = signal.welch(
-        arr,
-        fs,
-        window=plan.window,
-        nperseg=plan.nperseg,
-        noverlap=plan.noverlap,
-        detrend=_check_detrend(detrend),
-        return_onesided=True,
-        scaling="density",
-        axis=-1,
-    )
-    nu = welch_dof(plan.n_segments, plan.nperseg, window=plan.window, overlap=plan.noverlap / plan.nperseg)
-    return _with_interval(freq, psd, nu, plan.nperseg, plan.n_segments, confidence)
+    # One record is one segment of the pooled estimate: one piece of code for both.
+    return pooled_welch_psd([x], fs, resolution_hz=resolution_hz, nperseg=nperseg, window=window, overlap=overlap,
+                            confidence=confidence, detrend=detrend)
 
 
 def _with_interval(freq, psd, nu: float, nperseg: int, n_segments: int, confidence: float) -> WelchPSD:
@@ -456,6 +441,8 @@ def pooled_welch_psd(
         If no piece holds one window ("record too short", for the longest piece).
     """
     fs = check_positive("fs", fs)
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
+        raise FreqscootError("confidence", confidence, "must be in (0, 1), e.g. 0.95")
     pieces = [_as_signal("x", x) for x in segments]
     if not pieces:
         raise FreqscootError("segments", 0, "need at least one segment")
@@ -472,8 +459,6 @@ def pooled_welch_psd(
         total = psd * plan.n_segments if total is None else total + psd * plan.n_segments
         k_total += plan.n_segments
         nu += welch_dof(plan.n_segments, plan.nperseg, window=plan.window, overlap=plan.noverlap / plan.nperseg)
-    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
-        raise FreqscootError("confidence", confidence, "must be in (0, 1), e.g. 0.95")
     return _with_interval(freq, total / k_total, nu, plan.nperseg, k_total, confidence)
 
 
