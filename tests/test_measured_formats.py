@@ -234,3 +234,30 @@ def test_sensor_logger_location_as_speed_trace(tmp_path):
     prof = read_speed_file(p)
     assert prof.time_s[0] == pytest.approx(0.2) and prof.time_s.size == 9      # the invalid fix is dropped
     assert np.all(prof.speed_m_s == 5.0)
+
+
+def test_fs_below_the_record_rate_filters_before_decimating(tmp_path):
+    # A 150 Hz tone plus a 20 Hz tone in a jittered 400 Hz record, resampled to --fs 200: the 150 Hz
+    # tone lies above the new Nyquist frequency and must not fold to 50 Hz.
+    fs_in, n = 400.0, 40000
+    rng = np.random.default_rng(4)
+    t = (np.arange(n) + 0.02 * rng.standard_normal(n)) / fs_in
+    x = np.sin(2 * np.pi * 150.0 * t) + np.sin(2 * np.pi * 20.0 * t)
+    rows = "\n".join(f"{a:.7f},{b:.7f}" for a, b in zip(t, x))
+    run = read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP), fs=200.0)
+    (res,) = [n_ for n_ in run.notes if n_.kind == "resampled"]
+    assert run.sample_rate_hz == 200.0 and res.numbers["decimation"] == 2
+    from freqscoot.spectra.welch import welch_psd
+    w = welch_psd(run.channels["deck"], 200.0, resolution_hz=0.5)
+    p20 = w.psd[np.argmin(abs(w.frequency_hz - 20.0))]
+    p50 = w.psd[np.abs(w.frequency_hz - 50.0) < 2].max()
+    assert 10 * np.log10(p50 / p20) < -40        # the FIR's stopband (Kaiser, scipy resample_poly) is deeper
+
+
+def test_jitter_alone_makes_no_gap(tmp_path):
+    t = (np.arange(5000) + 0.05 * np.random.default_rng(2).standard_normal(5000)) / 500.0
+    x = np.random.default_rng(3).standard_normal(5000)
+    rows = "\n".join(f"{a:.7f},{b:.6f}" for a, b in zip(t, x))
+    run = read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP))
+    assert [n.kind for n in run.notes if n.kind in ("gap", "resampled")] == ["resampled"]
+    assert run.segment_ranges == ((0, run.n_samples),)

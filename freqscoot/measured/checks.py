@@ -25,6 +25,11 @@ column not mapped to a location           note    any
 record too short for a resolution         error   shorter than one Welch segment
 few Welch segments                        note    fewer than 8 segments
 ========================================  ======  =========================================
+
+:func:`~freqscoot.measured.io.read_run` applies this table as it stands to a record with one
+uniform clock and no missing sample. Real recordings are first made so (issue #9): NaN/Inf
+runs and dropped samples become gaps between segments, non-uniform clocks are resampled
+(:mod:`freqscoot.measured.clocks`); clipping and offsets are then checked as here.
 """
 
 from __future__ import annotations

@@ -172,7 +172,7 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None) -> Sp
         raise FreqscootError("--speed", str(path), "speed file not found")
     if path.suffix.lower() == ".gpx":
         return _read_gpx(path, start_time)
-    table = read_text_table(path, what="speed file")
+    table = read_text_table(path, what="speed")
     names = list(table.columns)
     layout = app_layout(names)
     tname = "seconds_elapsed" if layout == "sensor_logger" else _pick(names, _TIME_NAMES, "time", path,
