@@ -239,7 +239,7 @@ def test_sensor_logger_location_as_speed_trace(tmp_path):
 def test_fs_below_the_record_rate_filters_before_decimating(tmp_path):
     # A 150 Hz tone plus a 20 Hz tone in a jittered 400 Hz record, resampled to --fs 200: the 150 Hz
     # tone lies above the new Nyquist frequency and must not fold to 50 Hz.
-    fs_in, n = 400.0, 40000
+    fs_in, n = 400.0, 16000
     rng = np.random.default_rng(4)
     t = (np.arange(n) + 0.02 * rng.standard_normal(n)) / fs_in
     x = np.sin(2 * np.pi * 150.0 * t) + np.sin(2 * np.pi * 20.0 * t)

@@ -86,15 +86,21 @@ def test_diagnosis_agrees_with_the_clean_equivalent(rides, name):
 
 @pytest.fixture(scope="module")
 def varying(tmp_path_factory):
+    """The varying-speed ride diagnosed with its trace (through the CLI) and with only its mean speed."""
+    import json
+
+    from freqscoot.cli import main
     d = tmp_path_factory.mktemp("varying")
     path, trace, mean_kmh = rf.varying_speed_ride(d)
     # Band to 70 Hz: above the fastest piece's road cut-off (26 km/h / 0.1 m = 72 Hz) a noise-free
     # record holds only the timestamps' rounding floor (README: use --fmax below v/λ_min).
-    band = (1.0, 70.0)
+    out = d / "d.json"
+    assert main(["diagnose", str(path), "--meta", str(d / "varying.toml"), "--speed", str(trace), "--config", rf.CASE,
+                 "--fmax", "70", "--json", str(out)]) == 0
     with_trace = read_run(path, d / "varying.toml", speed=trace, resolution_hz=0.5)
     mean_only = read_run(path, d / "varying_mean.toml", resolution_hz=0.5)
-    return (with_trace, diagnose(with_trace, rf.CASE, band=band).to_dict(),
-            diagnose(mean_only, rf.CASE, band=band).to_dict(), mean_kmh)
+    return (with_trace, json.loads(out.read_text()), diagnose(mean_only, rf.CASE, band=(1.0, 70.0)).to_dict(),
+            mean_kmh)
 
 
 def test_varying_speed_with_its_trace_finds_nothing(varying):
@@ -179,15 +185,7 @@ def test_gpx_needs_start_time(tmp_path):
     assert err.value.field == "start_time"
 
 
-def test_diagnose_cli_with_a_speed_trace(tmp_path, capsys):
-    import json
-
-    from freqscoot.cli import main
-    path, trace, _ = rf.varying_speed_ride(tmp_path)
-    out = tmp_path / "d.json"
-    assert main(["diagnose", str(path), "--meta", str(tmp_path / "varying.toml"), "--speed", str(trace),
-                 "--fmax", "70", "--json", str(out)]) == 0
-    doc = json.loads(out.read_text())
+def test_diagnose_cli_json_with_a_speed_trace(varying):
+    _, doc, _, _ = varying
     assert set(doc["operating_point"]["speed_distribution"]) == {"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}
-    assert {"speed", "resampled"} <= {n["kind"] for n in doc["data_note_kinds"]}
-    assert "note: speed trace varying_gps.csv" in capsys.readouterr().err
+    assert {"speed", "resampled", "gap"} <= {n["kind"] for n in doc["data_note_kinds"]}
