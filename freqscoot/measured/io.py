@@ -124,6 +124,8 @@ class MeasuredRun:
         Speed [m/s] at every (used) sample; ``speed_kmh`` is then its mean.
     clock_origin_s : float
         What was subtracted from the file's time column [s] (integer ns/µs/ms clocks start at 0).
+    speed_stats : dict or None
+        ``{"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}`` of the speed trace.
     """
 
     time_s: np.ndarray
@@ -139,6 +141,7 @@ class MeasuredRun:
     speed_profile: Any = None
     speed_samples_m_s: np.ndarray | None = None
     clock_origin_s: float = 0.0
+    speed_stats: dict | None = None
 
     @property
     def segment_ranges(self) -> tuple[tuple[int, int], ...]:
@@ -152,7 +155,7 @@ class MeasuredRun:
     @property
     def speed_distribution(self) -> dict | None:
         """``{"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}`` of a speed trace, else None."""
-        return None if self.speed_samples_m_s is None else self.metadata.get("_speed_distribution")
+        return self.speed_stats
 
     def speed_bins(self):
         """Speeds ``v_k`` [m/s] and time weights ``w_k`` of the used samples; one bin at ``speed_kmh`` without a trace."""
@@ -687,7 +690,7 @@ def read_run(
     notes = _units_warnings(notes)
     notes += [Note(x, "ignored") for x in check_unmapped_columns(columns, [time_name, *used])]
 
-    speed_samples = None
+    speed_samples = dist = None
     if profile is not None:
         speed_samples = profile.at(out_t)
         share = float(slow.sum() / max(1, slow.sum() + valid.sum()))
@@ -700,7 +703,6 @@ def read_run(
         notes.append(note("speed", f"speed trace {profile.source}: mean {mean_kmh:.1f} km/h, 10-90 % "
                           f"{dist['p10_kmh']:.1f}-{dist['p90_kmh']:.1f} km/h; {share:.1%} of the record below "
                           f"{MIN_SPEED_KMH:g} km/h excluded", **dist))
-        sidecar = {**sidecar, "_speed_distribution": dist}
     if rate < 250.0:
         notes.append(note("band", f"sample rate {rate:.6g} Hz: spectra are usable up to 0.4·fs = {0.4 * rate:.4g} Hz",
                           fmax_hz=0.4 * rate, rate_hz=rate))
@@ -718,6 +720,7 @@ def read_run(
         speed_profile=profile,
         speed_samples_m_s=speed_samples,
         clock_origin_s=origin_s,
+        speed_stats=dist,
         **operating_point,
     )
     if resolution_hz is not None:
@@ -813,6 +816,11 @@ def _drop_short_segments(run: MeasuredRun, resolution_hz: float) -> MeasuredRun:
         spd = None if run.speed_samples_m_s is None else run.speed_samples_m_s[idx]
         for arr in (t, *chans.values(), *([spd] if spd is not None else [])):
             arr.setflags(write=False)
+        stats = None
+        if spd is not None:
+            from freqscoot.measured.speed import speed_statistics
+            stats = speed_statistics(spd, run.speed_stats["share_excluded"])
         run = replace(run, time_s=t, channels=chans, segments=tuple(new) if len(new) > 1 else (),
-                      speed_samples_m_s=spd)
+                      speed_samples_m_s=spd, speed_stats=stats,
+                      speed_kmh=run.speed_kmh if stats is None else stats["mean_kmh"])
     return replace(run, notes=run.notes + tuple(extra)) if extra else run
