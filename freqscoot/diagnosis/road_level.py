@@ -289,7 +289,8 @@ def compare(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> C
     resolution_hz : float
         Welch bin spacing [Hz].
     """
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz))
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz,
+                                   segments=getattr(run, "segment_ranges", None)), None, speed_ratios(run))
     st = ctx.initial_state(operating_config(config, run))
     M = ctx.evaluate(st)
     err = ctx.error_db(st, M)
