@@ -110,16 +110,15 @@ def parse_start_time(value):
     return out if out.tzinfo else out.replace(tzinfo=dt.timezone.utc)
 
 
-def _read_gpx(path: Path, start_time) -> SpeedProfile:
+def _read_gpx(path: Path, start_time, relative: bool = False) -> SpeedProfile:
     try:
         import gpxpy
     except ImportError:
         raise FreqscootError("--speed", str(path), "reading .gpx needs the optional gpxpy package: "
                              "pip install freqscoot[gpx]") from None
-    if start_time is None:
+    if start_time is None and not relative:
         raise FreqscootError("start_time", None, f"a GPX speed trace ({path.name}) is aligned by the sidecar's "
                              "start_time (ISO 8601 wall-clock time of the run's first sample); add it")
-    t0 = parse_start_time(start_time)
     from freqscoot.measured.formats import decode_bytes
     try:
         gpx = gpxpy.parse(decode_bytes(path.read_bytes())[0])
@@ -131,6 +130,8 @@ def _read_gpx(path: Path, start_time) -> SpeedProfile:
         raise FreqscootError("--speed", str(path), "GPX track needs at least 2 points")
     if any(p.time is None for p in pts):
         raise FreqscootError("--speed", str(path), "every GPX track point needs a <time>")
+    # A speed profile (no run to align with) starts at the track's first point.
+    t0 = parse_start_time(start_time) if start_time is not None else parse_start_time(pts[0].time)
     t = np.array([((p.time if p.time.tzinfo else p.time.replace(tzinfo=t0.tzinfo)) - t0).total_seconds()
                   for p in pts])
     back = np.diff(t) <= 0
@@ -155,7 +156,7 @@ def _pick(names, wanted, what: str, path: Path, exclude=("acc",)) -> str:
     raise FreqscootError("--speed", str(path), f"no {what} column; columns: {', '.join(names)}")
 
 
-def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None) -> SpeedProfile:
+def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None, relative: bool = False) -> SpeedProfile:
     """Read a speed trace (CSV-like or GPX) onto the run's clock.
 
     Parameters
@@ -166,12 +167,14 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None) -> Sp
         What the run subtracted from its own time column [s] (so a trace on the same clock lines up).
     start_time : str or datetime, optional
         The sidecar's ``start_time`` (GPX only).
+    relative : bool
+        No run to align with (a speed profile): a GPX track starts at its first point.
     """
     path = Path(path)
     if not path.is_file():
         raise FreqscootError("--speed", str(path), "speed file not found")
     if path.suffix.lower() == ".gpx":
-        return _read_gpx(path, start_time)
+        return _read_gpx(path, start_time, relative)
     table = read_text_table(path, what="speed")
     names = list(table.columns)
     layout = app_layout(names)
