@@ -107,8 +107,8 @@ def test_varying_speed_with_its_trace_finds_nothing(varying):
     run, res, _, mean_kmh = varying
     assert res["findings"] == [], [(f["cause"], f["frequency_hz"]) for f in res["findings"]]
     dist = res["operating_point"]["speed_distribution"]
-    # GPS noise of 0.15 m/s on 60 fixes: the mean is within 0.1 km/h of the truth (3 sigma).
-    assert dist["mean_kmh"] == pytest.approx(mean_kmh, abs=0.1)
+    # GPS noise of 0.15 m/s = 0.54 km/h per fix, averaged over 60 fixes: sigma 0.07 km/h; 0.25 is 3.5 sigma.
+    assert dist["mean_kmh"] == pytest.approx(mean_kmh, abs=0.25)
     assert dist["p10_kmh"] < 15.0 and dist["p90_kmh"] > 25.0 and dist["share_excluded"] == 0.0
     assert any(n.kind == "speed" for n in run.notes)
 
