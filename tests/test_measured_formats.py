@@ -182,31 +182,33 @@ def _one_line_or_fine(call):
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
-@FUZZ
-@given(data=_corrupt(VALID_CSV))
-def test_fuzz_csv_reader(tmp_path, data):
+def _fuzz_csv(tmp_path, data):
     path = tmp_path / "RUN.csv"
     path.write_bytes(data)
     path.with_suffix(".toml").write_bytes(VALID_TOML)
-    _one_line_or_fine(lambda: read_run(path))
+    return [lambda: read_run(path)]
 
 
-@FUZZ
-@given(data=_corrupt(VALID_TOML))
-def test_fuzz_toml_reader(tmp_path, data):
+def _fuzz_toml(tmp_path, data):
     path = tmp_path / "RUN.csv"
     path.write_bytes(VALID_CSV)
     path.with_suffix(".toml").write_bytes(data)
-    _one_line_or_fine(lambda: read_sidecar(path.with_suffix(".toml")))
-    _one_line_or_fine(lambda: read_run(path))
+    return [lambda: read_sidecar(path.with_suffix(".toml")), lambda: read_run(path)]
 
 
-@FUZZ
-@given(data=_corrupt(VALID_SPEED))
-def test_fuzz_speed_file_reader(tmp_path, data):
+def _fuzz_speed(tmp_path, data):
     path = tmp_path / "speed.csv"
     path.write_bytes(data)
-    _one_line_or_fine(lambda: read_speed_file(path))
+    return [lambda: read_speed_file(path)]
+
+
+@pytest.mark.parametrize(("valid", "readers"), [(VALID_CSV, _fuzz_csv), (VALID_TOML, _fuzz_toml),
+                                                (VALID_SPEED, _fuzz_speed)], ids=["csv", "toml", "speed"])
+@FUZZ
+@given(draw=st.data())
+def test_fuzz_readers(tmp_path, valid, readers, draw):
+    for call in readers(tmp_path, draw.draw(_corrupt(valid))):
+        _one_line_or_fine(call)
 
 
 def test_decoding_never_fails():
