@@ -46,7 +46,21 @@ def cmd_config_show(args) -> None:
     from . import load_config
 
     cfg = load_config(args.case)
-    print(cfg.to_json() if args.json else cfg.to_toml(), end="" if not args.json else "\n")
+    derived = cfg.derived()
+    if args.json:
+        # The configuration as given, plus "derived": the values it leaves to the rider's size.
+        print(json.dumps({**cfg.to_dict(), "derived": derived}, indent=2))
+        return
+    text = cfg.to_toml()
+    law = cfg.flat().get("tires.law")
+    if law:
+        from .model.tire import describe_law
+        text += f"\n# {describe_law(law)}\n"
+    if derived:
+        # Comments: the TOML stays a valid --config file in which these values stay derived.
+        text += "\n# derived (not in this file; they follow rider_mass_kg and rider.height_m):\n"
+        text += "".join(f"# {k} = {v:.6g}\n" for k, v in derived.items())
+    print(text, end="")
 
 
 def cmd_modes(args) -> None:
@@ -54,13 +68,18 @@ def cmd_modes(args) -> None:
 
     ms = modes(args.config)
     if args.json:
-        print(json.dumps({"modes": [{**m.as_dict(), "strain_energy": m.strain_energy} for m in ms]}, indent=2))
+        print(json.dumps({"modes": [{**m.as_dict(), "strain_energy": m.strain_energy, "character": m.character,
+                                     "shares": m.shares, "mixed": m.mixed, "note": m.note} for m in ms]}, indent=2))
         return
-    print(f"{'label':<14}{'frequency [Hz]':>16}{'damping ratio':>16}   strain energy (largest shares)")
+    w = max(14, *(len(m.label) + 2 for m in ms))
+    print(f"{'label':<{w}}{'frequency [Hz]':>16}{'damping ratio':>16}   strain energy (largest shares)")
     for m in ms:
         top = sorted(m.strain_energy.items(), key=lambda kv: -kv[1])[:2]
         shares = ", ".join(f"{k} {v:.0%}" for k, v in top)
-        print(f"{m.label:<14}{m.frequency_hz:>16.3f}{m.damping_ratio:>16.4f}   {shares}")
+        print(f"{m.label:<{w}}{m.frequency_hz:>16.3f}{m.damping_ratio:>16.4f}   {shares}")
+    for m in ms:
+        if m.note:
+            print(f"note: {m.label}: {m.note}")
 
 
 def cmd_psd(args) -> None:
@@ -114,9 +133,12 @@ def cmd_report(args) -> None:
 
 def cmd_metrics(args) -> None:
     from .errors import check_range
-    from .metrics import metrics_json
+    from .metrics import describe_operating_point, metrics_json
 
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
+    if args.sensitivity:
+        _print_sensitivity(args)
+        return
     profile = None
     if args.speed_profile:
         from .spectra.speed_mixture import read_speed_profile
@@ -125,6 +147,7 @@ def cmd_metrics(args) -> None:
     if args.json:
         print(json.dumps(doc, indent=2))
         return
+    print(f"operating point: {describe_operating_point(doc['operating_point'])}")
     d, h = doc["deck"], doc["handlebar"]
     print(f"deck      Wk-weighted RMS {d['wk_rms']:.3f} m/s²  ({d['comfort']}); A(8) for {args.riding_time:g} h/day "
           f"{d['a8']:.3f} m/s², {d['exposure']}")
@@ -136,10 +159,37 @@ def cmd_metrics(args) -> None:
               f"tire deflection RMS {1e3 * e['deflection_rms_m']:.3f} mm")
 
 
+def _print_sensitivity(args) -> None:
+    """``metrics --sensitivity``: each metric's change under the short-wavelength assumptions."""
+    from .metrics import METRICS, describe_operating_point, sensitivity
+
+    doc = sensitivity(args.config, riding_time_h=args.riding_time)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return
+    shown = ("deck.wk_rms", "deck.rms", "handlebar.wh_rms", "handlebar.rms", "front_hub.rms", "rear_hub.rms",
+             "front.dlc", "rear.dlc", "front.deflection_rms_m", "rear.deflection_rms_m")
+    print(f"base: {describe_operating_point(doc['operating_point'])}")
+    names = list(doc["variants"])
+    for i, n in enumerate(names):
+        print(f"  [{i + 1}] {n}: {describe_operating_point(doc['variants'][n]['operating_point'])}")
+    print(f"{'metric':<24}{'base':>12}" + "".join(f"{f'[{i + 1}]':>9}" for i in range(len(names)))
+          + "   (change vs base, %)")
+    for k in shown:
+        row = "".join(f"{100 * doc['variants'][n]['change'][k]:>+9.1f}" for n in names)
+        print(f"{k:<24}{doc['base'][k]:>12.4g}{row}   [{METRICS[k]}]")
+
+
 def cmd_calibrate(args) -> None:
     from .files import check_not_input, write_text
     from .model.calibrate import calibrate, parse_free, parse_target
 
+    if args.run:
+        from .identification.cli import cmd_calibrate_run
+        return cmd_calibrate_run(args)
+    for opt, given in (("--config", args.config), ("--target", args.target)):
+        if not given:
+            raise FreqscootError(opt, None, "is required without --run (see `freqscoot calibrate --help`)")
     check_not_input("--out", args.out, [_config_path(args.config)])
     targets = dict(parse_target(t) for t in args.target)
     free = dict(parse_free(s) for s in args.free)
@@ -178,14 +228,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("config", help="show configurations")
     csub = p.add_subparsers(dest="config_command", required=True, metavar="ACTION", parser_class=_Parser)
-    q = csub.add_parser("show", help="print the resolved configuration (a valid --config TOML file)")
+    q = csub.add_parser("show", help="print the resolved configuration (a valid --config TOML file); "
+                                     "values derived from the rider's size are listed as comments")
     q.add_argument("case", metavar="CASE", help=CASE_HELP)
-    q.add_argument("--json", action="store_true", help="JSON instead of TOML (same structure)")
+    q.add_argument("--json", action="store_true", help='JSON instead of TOML (same structure, plus "derived")')
     q.set_defaults(func=cmd_config_show)
 
     p = sub.add_parser("modes", help="eigenfrequencies, damping ratios and labels of the linearised model")
     p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
-    p.add_argument("--json", action="store_true", help='print {"modes": [{"frequency_hz", "damping_ratio", "label", "strain_energy"}]}')
+    p.add_argument("--json", action="store_true", help='print {"modes": [{"frequency_hz", "damping_ratio", "label", '
+                   '"strain_energy", "character", "shares", "mixed", "note"}]}')
     p.set_defaults(func=cmd_modes)
 
     p = sub.add_parser("psd", help="direct acceleration PSDs at the four points, to CSV")
@@ -218,19 +270,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h] (default 1)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="each metric's change under the short-wavelength assumptions (enveloping length "
+                        "±50 %%, uniform pressure, road cut-off at λ_min 0.05/0.1/0.2 m)")
     p.add_argument("--speed-profile", metavar="FILE", help=SPEED_PROFILE_HELP)
     p.set_defaults(func=cmd_metrics)
 
-    p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies")
-    p.add_argument("--config", required=True, metavar="CASE", help=CASE_HELP)
-    p.add_argument("--target", action="append", required=True, metavar="LABEL=HZ", help="e.g. pitch=4.5 (repeatable)")
+    p = sub.add_parser("calibrate", help="fit free parameters, inside bounds, to target mode frequencies "
+                       "or (--run) to a measured run with 95 %% intervals")
+    p.add_argument("--config", metavar="CASE", help=CASE_HELP + " (required without --run; with --run default: "
+                   "the paper case nearest in tire pressure)")
+    p.add_argument("--target", action="append", metavar="LABEL=HZ", help="e.g. pitch=4.5 (repeatable; without --run)")
     p.add_argument("--free", action="append", required=True, metavar="NAME[=LO:HI]",
-                   help="parameter path to fit, e.g. frame.cg_x_m; default bounds: plausible range (repeatable)")
+                   help="parameter path to fit, e.g. frame.cg_x_m or speed_kmh; default bounds: plausible range (repeatable)")
     p.add_argument("--out", required=True, metavar="NEW.toml", help="calibrated configuration")
+    from .identification.cli import add_arguments
+    add_arguments(p)
     p.set_defaults(func=cmd_calibrate)
 
-    # Subcommands of the later layers register themselves (sweeps, diagnosis).
-    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli", "freqscoot.measured.inspect"):
+    # Subcommands of the later layers register themselves (sweeps, diagnosis, explorer, inspect).
+    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli", "freqscoot.explorer.serve",
+                   "freqscoot.measured.inspect"):
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -26,7 +26,9 @@ from scipy.special import erfc
 
 from .comfort import comfort_reaction, daily_exposure_a8, weighting
 from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config
+from .enveloping import model_of, wheel_gains, wheel_lengths
 from .errors import FreqscootError
+from .model import tire
 from .model.assembly import POINTS, assemble, options, static_state
 from .model.response import modal_form, road_power
 from .road import ROAD_CLASSES, class_gd_n0
@@ -58,6 +60,8 @@ METRICS = {
     "front.dlc": "-", "front.contact_loss_probability": "-", "front.deflection_rms_m": "m",
     "rear.dlc": "-", "rear.contact_loss_probability": "-", "rear.deflection_rms_m": "m",
     "mode.pitch_hz": "Hz", "mode.front_wheel_hz": "Hz", "mode.rear_wheel_hz": "Hz",
+    "mode.pitch_mac": "-", "mode.front_wheel_mac": "-", "mode.rear_wheel_mac": "-",
+    "front.contact_length_m": "m", "rear.contact_length_m": "m",
 }
 
 
@@ -117,6 +121,11 @@ def _validity(cfg: Config, overrides: Mapping, n: int):
     if "lambda_min_m" in par or "lambda_max_m" in par:
         mark(np.broadcast_to(full["lambda_min_m"], (n,)) >= np.broadcast_to(full["lambda_max_m"], (n,)),
              "lambda_min_m >= lambda_max_m")
+    rng = tire.pressure_range(full.get("tires.law"))
+    if rng is not None and "tire_pressure_bar" in par:
+        x = np.broadcast_to(full["tire_pressure_bar"], (n,))
+        src = "paper Table 1" if not full.get("tires.law") else "[tires.law] pressure_bar"
+        mark(~((x >= rng[0]) & (x <= rng[1])), f"tire_pressure_bar outside {src} [{rng[0]:g}, {rng[1]:g}] bar")
     unsprung = sum(np.broadcast_to(full.get(f"suspension_{e}.unsprung_mass_kg", 0.0), (n,)) for e in ("front", "rear"))
     mark(unsprung >= np.broadcast_to(full["frame.mass_kg"], (n,)), "unsprung mass >= frame.mass_kg")
 
@@ -143,32 +152,46 @@ def _road_gd(cfg: Config, overrides: Mapping, n: int):
     return np.array([class_gd_n0(c) for c in cls])
 
 
-def _mode_frequencies(model, mf) -> dict:
-    """Pitch, front- and rear-wheel frequencies per configuration, by energy (as modes.py)."""
+#: Modes the metrics follow: metric name -> the base design's mode character.
+FOLLOWED_MODES = {"mode.pitch_hz": "pitch", "mode.front_wheel_hz": "front_wheel", "mode.rear_wheel_hz": "rear_wheel"}
+
+
+def reference_modes(cfg: Config) -> dict:
+    """The base design's followed modes: metric name -> Mode (None if it has no such mode)."""
+    from .model.modes import by_character, mode_list
+
+    ms = by_character(mode_list(assemble(cfg.flat())))
+    return {name: ms.get(ch) for name, ch in FOLLOWED_MODES.items()}
+
+
+def _mode_frequencies(model, mf, reference: dict) -> dict:
+    """Frequency [Hz] and MAC [-] of the mode that has each base mode's shape, per configuration.
+
+    The variant's modes are matched to the base design's pitch, front- and rear-wheel modes
+    by the mass-weighted MAC on their common DOFs (optimal one-to-one assignment,
+    :func:`freqscoot.model.matching.follow_modes`), so a column follows one physical mode
+    through a veering instead of a frequency rank or a label.
+    """
+    from .model.matching import follow_modes, weighted_shape
+
     lam, V = mf.eigenvalues, mf.vectors                     # (B, 2n), (B, 2n, 2n)
     n = model.M.shape[-1]
-    phi = V[..., :n, :]                                      # (B, n, 2n)
-    m = np.diagonal(model.M, axis1=-2, axis2=-1)[..., :, None]
-    ke = m * np.abs(phi) ** 2
-    ke = ke / ke.sum(axis=-2, keepdims=True)
-    osc = lam.imag > 1e-9 * np.abs(lam)
-    freq = np.abs(lam) / (2 * np.pi)
-    strain = model.element_k[..., :, None] * np.abs(model.element_b @ phi) ** 2   # (B, n_el, 2n)
-    front = sum(strain[..., i, :] for i, e in enumerate(model.elements) if e in ("tire_front", "suspension_front"))
-    rear = sum(strain[..., i, :] for i, e in enumerate(model.elements) if e in ("tire_rear", "suspension_rear"))
-    frame = ke[..., 0, :] + ke[..., 1, :]
-    share_f = front / (front + rear)
-    scores = {
-        "mode.pitch_hz": ke[..., model.dofs.index("rider_pitch"), :],
-        "mode.front_wheel_hz": frame * share_f + (ke[..., model.dofs.index("wheel_front"), :]
-                                                 if "wheel_front" in model.dofs else 0.0),
-        "mode.rear_wheel_hz": frame * (1 - share_f) + (ke[..., model.dofs.index("wheel_rear"), :]
-                                                      if "wheel_rear" in model.dofs else 0.0),
-    }
-    out = {}
-    for name, sc in scores.items():
-        sc = np.where(osc, sc, -1.0)
-        out[name] = np.take_along_axis(freq, np.argmax(sc, axis=-1)[..., None], -1)[..., 0]
+    names = [k for k, m in reference.items() if m is not None]
+    out = {k: np.nan for k in FOLLOWED_MODES}
+    out.update({k.replace("_hz", "_mac"): np.nan for k in FOLLOWED_MODES})
+    if not names:
+        return out
+    common = [d for d in model.dofs if d in reference[names[0]].shape]
+    idx = [model.dofs.index(d) for d in common]
+    ref = np.stack([weighted_shape(reference[k], common) for k in names])          # (r, n_c)
+    m = np.sqrt(np.diagonal(model.M, axis1=-2, axis2=-1))[..., idx, None]
+    shapes = m * V[..., :n, :][..., idx, :]                                         # (B, n_c, 2n)
+    usable = lam.imag > 1e-9 * np.abs(lam)
+    col, mac = follow_modes(ref, shapes, usable)
+    freq = np.take_along_axis(np.abs(lam) / (2 * np.pi), col, -1)
+    for j, k in enumerate(names):
+        out[k] = freq[..., j]
+        out[k.replace("_hz", "_mac")] = mac[..., j]
     return out
 
 
@@ -207,6 +230,7 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     f = DEFAULT_METRIC_FREQUENCIES if f is None else np.asarray(f, dtype=float)
     valid, reason, par = _validity(cfg, overrides, n)
     gd = _road_gd(cfg, overrides, n)
+    ref_modes = reference_modes(cfg)
     # Integration weights of the RMS values: plain, Wk-weighted, Wh-weighted (nf, 3).
     wq = trapezoid_weights(f)[:, None] * np.stack([np.ones_like(f), np.abs(weighting("Wk", f)) ** 2,
                                                     np.abs(weighting("Wh", f)) ** 2], axis=-1)
@@ -235,7 +259,8 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
         G = road_psd_at(f, model.speed_m_s, gd[sl], p["road_waviness"], p["lambda_min_m"], p["lambda_max_m"])
         # Single precision for the frequency sweep: the RMS values agree with double
         # precision to ~1e-6 (PSDs to ~1e-3 at the deepest wheelbase notches).
-        S = road_power(mf, f, model.delay_s, idx, np.float32)              # |h|² (b, ny, nf) per m² of road
+        gains = wheel_gains(p, model.static, f, model.speed_m_s, np.float32)  # tire enveloping, or None
+        S = road_power(mf, f, model.delay_s, idx, np.float32, gains)       # |h|² (b, ny, nf) per m² of road
         GW = G[..., None] * wq                                             # (b, nf, 3)
         E = np.einsum("byf,bfk->byk", S[:, :6], GW.astype(np.float32), optimize=True).astype(float)
         kc = np.abs(model.element_k[..., :2, None]) ** 2 + omega2 * model.element_c[..., :2, None] ** 2  # (b, 2, nf)
@@ -248,7 +273,9 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
             "rear.dlc": np.sqrt(force_var[:, 1]) / model.static.load_rear_n,
             "front.deflection_rms_m": rms[:, 4], "rear.deflection_rms_m": rms[:, 5],
         }
-        res.update(_mode_frequencies(model, mf))
+        res.update(_mode_frequencies(model, mf, ref_modes))
+        Lf, Lr = wheel_lengths(p, model.static) if model_of(p) == "enveloping" else (np.nan, np.nan)
+        res["front.contact_length_m"], res["rear.contact_length_m"] = Lf, Lr
         bad = ~stable & valid[sl]
         reason[sl][bad] = "unstable model"
         valid[sl] &= stable
@@ -273,25 +300,105 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
     return out
 
 
-def metrics_json(config, *, riding_time_h: float = 1.0, speed_profile=None) -> dict:
+def operating_point(config, result: dict | None = None) -> dict:
+    """Where a configuration's metrics hold: speed, road, short-wavelength model.
+
+    Keys: ``speed_kmh`` [km/h], ``road_class``, ``short_wavelength`` ("enveloping" or
+    "cutoff"), ``lambda_min_m`` [m] (the road's cut-off, or under enveloping its numerical
+    limit), and under enveloping ``enveloping_pressure`` and ``contact_length_front_m`` /
+    ``contact_length_rear_m`` [m] (from ``result`` of :func:`evaluate` if given).
+    """
+    cfg = load_config(config)
+    op = {"speed_kmh": float(cfg["speed_kmh"]), "road_class": str(cfg["road_class"]).upper(),
+          "short_wavelength": model_of(cfg), "lambda_min_m": float(cfg["lambda_min_m"])}
+    if op["short_wavelength"] == "enveloping":
+        from .enveloping import pressure_of
+
+        r = evaluate(cfg) if result is None else result
+        op.update(enveloping_pressure=pressure_of(cfg), contact_length_front_m=float(r["front.contact_length_m"][0]),
+                  contact_length_rear_m=float(r["rear.contact_length_m"][0]))
+    return op
+
+
+def describe_operating_point(op: dict) -> str:
+    """One line for tables and reports, e.g. ``23 km/h, class A road, road cut at λ_min = 0.1 m``."""
+    head = f"{op['speed_kmh']:g} km/h, class {op['road_class']} road, "
+    if op["short_wavelength"] == "cutoff":
+        return head + f"road cut at λ_min = {op['lambda_min_m']:g} m (no tire enveloping)"
+    return head + (f"tire enveloping over {1e3 * op['contact_length_front_m']:.0f}/"
+                   f"{1e3 * op['contact_length_rear_m']:.0f} mm (front/rear, {op['enveloping_pressure']} pressure; "
+                   f"numerical λ_min = {op['lambda_min_m']:g} m)")
+
+
+#: Short-wavelength assumptions of ``freqscoot metrics --sensitivity``: name -> overrides.
+#: Enveloping variants use a numerical λ_min of at most 0.02 m (well below the contact
+#: length, where the answer no longer depends on it: tests/test_enveloping.py).
+SENSITIVITY = {
+    "enveloping": {"short_wavelength": "enveloping"},
+    "enveloping, length x0.5": {"short_wavelength": "enveloping", "enveloping_scale": 0.5},
+    "enveloping, length x1.5": {"short_wavelength": "enveloping", "enveloping_scale": 1.5},
+    "enveloping, uniform pressure": {"short_wavelength": "enveloping", "enveloping_pressure": "uniform"},
+    "cutoff, lambda_min 0.05 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.05},
+    "cutoff, lambda_min 0.1 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.1},
+    "cutoff, lambda_min 0.2 m": {"short_wavelength": "cutoff", "lambda_min_m": 0.2},
+}
+
+
+def sensitivity(config, *, riding_time_h: float = 1.0) -> dict:
+    """Each metric under the short-wavelength assumptions of :data:`SENSITIVITY`.
+
+    Returns
+    -------
+    dict
+        ``{"base": {metric: value}, "operating_point": …, "variants": {name: {"operating_point": …,
+        "metrics": {metric: value}, "change": {metric: relative change vs base [-]}}}}``; metrics are
+        the non-modal :data:`METRICS` (the modes do not depend on the road).
+    """
+    cfg = load_config(config)
+    names = [k for k in METRICS if not k.startswith("mode.") and "contact_length" not in k]
+
+    def run(c):
+        r = evaluate(c, riding_time_h=riding_time_h)
+        if not r["valid"][0]:
+            raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
+        return r, {k: float(r[k][0]) for k in names}
+
+    r0, base = run(cfg)
+    out = {"base": base, "operating_point": operating_point(cfg, r0), "variants": {}}
+    for name, over in SENSITIVITY.items():
+        over = dict(over)
+        if over["short_wavelength"] == "enveloping":
+            over.setdefault("lambda_min_m", min(float(cfg["lambda_min_m"]), 0.02))
+        c = cfg.replace(**over)
+        r, vals = run(c)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            change = {k: (vals[k] / base[k] - 1.0) if base[k] != 0 else float("nan") for k in names}
+        out["variants"][name] = {"operating_point": operating_point(c, r), "metrics": vals, "change": change}
+    return out
+
+
+def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = None, speed_profile=None) -> dict:
     """The ``freqscoot metrics --json`` document of one configuration.
 
+    ``result``: an :func:`evaluate` result of this configuration (first point), to reuse
+    instead of evaluating again (the explorer evaluates PSDs and metrics in one call).
     ``speed_profile`` (speeds [m/s], time weights), if given, makes it the document of a
-    ride at varying speed (:func:`freqscoot.spectra.speed_mixture.mix_metrics`)."""
+    ride at varying speed (:func:`freqscoot.spectra.speed_mixture.mix_metrics`).
+    """
     from .comfort import exposure_assessment
 
-    if speed_profile is None:
-        r = evaluate(config, riding_time_h=riding_time_h)
-    else:
+    if speed_profile is not None:
         from .spectra.speed_mixture import check_speed_bins, mix_metrics
         v, w = check_speed_bins(*speed_profile)
         r = mix_metrics(evaluate(config, {"speed_kmh": v * 3.6}, riding_time_h=riding_time_h), w, riding_time_h)
+    else:
+        r = evaluate(config, riding_time_h=riding_time_h) if result is None else result
     if not r["valid"][0]:
         raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
     g = {k: float(v[0]) for k, v in r.items() if k in METRICS}
     wb = exposure_assessment(g["deck.a8"], "whole_body")
     ha = exposure_assessment(g["handlebar.a8"], "hand_arm")
-    return {
+    doc = {
         "deck": {"wk_rms": g["deck.wk_rms"], "comfort": str(r["deck.comfort"][0]), "rms": g["deck.rms"],
                  "a8": g["deck.a8"], "exposure": wb.status, "riding_time_h": riding_time_h},
         "handlebar": {"wh_rms": g["handlebar.wh_rms"], "rms": g["handlebar.rms"], "a8": g["handlebar.a8"],
@@ -302,10 +409,16 @@ def metrics_json(config, *, riding_time_h: float = 1.0, speed_profile=None) -> d
                  "deflection_rms_m": g["rear.deflection_rms_m"], "hub_rms": g["rear_hub.rms"]},
         "modes_hz": {"pitch": g["mode.pitch_hz"], "front_wheel": g["mode.front_wheel_hz"],
                      "rear_wheel": g["mode.rear_wheel_hz"]},
+        "operating_point": operating_point(config, r),
         "units": {"wk_rms": "m/s²", "wh_rms": "m/s²", "rms": "m/s²", "hub_rms": "m/s²", "a8": "m/s²",
                   "riding_time_h": "h", "dlc": "-", "contact_loss_probability": "-", "deflection_rms_m": "m",
-                  "modes_hz": "Hz"},
+                  "modes_hz": "Hz", "speed_kmh": "km/h", "lambda_min_m": "m", "contact_length_front_m": "m",
+                  "contact_length_rear_m": "m"},
     }
+    if speed_profile is not None:
+        doc["operating_point"].update(speed_kmh=float(np.sum(w * v) * 3.6),
+                                      speed_bins_kmh=[float(x) for x in v * 3.6], speed_weights=[float(x) for x in w])
+    return doc
 
 
 def time_domain_comfort(sim) -> dict:
