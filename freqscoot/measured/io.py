@@ -10,12 +10,6 @@ file holds a time vector and one acceleration vector per channel:
   ``freqscoot simulate`` writes ``RUN.csv`` with header
   ``time_s,front_hub,rear_hub,deck,handlebar`` [s, m/s^2].
 
-Real recordings (issue #9): non-uniform clocks are resampled and NaN runs or pauses split
-the run into segments (:mod:`~freqscoot.measured.clocks`), several columns on one location
-form a triaxial sensor projected on the vertical (:mod:`~freqscoot.measured.triaxial`), a
-speed trace may come as a column, a file or a GPX track (:mod:`~freqscoot.measured.speed`);
-every step leaves a :class:`~freqscoot.measured.notes.Note` with its kind. A record with
-one uniform clock and no missing sample is read exactly as before.
 * **MATLAB** (``.mat``, v4 to v7; v7.3/HDF5 is not supported): top-level numeric vectors
   (``1 x n`` or ``n x 1``), one named like a time column and one per channel, e.g.
   ``save('RUN.mat', 'time_s', 'deck', 'handlebar', '-v7')``. Variables that are not
@@ -25,6 +19,13 @@ one uniform clock and no missing sample is read exactly as before.
   if two groups use the same name). Without a time channel, the channels'
   ``wf_increment`` property [s] gives the sample rate. Timestamp channels are converted
   to seconds from the first sample.
+
+Real recordings (issue #9): non-uniform clocks are resampled and NaN runs or pauses split
+the run into segments (:mod:`~freqscoot.measured.clocks`), several columns on one location
+form a triaxial sensor projected on the vertical (:mod:`~freqscoot.measured.triaxial`), a
+speed trace may come as a column, a file or a GPX track (:mod:`~freqscoot.measured.speed`);
+every step leaves a :class:`~freqscoot.measured.notes.Note` with its kind. A record with
+one uniform clock and no missing sample is read exactly as before.
 
 The sidecar (default: the data file's path with suffix ``.toml``; ``meta=`` overrides)::
 
