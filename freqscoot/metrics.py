@@ -377,21 +377,28 @@ def sensitivity(config, *, riding_time_h: float = 1.0) -> dict:
     return out
 
 
-def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = None) -> dict:
+def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = None, speed_profile=None) -> dict:
     """The ``freqscoot metrics --json`` document of one configuration.
 
     ``result``: an :func:`evaluate` result of this configuration (first point), to reuse
     instead of evaluating again (the explorer evaluates PSDs and metrics in one call).
+    ``speed_profile`` (speeds [m/s], time weights), if given, makes it the document of a
+    ride at varying speed (:func:`freqscoot.spectra.speed_mixture.mix_metrics`).
     """
     from .comfort import exposure_assessment
 
-    r = evaluate(config, riding_time_h=riding_time_h) if result is None else result
+    if speed_profile is not None:
+        from .spectra.speed_mixture import check_speed_bins, mix_metrics
+        v, w = check_speed_bins(*speed_profile)
+        r = mix_metrics(evaluate(config, {"speed_kmh": v * 3.6}, riding_time_h=riding_time_h), w, riding_time_h)
+    else:
+        r = evaluate(config, riding_time_h=riding_time_h) if result is None else result
     if not r["valid"][0]:
         raise FreqscootError("config", str(config), f"is physically invalid: {r['invalid_reason'][0]}")
     g = {k: float(v[0]) for k, v in r.items() if k in METRICS}
     wb = exposure_assessment(g["deck.a8"], "whole_body")
     ha = exposure_assessment(g["handlebar.a8"], "hand_arm")
-    return {
+    doc = {
         "deck": {"wk_rms": g["deck.wk_rms"], "comfort": str(r["deck.comfort"][0]), "rms": g["deck.rms"],
                  "a8": g["deck.a8"], "exposure": wb.status, "riding_time_h": riding_time_h},
         "handlebar": {"wh_rms": g["handlebar.wh_rms"], "rms": g["handlebar.rms"], "a8": g["handlebar.a8"],
@@ -408,6 +415,10 @@ def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = No
                   "modes_hz": "Hz", "speed_kmh": "km/h", "lambda_min_m": "m", "contact_length_front_m": "m",
                   "contact_length_rear_m": "m"},
     }
+    if speed_profile is not None:
+        doc["operating_point"].update(speed_kmh=float(np.sum(w * v) * 3.6),
+                                      speed_bins_kmh=[float(x) for x in v * 3.6], speed_weights=[float(x) for x in w])
+    return doc
 
 
 def time_domain_comfort(sim) -> dict:

@@ -49,6 +49,14 @@ def operating_config(config, run) -> Config:
                        rider_mass_kg=float(run.rider_mass_kg))
 
 
+def speed_ratios(run):
+    """``(v_k / v_mean, w_k)`` of a run with a speed trace, else None (one steady speed)."""
+    if getattr(run, "speed_samples_m_s", None) is None:
+        return None
+    v, w = run.speed_bins()
+    return v / (float(run.speed_kmh) / 3.6), w
+
+
 class Context:
     """A measured spectrum with the machinery to evaluate and score model states on it.
 
@@ -56,8 +64,11 @@ class Context:
     the road, modes, lines or noise cost array arithmetic only.
     """
 
-    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None):
+    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None, speed_bins=None):
         self.spectra = spectra
+        # Varying speed (issue #9): (v_k / v_mean, w_k) of the ride; the road input is the
+        # time-weighted mixture over them at the state's speed (None: one steady speed).
+        self.speed_bins = speed_bins
         self.channels = spectra.channels
         self.f = spectra.frequency_hz
         self.df = spectra.df_hz
@@ -89,15 +100,37 @@ class Context:
             self._cache[key] = T
         return T
 
-    def road(self, state: ModelState, f=None) -> np.ndarray:
+    def transfer_speeds(self, cfg, speeds_m_s) -> np.ndarray:
+        """``|h_c(f; v_k)|²`` on the fine grid for several speeds, (K, n_channels, n_fine).
+
+        Speed enters the model only through the wheelbase delay ``τ = p/v``, so the modal
+        form is built once and the delays are batched (:func:`~freqscoot.model.response.road_power`).
+        """
+        from ..analysis import linear_model
+        from ..model.response import modal_form, road_power
+
+        key = ("speeds", self.f_fine.size, float(self.df), self.channels, tuple(np.round(speeds_m_s, 12)),
+               tuple(sorted((k, v) for k, v in cfg.flat().items() if k != "speed_kmh")))
+        T = self._cache.get(key)
+        if T is None:
+            model = linear_model(cfg)
+            idx = [model.outputs.index(c) for c in self.channels]
+            tau = float(model.wheelbase_m) / np.asarray(speeds_m_s, dtype=float)
+            T = road_power(modal_form(model), self.f_fine, tau, idx, dtype=np.float64)
+            if len(self._cache) > 256:
+                self._cache.clear()
+            self._cache[key] = T
+        return T
+
+    def road(self, state: ModelState, f=None, speed_m_s: float | None = None) -> np.ndarray:
         """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter.
 
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
-        and the speed.
+        and the speed. ``speed_m_s`` overrides the state's speed (one bin of a mixture).
         """
-        v = state.speed_m_s
+        v = state.speed_m_s if speed_m_s is None else speed_m_s
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
         if f is None:
             f, h = self.f_fine, self.cell
@@ -111,7 +144,14 @@ class Context:
 
     def broadband_unit(self, state: ModelState) -> np.ndarray:
         """Broadband model at unit road level, Welch-smoothed, on the bins (n_channels, nb)."""
-        M = self.transfer(state.config) * self.road(state)[None, :]
+        if self.speed_bins is None:
+            M = self.transfer(state.config) * self.road(state)[None, :]
+        else:
+            from ..spectra.speed_mixture import mix_over_speeds
+            ratios, weights = self.speed_bins
+            speeds = state.speed_m_s * ratios
+            T = dict(zip(speeds, self.transfer_speeds(state.config, speeds)))
+            M = mix_over_speeds(lambda v: T[v] * self.road(state, speed_m_s=v)[None, :], speeds, weights)
         for m in state.modes:
             p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
             M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)
@@ -249,7 +289,8 @@ def compare(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> C
     resolution_hz : float
         Welch bin spacing [Hz].
     """
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz))
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz,
+                                   segments=getattr(run, "segment_ranges", None)), None, speed_ratios(run))
     st = ctx.initial_state(operating_config(config, run))
     M = ctx.evaluate(st)
     err = ctx.error_db(st, M)
