@@ -11,6 +11,6 @@ from .likelihood import SpectralModel, WelchData, profile_loglik, whittle
 from . import synthetic
 from .parameters import FreeParameter, as_free, default_bounds, parse_free
 
-__all__ = ["identify", "identify_spectra", "run_spectra", "Identification", "ParameterEstimate", "WelchData",
+__all__ = ["synthetic", "identify", "identify_spectra", "run_spectra", "Identification", "ParameterEstimate", "WelchData",
            "SpectralModel", "whittle", "profile_loglik", "FreeParameter", "parse_free", "as_free", "default_bounds",
            "BAND_HZ", "RESOLUTION_HZ"]

@@ -205,7 +205,6 @@ def maximise_held(problem: Problem, U, hold, iterations: int = 4):
     # Every row moves the same number m of columns (the free ones less the held one).
     cols = np.array([np.flatnonzero(r) for r in move])                     # (n, m)
     m = cols.shape[1]
-    rr = np.arange(n)[:, None]
     active = np.ones(n, bool)          # rows still improving; converged rows cost nothing
     for _ in range(iterations):
         A = np.flatnonzero(active)

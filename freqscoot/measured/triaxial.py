@@ -25,7 +25,6 @@ axes that points up (what a resting sensor reads as gravity), any length.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

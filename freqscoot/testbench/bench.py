@@ -30,7 +30,7 @@ from ..measured.io import LOCATIONS, MeasuredRun
 from ..road import class_gd_n0
 from . import effects as fx
 from .parameters import SENSORS, draw_parameters
-from .sensor import acquire, mount_tilt, project_vertical, rot_axis
+from .sensor import acquire, mount_tilt, project_vertical
 from .simulate import band_noise, patch_filter, patch_half_length, respond, road_spectrum
 from .structure import G, build
 
