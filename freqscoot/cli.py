@@ -216,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_calibrate)
 
     # Subcommands of the later layers register themselves (sweeps, diagnosis).
-    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli"):
+    for module in ("freqscoot.sweeps.cli", "freqscoot.diagnosis.cli", "freqscoot.design.cli"):
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -136,6 +136,11 @@ def is_optional(path: str) -> bool:
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
     for k, v in d.items():
+        if not prefix and k == "expect":
+            # Acceptance bands (`freqscoot check`), not parameters: checked on their own.
+            from .design.expect import parse_expect_table
+            parse_expect_table(v)
+            continue
         path = f"{prefix}{k}"
         if isinstance(v, Mapping):
             yield from _flatten(v, path + ".")

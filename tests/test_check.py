@@ -1,0 +1,175 @@
+"""``freqscoot check``, ``[expect]`` tables, JUnit XML and ``freqscoot.testing.assert_design``."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import freqscoot as fs
+from freqscoot.cli import main
+from freqscoot.design.check import check_design, junit_xml
+from freqscoot.design.expect import Band, parse_band, parse_expect_option, parse_expect_table
+from freqscoot.errors import FreqscootError
+from freqscoot.metrics import METRICS, metrics_json
+from freqscoot.model.matching import mac_matrix
+from freqscoot.testing import assert_design
+
+CASE = "paper-2.5bar-23kmh"
+
+
+@pytest.mark.parametrize("text, lo, hi", [("4.0:5.0", 4.0, 5.0), (":1.5", None, 1.5), ("45:", 45.0, None),
+                                          (" 1e-3 : 2 ", 1e-3, 2.0), ((4, None), 4.0, None), ("3:3", 3.0, 3.0)])
+def test_band_forms(text, lo, hi):
+    b = parse_band("x", text)
+    assert (b.lo, b.hi) == (lo, hi)
+    inside = [v for v in (lo, hi) if v is not None]
+    assert all(b.holds(v) for v in inside)                # closed at both ends
+    if lo is not None:
+        assert not b.holds(lo - 1e-9 * max(1.0, abs(lo)))
+    if hi is not None:
+        assert not b.holds(hi + 1e-9 * max(1.0, abs(hi)))
+    assert not b.holds(math.nan)
+
+
+@pytest.mark.parametrize("text", ["", ":", "4", "4:5:6", "a:5", "5:4", "nan:1", "1:inf", None, (None, None)])
+def test_bad_bands_name_the_field(text):
+    with pytest.raises(FreqscootError, match="^pitch"):
+        parse_band("pitch", text)
+
+
+def test_expect_option_and_nested_toml_table():
+    assert parse_expect_option("deck.wk_rms=:1.5") == ("deck.wk_rms", Band(None, 1.5))
+    with pytest.raises(FreqscootError, match="--expect"):
+        parse_expect_option("pitch:4:5")
+    # TOML reads deck.wk_rms = "…" as a nested table; both spellings give the dotted name.
+    assert parse_expect_table({"pitch": "4:5", "deck": {"wk_rms": ":1.5"}, "front.dlc": ":0.2"}) == {
+        "pitch": Band(4.0, 5.0), "deck.wk_rms": Band(None, 1.5), "front.dlc": Band(None, 0.2)}
+
+
+def _case_with_expect(tmp_path, expect_toml: str, case=CASE):
+    path = tmp_path / "design.toml"
+    path.write_text(fs.load_config(case).to_toml() + "\n[expect]\n" + expect_toml)
+    return path
+
+
+def test_values_are_the_models_own(tmp_path):
+    res = check_design(CASE, {"pitch": "4:5", "deck.wk_rms": ":10", "front.hub_rms": "0:", "mode.rear_wheel_hz": "1:"})
+    got = {o.name: o.value for o in res.outcomes}
+    ms = {m.label: m.frequency_hz for m in fs.modes(CASE)}
+    doc = metrics_json(CASE)
+    assert got["pitch"] == pytest.approx(ms["pitch"], rel=1e-12)
+    assert got["deck.wk_rms"] == pytest.approx(doc["deck"]["wk_rms"], rel=1e-12)
+    assert got["front.hub_rms"] == pytest.approx(doc["front"]["hub_rms"], rel=1e-12)
+    assert {o.name: o.unit for o in res.outcomes}["deck.wk_rms"] == METRICS["deck.wk_rms"]
+    assert res.passed
+
+
+def test_every_metric_key_is_a_target():
+    names = set(METRICS) | {f"{g}.{k}" for g, d in metrics_json(CASE).items() if g != "units"
+                            for k, v in d.items() if isinstance(v, float)}
+    res = check_design(CASE, {n: "-1e300:1e300" for n in names})
+    assert {o.name for o in res.outcomes} == names and res.passed
+
+
+def test_mode_band_follows_the_shape_not_the_label():
+    # At 60 kg the rider's two 4.4-4.6 Hz modes swap labels (a veering): the reference's
+    # "pitch" shape is now called rider_upper. The band must judge that mode.
+    res = check_design(CASE, {"pitch": "4.0:5.0"}, at={"rider_mass_kg": 60.0})
+    (o,) = res.outcomes
+    ref, state = fs.modes(CASE), fs.modes(fs.load_config(CASE).replace(rider_mass_kg=60.0))
+    i = [m.label for m in ref].index("pitch")
+    partner = state[int(np.argmax(mac_matrix(ref, state)[i]))]
+    assert partner.label != "pitch"                       # the premise: labels have swapped
+    assert o.value == pytest.approx(partner.frequency_hz, rel=1e-12)
+    assert o.value != pytest.approx(next(m.frequency_hz for m in state if m.label == "pitch"), rel=1e-3)
+    assert f"now labelled {partner.label}" in o.detail
+    assert res.operating_point["speed_kmh"] == 23.0 and res.at == {"rider_mass_kg": 60.0}
+
+
+def test_lost_mode_fails_instead_of_taking_the_next_one():
+    # A 5 kg frame: the suspension case's second rear-bounce shape has no partner (MAC 0.08).
+    res = check_design("design-suspension-isolation", {"rear_bounce_2": "1:1000"}, at={"frame.mass_kg": 5.0})
+    (o,) = res.outcomes
+    assert not o.passed and math.isnan(o.value) and "MAC" in o.detail
+
+
+def test_cli_exit_codes_and_one_line_per_expectation(capsys, tmp_path):
+    args = ["check", "--config", CASE, "--expect", "pitch=4.0:5.0", "--expect", "front_wheel=19:23",
+            "--expect", "rear_wheel=45:51"]
+    assert main(args) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[:2] for line in out[:3]] == [["PASS", "pitch"], ["PASS", "front_wheel"], ["PASS", "rear_wheel"]]
+    assert "3 of 3" in out[3] and "23 km/h" in out[3] and "class A" in out[3] and "λ_min = 0.1 m" in out[3]
+    with pytest.raises(SystemExit) as exc:
+        main(args + ["--expect", "deck.wk_rms=:1.5"])
+    assert exc.value.code == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[3].startswith("FAIL  deck.wk_rms") and "<= 1.5 m/s²" in out[3]
+    for bad in (["--expect", "nonsense=1:2"], ["--expect", "pitch=5:4"], ["--expect", "deck.comfort=1:2"], [],
+                ["--expect", "pitch=4:5", "--at", "rider_mass_kg=1e6"]):
+        assert main(["check", "--config", CASE, *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("freqscoot: error: ")
+
+
+def test_junit_xml_structure(tmp_path, capsys):
+    out = tmp_path / "ci" / "check.xml"
+    with pytest.raises(SystemExit):
+        main(["check", "--config", CASE, "--expect", "pitch=4:5", "--expect", "deck.wk_rms=:1.5", "--junit", str(out)])
+    root = ET.parse(out).getroot()
+    assert root.tag == "testsuites" and root.get("failures") == "1"
+    (suite,) = root.findall("testsuite")
+    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    cases = suite.findall("testcase")
+    assert [c.get("name").split()[0] for c in cases] == ["pitch", "deck.wk_rms"]
+    assert cases[0].find("failure") is None
+    fail = cases[1].find("failure")
+    assert fail is not None and fail.get("type") == "ExpectationNotMet" and "deck.wk_rms" in fail.get("message")
+    props = {p.get("name"): p.get("value") for p in suite.find("properties")}
+    assert props["road_class"] == "A"
+    assert sorted(p.name for p in out.parent.iterdir()) == ["check.xml"]      # no temporary left
+
+
+def test_expect_table_in_the_case_file(tmp_path, capsys):
+    path = _case_with_expect(tmp_path, 'pitch = "4.0:5.0"\nrear_wheel = "45:51"\ndeck.wk_rms = ":1.5"\n')
+    before = path.read_bytes()
+    cfg = fs.load_config(path)
+    assert fs.load_config(path).flat() == fs.load_config(CASE).flat()      # bands are not parameters
+    res = check_design(cfg)
+    assert [o.name for o in res.outcomes] == ["pitch", "rear_wheel", "deck.wk_rms"]
+    assert [o.passed for o in res.outcomes] == [True, True, False]
+    # The command line overrides a band of the same name.
+    assert main(["check", "--config", str(path), "--expect", "deck.wk_rms=:2.0"]) == 0
+    capsys.readouterr()
+    assert path.read_bytes() == before
+    # `config show` keeps the table, so its output is still a design file with its bands.
+    assert main(["config", "show", str(path)]) == 0
+    shown = tmp_path / "shown.toml"
+    shown.write_text(capsys.readouterr().out)
+    assert len(check_design(shown).outcomes) == 3
+
+
+def test_bad_expect_table_fails_at_load(tmp_path):
+    path = _case_with_expect(tmp_path, 'pitch = "five:six"\n')
+    with pytest.raises(FreqscootError, match="expect.pitch"):
+        fs.load_config(path)
+
+
+def test_assert_design_names_each_failure():
+    res = assert_design(CASE, pitch=(4, 5), front_wheel="19:23")
+    assert res.passed
+    with pytest.raises(AssertionError) as exc:
+        assert_design(CASE, {"deck.wk_rms": (None, 1.5)}, pitch=(4, 5), rear_wheel=(45, 49))
+    msg = str(exc.value)
+    assert msg.startswith("2 of 3 design expectations not met")
+    assert "FAIL  deck.wk_rms" in msg and "FAIL  rear_wheel" in msg and "pitch " not in msg.split("\n", 1)[1][:40]
+    with pytest.raises(FreqscootError):
+        assert_design(CASE, not_a_mode=(1, 2))
+
+
+def test_junit_of_a_passing_check_has_no_failure():
+    root = ET.fromstring(junit_xml(check_design(CASE, {"pitch": "4:5"})))
+    assert root.find("testsuite").get("failures") == "0" and root.find(".//failure") is None
