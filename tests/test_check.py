@@ -107,7 +107,7 @@ def test_cli_exit_codes_and_one_line_per_expectation(capsys, tmp_path):
         main(args + ["--expect", "deck.wk_rms=:1.5"])
     assert exc.value.code == 1
     out = capsys.readouterr().out.splitlines()
-    assert out[3].startswith("FAIL  deck.wk_rms") and "<= 1.5 m/s²" in out[3]
+    assert out[3].startswith("FAIL  deck.wk_rms") and "band <= 1.5 m/s²" in out[3]
     for bad in (["--expect", "nonsense=1:2"], ["--expect", "pitch=5:4"], ["--expect", "deck.comfort=1:2"], [],
                 ["--expect", "pitch=4:5", "--at", "rider_mass_kg=1e6"]):
         assert main(["check", "--config", CASE, *bad]) == 2
@@ -173,3 +173,27 @@ def test_assert_design_names_each_failure():
 def test_junit_of_a_passing_check_has_no_failure():
     root = ET.fromstring(junit_xml(check_design(CASE, {"pitch": "4:5"})))
     assert root.find("testsuite").get("failures") == "0" and root.find(".//failure") is None
+
+
+def test_shipped_ci_example_runs_as_written(tmp_path, monkeypatch, capsys):
+    """docs/examples: the workflow's check step, run on the example design, passes."""
+    import shlex
+    from pathlib import Path
+
+    import yaml
+
+    examples = Path(__file__).resolve().parents[1] / "docs" / "examples"
+    flow = yaml.safe_load((examples / "freqscoot-check.yml").read_text())
+    steps = flow["jobs"]["design-check"]["steps"]
+    (check,) = [s["run"] for s in steps if "freqscoot check" in s.get("run", "")]
+    argv = shlex.split(check)
+    assert argv[:2] == ["freqscoot", "check"] and "--junit" in argv
+    # The workflow expects the design at designs/scooter-design.toml in the user's repository.
+    (tmp_path / "designs").mkdir()
+    (tmp_path / "designs" / "scooter-design.toml").write_bytes((examples / "scooter-design.toml").read_bytes())
+    monkeypatch.chdir(tmp_path)
+    assert main(argv[1:]) == 0
+    n = len(check_design("designs/scooter-design.toml").outcomes)
+    assert n >= 7 and capsys.readouterr().out.count("PASS  ") == n
+    root = ET.parse(argv[argv.index("--junit") + 1]).getroot()
+    assert root.get("failures") == "0" and int(root.get("tests")) == n

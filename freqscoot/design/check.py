@@ -35,8 +35,7 @@ class Outcome:
         """``PASS  pitch  4.503 Hz  in [4, 5] Hz  (…)`` — one line of ``freqscoot check``."""
         u = f" {self.unit}" if self.unit and self.unit != "-" else ""
         v = "no value" if not math.isfinite(self.value) else f"{self.value:.4g}{u}"
-        where = "in" if self.passed else "outside"
-        return (f"{'PASS' if self.passed else 'FAIL'}  {self.name:<34} {v:>14}  {where} {self.band.text(self.unit)}"
+        return (f"{'PASS' if self.passed else 'FAIL'}  {self.name:<20} {v:>12}  band {self.band.text(self.unit)}"
                 + (f"  ({self.detail})" if self.detail else ""))
 
 
