@@ -100,8 +100,10 @@ def cmd_report(args) -> None:
     from .report import build_report
 
     configs = args.config or list(CASES)
-    check_not_input("--out", args.out, [_config_path(c) for c in configs])
-    build_report(configs, args.out, seed=args.seed, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    out = args.out or f"reports/freqscoot-report.{args.format or 'pdf'}"
+    check_not_input("--out", out, [_config_path(c) for c in configs])
+    build_report(configs, out, seed=args.seed, format=args.format,
+                 progress=lambda s: print(s, file=sys.stderr, flush=True))
 
 
 def cmd_metrics(args) -> None:
@@ -197,7 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="PDF report reproducing the simulation side of the paper's Figures 4-5")
     p.add_argument("--config", action="append", metavar="CASE", help=CASE_HELP + " (repeatable; default both paper cases)")
-    p.add_argument("--out", default="reports/freqscoot-report.pdf", help="output PDF (default reports/freqscoot-report.pdf)")
+    p.add_argument("--out", help="output file (default reports/freqscoot-report.pdf, or .html with --format html)")
+    p.add_argument("--format", choices=("pdf", "html"), help="pdf (bookmarked, default) or one self-contained html "
+                   "file; default from the --out suffix")
     p.add_argument("--seed", type=int, default=1, help="road seed of the time-domain runs (default 1)")
     p.set_defaults(func=cmd_report)
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
+
 import matplotlib as mpl
 import pytest
 from matplotlib.figure import Figure
@@ -22,8 +24,8 @@ from freqscoot.simulation import simulate
 
 FAST = dict(duration_s=20.0, fs=1000.0, linearity_classes=("A", "C"), linearity_duration_s=5.0,
             linearity_speed_factors=(1.0,))
-#: Pages for one case: title, parameters, modes, PSDs, overlay, linearity, comfort.
-PAGES_ONE_CASE = 7
+#: Pages for one case: title, parameters, modes, PSDs, overlay, linearity, comfort, against speed.
+PAGES_ONE_CASE = 8
 
 
 def page_count(pdf: bytes) -> int:
@@ -136,3 +138,137 @@ def test_refuses_a_directory_as_output(tmp_path):
     with pytest.raises(FreqscootError, match="directory"):
         build_report([CASES[0]], tmp_path, **FAST)
     assert list(tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------------------- layout, outline, HTML
+
+from freqscoot.report.document import FigurePage, Page, page_figures, write_html, write_pdf  # noqa: E402
+from freqscoot.report.figures import marked_modes  # noqa: E402
+from freqscoot.report.pdf import SECTIONS, pade_rows, report_metadata, report_pages  # noqa: E402
+
+SUSPENSION = "design-suspension-isolation"
+SETTINGS = dict(seed=1, date="2026-12-15", **{k: v for k, v in FAST.items()})
+
+
+@pytest.fixture(scope="module")
+def pages():
+    """The report pages of the suspension case (the most parameters, modes and labels)."""
+    return list(report_pages([load_config(SUSPENSION)], SETTINGS))
+
+
+@pytest.fixture(scope="module")
+def figures(pages):
+    return [(p, fig) for p in pages for fig in page_figures(p)]
+
+
+def drawn_texts(fig):
+    """Every Text the figure draws: tick labels only of the ticks inside the view (matplotlib
+    keeps Text objects of ticks outside it, which it does not draw)."""
+    ticks, drawn = set(), []
+    for ax in fig.findobj(mpl.axes.Axes):
+        for axis in ax._axis_map.values():
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update({id(tick.label1), id(tick.label2)})
+            for tick in axis._update_ticks():
+                drawn += [lab for lab in (tick.label1, tick.label2) if lab.get_visible()]
+    drawn += [t for t in fig.findobj(mpl.text.Text) if id(t) not in ticks and t.get_visible()]
+    return [t for t in drawn if t.get_text().strip()]
+
+
+def test_every_text_lies_inside_its_page(figures):
+    for k, (page, fig) in enumerate(figures, 1):
+        renderer = fig.canvas.get_renderer()
+        fig.canvas.draw()                      # lay out ticks, legends and annotations
+        page_box = fig.bbox
+        for t in drawn_texts(fig):
+            bb = t.get_window_extent(renderer)
+            inside = (bb.x0 >= page_box.x0 - 0.5 and bb.x1 <= page_box.x1 + 0.5 and bb.y0 >= page_box.y0 - 0.5
+                      and bb.y1 <= page_box.y1 + 0.5)
+            assert inside, f"page {k}: {t.get_text()[:60]!r} at {bb.bounds} leaves the page {page_box.bounds}"
+
+
+def test_text_is_typeset_in_a_proportional_font(figures):
+    families = {tuple(t.get_fontfamily()) for _, fig in figures for t in fig.findobj(mpl.text.Text) if t.get_text()}
+    assert not any("mono" in f.lower() for fam in families for f in fam)
+
+
+def test_mode_labels_do_not_overlap_and_bounce_modes_are_marked(pages):
+    from freqscoot.report.figures import _text_extent
+    psd_page = next(p for p in pages if isinstance(p, FigurePage) and p.bookmark[0] == SECTIONS[3])
+    fig = psd_page.figure
+    renderer = fig.canvas.get_renderer()
+    fig.canvas.draw()
+    marked = marked_modes(load_config(SUSPENSION))
+    assert {"pitch", "front_bounce", "front_wheel"} <= set(marked)     # the front bounce too
+    for ax in fig.axes:
+        labels = [t for t in ax.texts if t.get_text().split("\n")[0].split(" ")[0] in marked]
+        assert len(labels) == len(marked)
+        boxes = [_text_extent(t, renderer) for t in labels]
+        for i in range(len(boxes)):
+            for j in range(i):
+                assert not boxes[i].overlaps(boxes[j]), (ax.get_title(), labels[i].get_text(), labels[j].get_text())
+
+
+def test_pade_table_reports_where_each_order_holds():
+    from freqscoot.model.delay import pade_error
+    tau = 0.8 / (23 / 3.6)
+    rows = pade_rows(tau)
+    one = [float(r[1]) for r in rows]
+    ten = [float(r[2]) for r in rows]
+    assert one == sorted(one) and len(set(one)) == len(one)            # informative: rises with the order
+    assert all(t > o for o, t in zip(one, ten))
+    band = np.linspace(0.5, 100.0, 800)
+    assert one[-1] == pytest.approx(pade_error(tau, 16, band, tolerance=0.01)["valid_up_to_hz"], abs=0.05)
+    assert all(float(r[3]) < 1e-9 for r in rows)                       # all-pass: magnitude exact
+
+
+def test_pdf_has_metadata_and_an_outline(pages, tmp_path):
+    from pypdf import PdfReader
+    out = tmp_path / "r.pdf"
+    n = write_pdf(pages, out, report_metadata([load_config(SUSPENSION)]), footer=lambda k: f"page {k}")
+    reader = PdfReader(out)
+    assert len(reader.pages) == n >= PAGES_ONE_CASE
+    info = reader.metadata
+    from freqscoot import __version__
+    assert info.title == "freqscoot report" and SUSPENSION in info.subject and __version__ in info.creator
+    top = [o for o in reader.outline if not isinstance(o, list)]
+    assert [o.title for o in top] == list(SECTIONS)
+    kids = [o for o in reader.outline if isinstance(o, list)]
+    assert kids and all(k[0].title == SUSPENSION for k in kids)
+    # Each bookmark opens the page its section starts on.
+    starts = [reader.get_destination_page_number(o) for o in top]
+    assert starts == sorted(starts) and starts[0] == 0 and starts[-1] == n - 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.pdf"]
+
+
+def test_html_is_one_self_contained_file(pages, tmp_path):
+    import html.parser
+    out = tmp_path / "r.html"
+    write_html(pages, out, report_metadata([load_config(SUSPENSION)]))
+    text = out.read_text(encoding="utf-8")
+
+    class Scan(html.parser.HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.srcs, self.tables, self.ids, self.links = [], 0, set(), []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if "src" in a or (tag == "link" and "href" in a):
+                self.srcs.append(a.get("src") or a.get("href"))
+            if tag == "a":
+                self.links.append(a["href"])
+            self.tables += tag == "table"
+            if "id" in a:
+                self.ids.add(a["id"])
+
+    scan = Scan()
+    scan.feed(text)
+    n_plots = sum(isinstance(p, FigurePage) for p in pages) + sum(
+        type(b).__name__ == "Plot" for p in pages if isinstance(p, Page) for b in p.blocks)
+    # Every figure is embedded; nothing is fetched from elsewhere.
+    assert len(scan.srcs) == n_plots and all(s.startswith("data:image/svg+xml;base64,") for s in scan.srcs)
+    assert scan.tables == sum(type(b).__name__ == "Table" for p in pages if isinstance(p, Page) for b in p.blocks)
+    # The contents are the PDF's outline, and each entry points at a section of the file.
+    assert all(sec in text for sec in SECTIONS)
+    assert scan.links and all(h.startswith("#") and h[1:] in scan.ids for h in scan.links)

@@ -35,22 +35,38 @@ def pade_delay(tau_s: float, order: int = 10) -> control.TransferFunction:
     return control.tf(num, den)
 
 
-def pade_error(tau_s: float, order: int, f) -> dict:
+def pade_error(tau_s: float, order: int, f, tolerance: float = 0.01) -> dict:
     """Error of the Padé approximant against the exact delay over ``f`` [Hz].
+
+    The Padé approximant of ``e^{-sτ}`` is all-pass (its denominator is its numerator at
+    −s), so ``|P(j2πf)| = 1`` and the whole error is phase: ``|P − E| = 2·|sin(Δφ/2)|``
+    (a complex error of 1 % is a phase error of 0.57°, 10 % is 5.7°).
+
+    Parameters
+    ----------
+    tau_s : float
+        Delay [s].
+    order : int
+        Padé order.
+    f : array_like
+        Frequencies [Hz], increasing.
+    tolerance : float
+        Complex error [-] for ``valid_up_to_hz`` (default 0.01, 1 %).
 
     Returns
     -------
     dict
         ``max_abs_error`` (max |P(j2πf) − e^{-j2πfτ}|, [-]), ``max_phase_error_deg`` [deg],
+        ``max_magnitude_error`` (max ||P| − 1|, [-]: round-off for an all-pass approximant),
         ``valid_up_to_hz``: highest frequency up to which the complex error stays below
-        0.01 (1 %) [Hz].
+        ``tolerance`` [Hz].
     """
     f = np.asarray(f, dtype=float)
     P = pade_delay(tau_s, order)(2j * np.pi * f)
     E = exact_delay(f, tau_s)
     err = np.abs(P - E)
     phase = np.degrees(np.abs(np.angle(P / E)))
-    bad = np.nonzero(err > 0.01)[0]
+    bad = np.nonzero(err > tolerance)[0]
     valid = f[bad[0] - 1] if bad.size and bad[0] > 0 else (f[-1] if not bad.size else 0.0)
     return {"max_abs_error": float(err.max()), "max_phase_error_deg": float(phase.max()),
-            "valid_up_to_hz": float(valid)}
+            "max_magnitude_error": float(np.max(np.abs(np.abs(P) - 1.0))), "valid_up_to_hz": float(valid)}

@@ -19,7 +19,9 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.transforms import blended_transform_factory
+from matplotlib.lines import Line2D
+from matplotlib.text import Text
+from matplotlib.transforms import Bbox, blended_transform_factory
 
 from ..analysis import POINTS, modes, psd
 from ..config import load_config
@@ -32,8 +34,6 @@ from ..spectra.welch import welch_psd
 A4_PORTRAIT_IN = (8.27, 11.69)
 #: Band of the paper's Figures 4 and 5 [Hz].
 PSD_BAND_HZ = (1.0, 100.0)
-#: Modes the paper names (Section 4); the others (rider, hand-arm) are left unmarked.
-PAPER_MODE_LABELS = ("pitch", "front_wheel", "rear_wheel")
 #: Welch bin spacing [Hz]: resolves the ≈6-8 Hz wheelbase ripple with ≥ 12 bins per period.
 WELCH_RESOLUTION_HZ = 0.5
 #: Decades shown below a panel's maximum: the wheelbase-filter notches reach 1e-8 of
@@ -76,13 +76,13 @@ def _positive(S) -> np.ndarray:
     return np.where(S > 0, S, np.nan)
 
 
-def _set_ylim(ax, *curves) -> None:
-    """Log y-range from the panel's largest value down ``_Y_DECADES`` (or the smallest value)."""
+def _set_ylim(ax, *curves, headroom: float = 30.0) -> None:
+    """Log y-range from ``headroom`` × the panel's largest value down ``_Y_DECADES`` (or the smallest value)."""
     vals = np.concatenate([np.ravel(c)[np.isfinite(c) & (np.asarray(c) > 0)] for c in curves])
     if vals.size:
-        # Headroom of 1.5 decades above the maximum keeps the mode labels inside the panel.
-        top = 30.0 * vals.max()
-        ax.set_ylim(max(vals.min() / 3.0, top * 10 ** -_Y_DECADES), top)
+        # Headroom above the maximum (1.5 decades by default) keeps labels inside the panel.
+        top = headroom * vals.max()
+        ax.set_ylim(max(vals.min() / 3.0, 30.0 * vals.max() * 10 ** -_Y_DECADES), top)
 
 
 def psd_panels(fig, units: dict, *, band=PSD_BAND_HZ, top=0.895, bottom=0.30) -> dict:
@@ -124,12 +124,12 @@ def psd_panels(fig, units: dict, *, band=PSD_BAND_HZ, top=0.895, bottom=0.30) ->
     return axes
 
 
-def _mark_cutoff(ax, fc: float) -> None:
-    """Dashed line at the road cut-off v/λ_min, labelled on the panel."""
+def _mark_cutoff(ax, fc: float):
+    """Dashed line at the road cut-off v/λ_min, labelled on the panel; returns the label."""
     ax.axvline(fc, color=_C_CUTOFF, ls="--", lw=1.0, label=f"road cut-off v/λ_min = {fc:.1f} Hz")
-    # Top right of the line: mode labels sit on the curve or, above the cut-off, at the bottom.
-    ax.text(fc, 0.98, "v/λ_min ", transform=blended_transform_factory(ax.transData, ax.transAxes),
-            rotation=90, va="top", ha="left", color=_C_CUTOFF, fontsize=8)
+    # Top right of the line: mode labels sit in rows along the top or, above the cut-off, at the bottom.
+    return ax.text(fc, 0.98, "v/λ_min ", transform=blended_transform_factory(ax.transData, ax.transAxes),
+                   rotation=90, va="top", ha="left", color=_C_CUTOFF, fontsize=8)
 
 
 def _mark_wheelbase(ax, fw: float, fmax: float) -> None:
@@ -139,25 +139,92 @@ def _mark_wheelbase(ax, fw: float, fmax: float) -> None:
                    label=f"wheelbase filter v/p = {fw:.2f} Hz and multiples" if k == 1 else None)
 
 
-def _mark_modes(ax, f, S, mode_hz: dict) -> None:
+#: Rows of mode labels along the top of a PSD panel, and the label gap [pt].
+_LABEL_ROWS, _LABEL_GAP_PT = 4, 4.0
+
+
+def _mark_modes(ax, f, S, mode_hz: dict, obstacles=()) -> None:
     """Markers at the model's mode frequencies: on the curve where it has road input,
-    else on the bottom edge (a mode above v/λ_min is not excited by the road)."""
+    else on the bottom edge (a mode above v/λ_min is not excited by the road).
+
+    Labels of excited modes sit in rows along the panel's top (the y range leaves 1.5
+    decades of headroom), each joined to its marker by a thin leader, and are placed by
+    their measured extents so that no two overlap, nor the ``obstacles`` (e.g. the cut-off
+    label): close modes, like the suspension case's wheel hop and two rear-bounce modes,
+    stay readable. Labels of modes above the cut-off stand upright at the bottom, moved
+    right past each other when they would touch."""
     logS = np.log(np.where(S > 0, S, np.nan))
     edge = blended_transform_factory(ax.transData, ax.transAxes)
-    for label, fm in mode_hz.items():
+    renderer = ax.figure.canvas.get_renderer()
+    placed = [o.get_window_extent(renderer) for o in obstacles]
+    frame = ax.get_window_extent(renderer)
+    pt = ax.figure.dpi / 72.0                           # display pixels per point
+    for label, fm in sorted(mode_hz.items(), key=lambda kv: kv[1]):
         y = np.exp(np.interp(np.log(fm), np.log(f), logS)) if f[0] <= fm <= f[-1] else np.nan
-        text = f"{label}\n{fm:.1f} Hz"
         if np.isfinite(y):
             ax.plot([fm], [y], marker="v", ms=6, color="C1", mec="k", mew=0.5, ls="none", zorder=5)
-            ax.annotate(text, (fm, y), xytext=(0, 7), textcoords="offset points", ha="center",
-                        va="bottom", fontsize=8, color="C1")
+            x_axes = ax.transAxes.inverted().transform(ax.transData.transform((fm, y)))[0]
+            ann = ax.annotate(f"{label}\n{fm:.1f} Hz", (fm, y), xytext=(x_axes, 0.985), textcoords="axes fraction",
+                              ha="center", va="top", fontsize=8, color="C1", zorder=6,
+                              bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.85),
+                              arrowprops=dict(arrowstyle="-", color="C1", lw=0.5, alpha=0.7, shrinkA=1, shrinkB=4))
+            _place(ann, renderer, placed, frame, pt, rows=_LABEL_ROWS)
         else:
             ax.plot([fm], [0.0], marker="^", ms=6, color="C1", mec="k", mew=0.5, ls="none",
                     transform=edge, clip_on=False, zorder=5)
-            # Upright, right of the marker: the band above the cut-off is empty but narrow
-            # on a log axis, and the cut-off label holds its top.
-            ax.text(fm, 0.04, f"{label} {fm:.1f} Hz\n(above v/λ_min)", transform=edge, rotation=90,
-                    ha="left", va="bottom", fontsize=8, color="C1")
+            ann = ax.annotate(f"{label} {fm:.1f} Hz\n(above v/λ_min)", (fm, 0.04), xycoords=edge, xytext=(0, 0),
+                              textcoords="offset points", rotation=90, ha="left", va="bottom", fontsize=8,
+                              color="C1")
+            for _ in range(12):
+                bb = _text_extent(ann, renderer, _LABEL_GAP_PT * pt / 2)
+                hit = [p for p in placed if bb.overlaps(p)]
+                if not hit:
+                    break
+                ann.xyann = (ann.xyann[0] + (max(p.x1 for p in hit) - bb.x0) / pt + _LABEL_GAP_PT, 0)
+            placed.append(_text_extent(ann, renderer, _LABEL_GAP_PT * pt / 2))
+
+
+#: Sideways shifts tried for a label, nearest first [pt].
+_SHIFTS_PT = tuple(sorted((k * 3.0 for k in range(-24, 25)), key=abs))
+
+
+def _text_extent(ann, renderer, pad_px: float = 0.0):
+    """Window extent of an annotation's text alone (its own extent includes the leader line)."""
+    ann.update_positions(renderer)
+    bb = Text.get_window_extent(ann, renderer)
+    return Bbox.from_extents(bb.x0 - pad_px, bb.y0 - pad_px, bb.x1 + pad_px, bb.y1 + pad_px)
+
+
+def _place(ann, renderer, placed: list, frame, pt: float, rows: int) -> None:
+    """Put a top-row label where it overlaps nothing placed: its own x first, then shifted
+    sideways (up to 15 pt) row by row downwards, then up to 72 pt; the last resort is its own x
+    in the last row."""
+    x0, y0 = ann.xyann
+    w_ax, h_ax = frame.width, frame.height
+    # A small shift in a row beats a lower row; a lower row beats a large shift (a label far
+    # from its mode, with crossing leaders, reads worse than one a row down).
+    passes = [(row, [d for d in _SHIFTS_PT if abs(d) <= 15]) for row in range(rows)]
+    passes += [(row, _SHIFTS_PT) for row in range(rows)]
+    for row, shifts in passes:
+        for shift_pt in shifts:
+            ann.xyann = (x0 + shift_pt * pt / w_ax, y0 - row * 24 * pt / h_ax)
+            bb = _text_extent(ann, renderer, _LABEL_GAP_PT * pt / 2)
+            if bb.x0 >= frame.x0 and bb.x1 <= frame.x1 and not any(bb.overlaps(p) for p in placed):
+                placed.append(bb)
+                return
+    ann.xyann = (x0, y0 - (rows - 1) * 24 * pt / h_ax)
+    placed.append(_text_extent(ann, renderer, _LABEL_GAP_PT * pt / 2))
+
+
+#: Mode labels marked on the PSD plots: the rigid pitch mode, wheel hops and (with a
+#: suspension) frame bounce; rider and hand-arm modes stay unmarked. A substring test, so
+#: composite labels (a mode mixed near a veering) are marked too.
+MARKED_MODE_WORDS = ("pitch", "wheel", "bounce")
+
+
+def marked_modes(cfg) -> dict:
+    """label -> frequency [Hz] of the modes the PSD plots mark (see :data:`MARKED_MODE_WORDS`)."""
+    return {m.label: m.frequency_hz for m in modes(cfg) if any(w in m.label for w in MARKED_MODE_WORDS)}
 
 
 def _legend_and_caption(fig, ax, caption: str, y: float = 0.255) -> None:
@@ -204,23 +271,25 @@ def psd_figure(config, f=None, *, figsize=A4_PORTRAIT_IN, title: str | None = No
     Figure
         2×2 log-log panels (front hub, rear hub, deck, handlebar) in (m/s²)²/Hz with the
         wheelbase-filter frequency v/p and its multiples (light lines), the road cut-off
-        v/λ_min (dashed) and the modes ``pitch``, ``front_wheel``, ``rear_wheel``
-        (markers).
+        v/λ_min (dashed) and the pitch, wheel-hop and bounce modes (markers, labels
+        kept apart; :func:`marked_modes`).
     """
     cfg = load_config(config)
     f = np.logspace(0, 2, 2048) if f is None else np.asarray(f, dtype=float)
     out = psd(cfg, f, outputs=POINTS)
     fw, fc = wheelbase_filter_hz(cfg), road_cutoff_hz(cfg)
-    mode_hz = {m.label: m.frequency_hz for m in modes(cfg) if m.label in PAPER_MODE_LABELS}
+    mode_hz = marked_modes(cfg)
     fig = new_figure(figsize)
     axes = psd_panels(fig, out.units, band=(f[0], f[-1]))
     for name, ax in axes.items():
         S = out.psd[name]
         ax.plot(f, _positive(S), color=_C_DIRECT, lw=1.1, label="model PSD (direct)")
         _mark_wheelbase(ax, fw, f[-1])
-        _mark_cutoff(ax, fc)
-        _mark_modes(ax, f, S, mode_hz)
-        _set_ylim(ax, S)
+        cut = _mark_cutoff(ax, fc)
+        # Before the labels (placed in axes coordinates); 3 decades above the maximum
+        # hold about three rows of mode labels clear of the curve.
+        _set_ylim(ax, S, headroom=1000.0)
+        _mark_modes(ax, f, S, mode_hz, obstacles=[cut])
     fig.suptitle(title or f"Vertical acceleration PSDs — {case_title(cfg)}", y=0.975)
     fig.text(0.5, 0.935, _ride_description(cfg), ha="center", fontsize=9)
     modes_txt = ", ".join(f"{k} {v:.1f} Hz" for k, v in mode_hz.items())
@@ -427,4 +496,138 @@ def linearity_figure(rows, *, fig=None, figsize=(8.27, 4.6), title: str | None =
     title = "Where the linearisation holds" if title is None else title
     if title:
         fig.suptitle(title, y=0.95)
+    return fig
+
+
+#: Band of the comfort figures [Hz]: ISO 2631-1 Wk spans 0.5-80 Hz, ISO 5349-1 Wh 8-1000 Hz;
+#: above v/λ_min (≈ 64 Hz for the paper cases) the road gives no input.
+COMFORT_BAND_HZ = (0.5, 200.0)
+#: ISO 2631-1 Annex C comfort-band edges drawn on the Wk-RMS axis [m/s²] (geometric-mean rule,
+#: :data:`freqscoot.comfort.COMFORT_THRESHOLDS`).
+_COMFORT_EDGE_STYLE = dict(color="0.6", lw=0.6, ls=":")
+
+
+def operating_point_text(cfg, riding_time_h: float | None = None) -> str:
+    """"23 km/h, ISO 8608 class A road, λ_min = 0.1 m" (+ the A(8) riding time): where metrics hold."""
+    txt = (f"{cfg['speed_kmh']:g} km/h, ISO 8608 class {str(cfg['road_class']).upper()} road, "
+           f"λ_min = {cfg['lambda_min_m']:g} m")
+    return txt + (f", A(8) for {riding_time_h:g} h/day" if riding_time_h is not None else "")
+
+
+@mpl.rc_context(STYLE)
+def comfort_psd_figure(config, *, fig=None, figsize=(8.27, 4.0), f=None) -> Figure:
+    """Frequency-weighted acceleration PSDs at the rider's feet (Wk) and grip (Wh).
+
+    Parameters
+    ----------
+    config : str, Path or Config
+    fig : Figure or SubFigure, optional
+        Draw into this; default a new Figure of ``figsize`` [in].
+    f : array_like, optional
+        Frequencies [Hz]; default 1024 log-spaced over :data:`COMFORT_BAND_HZ`.
+
+    Returns
+    -------
+    Figure or SubFigure
+        Left: feet (deck, or isolation plate), unweighted PSD and ``|Wk|²·S`` (ISO 2631-1);
+        right: grip (handlebar, or sleeve), ``|Wh|²·S`` (ISO 5349-1); both in (m/s²)²/Hz, with
+        the weighting's gain ``|W(f)|`` [-] on a right-hand axis. The legend of each panel
+        states ``a_w = sqrt(∫|W|²S df)`` [m/s²] over the band.
+    """
+    from ..comfort import weighting
+    from ..metrics import trapezoid_weights
+
+    cfg = load_config(config)
+    f = np.geomspace(*COMFORT_BAND_HZ, 1024) if f is None else np.asarray(f, dtype=float)
+    out = psd(cfg, f, outputs=("feet", "grip"))
+    fig = new_figure(figsize) if fig is None else fig
+    axes = fig.subplots(1, 2, gridspec_kw=dict(left=0.09, right=0.91, bottom=0.36, top=0.90, wspace=0.48))
+    tw = trapezoid_weights(f)
+    for ax, point, name, where in ((axes[0], "feet", "Wk", "Feet (ISO 2631-1 Wk)"),
+                                   (axes[1], "grip", "Wh", "Grip (ISO 5349-1 Wh)")):
+        S = out.psd[point]
+        W = np.abs(weighting(name, f))
+        a_w = float(np.sqrt(np.sum(tw * W ** 2 * S)))
+        ax.loglog(f, _positive(S), color="0.55", lw=0.9, label="unweighted PSD")
+        ax.loglog(f, _positive(W ** 2 * S), color="C0", lw=1.2, label=f"|{name}|²·PSD, a_w = {a_w:.3f} m/s²")
+        _set_ylim(ax, S, W ** 2 * S)
+        ax.set_xlim(f[0], f[-1])
+        ax.set_title(where)
+        ax.set_xlabel("Frequency [Hz]")
+        ax.set_ylabel("PSD [(m/s²)²/Hz]")
+        ax.grid(True, which="major", alpha=0.4, lw=0.6)
+        ax.tick_params(labelsize=8)
+        axw = ax.twinx()
+        axw.loglog(f, W, color="C3", ls="--", lw=1.0, label=f"|{name}(f)| (right axis)")
+        axw.set_ylim(1e-3, 3.0)
+        axw.set_ylabel(f"|{name}| [-]", color="C3")
+        axw.tick_params(labelsize=8, colors="C3")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = axw.get_legend_handles_labels()
+        leg = ax.legend(h1 + h2, l1 + l2, loc="upper center", bbox_to_anchor=(0.5, -0.17), frameon=False, fontsize=8)
+        leg.set_in_layout(False)
+    return fig
+
+
+@mpl.rc_context(STYLE)
+def speed_figure(configs, speeds_kmh=None, *, fig=None, figsize=(8.27, 6.0), riding_time_h: float = 1.0) -> Figure:
+    """Wk RMS at the feet, Wh RMS at the grip and the DLC of each tire against speed, per case.
+
+    Parameters
+    ----------
+    configs : sequence of (str, Path or Config)
+    speeds_kmh : array_like, optional
+        Speeds [km/h]; default 5 to 1.6 × the fastest case's speed in 32 steps.
+    fig : Figure or SubFigure, optional
+    riding_time_h : float
+        Daily riding time for A(8) [h] (does not change a_w or DLC).
+
+    Returns
+    -------
+    Figure or SubFigure
+        Three panels sharing the speed axis, one line per case (each on its own road class
+        and λ_min), the case's own speed marked; the ISO 2631-1 Annex C comfort-band edges
+        on the Wk panel. From one batched :func:`freqscoot.metrics.evaluate` per case.
+    """
+    from ..comfort import COMFORT_THRESHOLDS
+    from ..metrics import evaluate
+
+    cfgs = [load_config(c) for c in configs]
+    if speeds_kmh is None:
+        speeds_kmh = np.linspace(5.0, 1.6 * max(c["speed_kmh"] for c in cfgs), 32)
+    v = np.asarray(speeds_kmh, dtype=float)
+    fig = new_figure(figsize) if fig is None else fig
+    axes = fig.subplots(1, 3, gridspec_kw=dict(left=0.08, right=0.98, bottom=0.30, top=0.90, wspace=0.42))
+    for k, cfg in enumerate(cfgs):
+        r = evaluate(cfg, {"speed_kmh": v}, riding_time_h=riding_time_h)
+        own = evaluate(cfg, riding_time_h=riding_time_h)
+        colour, name = f"C{k}", case_title(cfg)
+        label = f"{name} ({str(cfg['road_class']).upper()}, λ_min {cfg['lambda_min_m']:g} m)"
+        for ax, key in ((axes[0], "deck.wk_rms"), (axes[1], "handlebar.wh_rms")):
+            ax.plot(v, r[key], color=colour, lw=1.2, label=label)
+            ax.plot([cfg["speed_kmh"]], own[key], "o", color=colour, ms=4)
+        axes[2].plot(v, r["front.dlc"], color=colour, lw=1.2, label=f"{name}, front")
+        axes[2].plot(v, r["rear.dlc"], color=colour, lw=1.2, ls="--", label=f"{name}, rear")
+        axes[2].plot([cfg["speed_kmh"]] * 2, [own["front.dlc"][0], own["rear.dlc"][0]], "o", color=colour, ms=4)
+    top = axes[0].get_ylim()[1]
+    for edge in COMFORT_THRESHOLDS:
+        if edge < top:
+            axes[0].axhline(edge, **_COMFORT_EDGE_STYLE)
+    for ax, title, ylabel in ((axes[0], "Feet: Wk-weighted RMS", "a_w,k [m/s²]"),
+                              (axes[1], "Grip: Wh-weighted RMS", "a_w,h [m/s²]"),
+                              (axes[2], "Dynamic load coefficient", "DLC = σ_F / F_static [-]")):
+        ax.set_title(title)
+        ax.set_xlabel("Speed [km/h]")
+        ax.set_ylabel(ylabel)
+        ax.set_ylim(bottom=0)
+        ax.grid(True, alpha=0.4, lw=0.6)
+        ax.tick_params(labelsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    handles += [Line2D([], [], color="k", lw=1.2), Line2D([], [], color="k", lw=1.2, ls="--"),
+                Line2D([], [], color="k", marker="o", ls="none", ms=4),
+                Line2D([], [], **_COMFORT_EDGE_STYLE)]
+    labels += ["DLC: front tire", "DLC: rear tire", "the case's own speed", "ISO 2631-1 Annex C comfort-band edges"]
+    leg = fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.17), ncol=2, frameon=False,
+                     fontsize=8)
+    leg.set_in_layout(False)
     return fig

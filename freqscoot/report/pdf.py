@@ -1,17 +1,22 @@
-"""The PDF report: one A4 portrait document per run, written atomically.
+"""The report: one A4 PDF (or one HTML file) per run, written atomically.
 
 Sections (each holds one page or more per case, cases in the order given, so the
 cases of one section can be compared page by page):
 
 1. title page: version, date, cases, run settings, model summary;
 2. configuration: every parameter with unit and source;
-3. modes vs the paper, with the note on the 1.5 bar rear-wheel mode;
+3. modes vs the paper, the wheelbase delay and its Padé approximants, the note on the
+   1.5 bar rear-wheel mode;
 4. direct acceleration PSDs (paper Figs. 4-5);
 5. time-domain run vs direct PSD;
-6. linearity check: contact loss and nonlinear-vs-linear PSD deviation by road class.
+6. linearity check: contact loss and nonlinear-vs-linear PSD deviation by road class;
+7. comfort and road holding per case: metrics at the case's operating point and the
+   frequency-weighted PSDs at the rider's feet and grip;
+8. comfort and road holding against speed, all cases on one page.
 
-Text pages are set in a monospaced font so tables need no layout engine: columns are
-padded to fixed widths and long cells wrap onto continuation lines.
+Pages are built from :mod:`freqscoot.report.document` blocks (typeset tables and wrapped
+paragraphs in a proportional font, figures) and rendered to PDF with a bookmark outline and
+document metadata, or to one self-contained HTML file.
 """
 
 from __future__ import annotations
@@ -19,42 +24,24 @@ from __future__ import annotations
 import datetime as _dt
 import numbers
 import os
-import textwrap
 import time
 from pathlib import Path
 
-import matplotlib as mpl
 import numpy as np
-from matplotlib.backends.backend_pdf import PdfPages
 
 from ..analysis import POINTS, modes
 from ..config import CASES, Config, load_config, parameter_table
-from ..model.delay import pade_error
 from ..errors import FreqscootError, check_positive
-from ..files import atomic_open
 from ..linearity import linearity_check
+from ..model.delay import pade_error
 from ..paper import (PAPER_CUTOFF_HZ, PAPER_MODES, PAPER_WHEELBASE_FILTER_HZ, rear_wheel_gap, road_cutoff_hz,
                      wheelbase_filter_hz)
 from ..road import class_gd_n0
 from ..simulation import simulate
-from .figures import (A4_PORTRAIT_IN, STYLE, case_name, case_title, linearity_figure, new_figure, overlay_figure,
-                      psd_figure)
+from .document import FigurePage, Heading, Metadata, Page, Paragraph, Plot, Table, write_html, write_pdf
+from .figures import (case_name, case_title, comfort_psd_figure, linearity_figure, operating_point_text,
+                      overlay_figure, psd_figure, speed_figure)
 
-#: Monospaced font of text pages: ships with matplotlib, so it is always there, and has
-#: the glyphs the parameter sources use (², λ, ≈, ·, —).
-MONO = "DejaVu Sans Mono"
-#: Body font size of text pages [pt]: above the 8 pt floor, and a parameter table still
-#: fits one page.
-TEXT_PT = 9
-#: Text block of a page: left edge and width as figure fractions, top and bottom too.
-_TEXT_X, _TEXT_W, _TEXT_TOP, _TEXT_BOTTOM = 0.07, 0.86, 0.905, 0.04
-#: Characters per line and lines per page: DejaVu Sans Mono advances 0.602 em per
-#: character; lines are 1.2 em apart.
-TEXT_COLUMNS = int(_TEXT_W * A4_PORTRAIT_IN[0] * 72 / (0.602 * TEXT_PT))
-TEXT_LINES = int((_TEXT_TOP - _TEXT_BOTTOM) * A4_PORTRAIT_IN[1] * 72 / (1.2 * TEXT_PT))
-#: Characters per line of 10 pt proportional prose (title page): DejaVu Sans averages
-#: about 0.55 em per character of English text.
-PROSE_COLUMNS = 92
 #: A rear-wheel mode further than this from the paper's value gets the explanatory note.
 REAR_WHEEL_NOTE_TOLERANCE = 0.05
 #: A rider standing on the deck, near the rear axle, puts well over a quarter of the
@@ -64,6 +51,15 @@ PLAUSIBLE_REAR_LOAD_SHARE = (0.25, 1.0)
 #: Integrator of the nonlinear tire force is explicit and tuned for 2 kHz (see
 #: :mod:`freqscoot.simulation`), so the linearity runs keep that rate whatever ``fs`` is.
 LINEARITY_FS = 2000.0
+#: Padé orders tabulated, and the complex-error tolerances [-] of the table's columns.
+PADE_ORDERS = (4, 8, 12, 16)
+PADE_TOLERANCES = (0.01, 0.10)
+#: Output formats of :func:`build_report` by file suffix.
+FORMATS = {".pdf": "pdf", ".html": "html", ".htm": "html"}
+
+SECTIONS = ("1  Title page", "2  Configuration and parameters", "3  Vibration modes vs the paper",
+            "4  Acceleration PSDs (paper Figs. 4-5)", "5  Time-domain run vs direct PSD", "6  Linearity check",
+            "7  Comfort and road holding", "8  Comfort and road holding against speed")
 
 MODEL_SUMMARY = (
     "The e-scooter is a rigid frame (heave and pitch) on two single-contact-point tires whose radial "
@@ -84,69 +80,6 @@ def _version() -> str:
     return __version__
 
 
-# ----------------------------------------------------------------------------- text pages
-
-def table_lines(header, rows, widths, *, align=None) -> list[str]:
-    """A fixed-width text table; cells longer than their column wrap onto extra lines.
-
-    Parameters
-    ----------
-    header : sequence of str
-    rows : sequence of sequences
-        Cells are converted with ``str``.
-    widths : sequence of int
-        Column widths [characters].
-    align : sequence of {"<", ">"}, optional
-        Per-column alignment; default left.
-
-    Returns
-    -------
-    list of str
-        Header, a rule, then the rows.
-    """
-    align = align or ["<"] * len(widths)
-
-    def fmt(cells):
-        wrapped = [textwrap.wrap(str(c), w) or [""] for c, w in zip(cells, widths)]
-        height = max(len(c) for c in wrapped)
-        return ["  ".join(f"{(c[i] if i < len(c) else ''):{a}{w}}" for c, w, a in zip(wrapped, widths, align)).rstrip()
-                for i in range(height)]
-
-    lines = fmt(header)
-    lines.append("  ".join("-" * w for w in widths))
-    for row in rows:
-        lines.extend(fmt(row))
-    return lines
-
-
-def paragraph(text: str, width: int = TEXT_COLUMNS) -> list[str]:
-    """``text`` wrapped to ``width`` characters (a blank line where the text has one)."""
-    return [line for p in text.split("\n") for line in (textwrap.wrap(p, width) or [""])]
-
-
-def _text_figure(title: str, subtitle: str, lines: list[str]):
-    """An A4 page with a bold title, a grey subtitle and ``lines`` in monospace below."""
-    with mpl.rc_context(STYLE):
-        fig = new_figure(A4_PORTRAIT_IN)
-        fig.text(_TEXT_X, 0.955, title, fontsize=13, weight="bold", va="top")
-        if subtitle:
-            fig.text(_TEXT_X, 0.93, subtitle, fontsize=9, va="top", color="0.3")
-        fig.text(_TEXT_X, _TEXT_TOP, "\n".join(lines), family=MONO, fontsize=TEXT_PT, va="top",
-                 linespacing=1.2)
-    return fig
-
-
-def text_pages(title: str, lines: list[str], *, subtitle: str = "") -> list:
-    """As many text pages as ``lines`` need, the title marked "(continued)" after the first."""
-    chunks = [lines[i:i + TEXT_LINES] for i in range(0, max(len(lines), 1), TEXT_LINES)]
-    return [_text_figure(title + (" (continued)" if k else ""), subtitle, chunk) for k, chunk in enumerate(chunks)]
-
-
-def _last_width(*widths: int) -> int:
-    """Width left for a table's last column after ``widths`` and the 2-character gaps."""
-    return TEXT_COLUMNS - sum(widths) - 2 * len(widths)
-
-
 def _fmt_value(v) -> str:
     return f"{v:g}" if isinstance(v, float) else str(v)
 
@@ -159,52 +92,42 @@ def _pct(model: float, ref: float | None) -> str:
     return "—" if ref is None else f"{100 * (model - ref) / ref:+.1f}"
 
 
+R = "right"
+L = "left"
+
+
 # ----------------------------------------------------------------------------- sections
 
-def title_page(cfgs, settings: dict):
+def title_page(cfgs, settings: dict) -> Page:
     """Title page: version, date, cases, settings, model summary and contents."""
-    with mpl.rc_context(STYLE):
-        fig = new_figure(A4_PORTRAIT_IN)
-        fig.text(0.5, 0.90, "freqscoot report", ha="center", fontsize=24, weight="bold")
-        fig.text(0.5, 0.865, "Vertical dynamics of a kick e-scooter on distributed road irregularity",
-                 ha="center", fontsize=13)
-        fig.text(0.5, 0.842, "after Asperti, Vignati, Braghin, Modeling of the Vertical Dynamics of a Kick "
-                             "e-Scooter on Distributed Road Irregularity", ha="center", fontsize=9, style="italic")
-        fig.text(0.5, 0.81, f"freqscoot {_version()}  ·  {settings['date']}", ha="center", fontsize=11)
-        cases = table_lines(
-            ("case", "description", "source", "v [km/h]", "p [bar]", "road"),
-            [(case_title(c), c.get("description", "—"), "built-in" if c.source in CASES else c.source,
-              f"{c['speed_kmh']:g}", f"{c['tire_pressure_bar']:g}", c["road_class"]) for c in cfgs],
-            (19, _last_width(19, 16, 8, 7, 4), 16, 8, 7, 4), align=("<", "<", "<", ">", ">", "<"))
-        run = paragraph(
-            f"Time-domain check: {settings['duration_s']:g} s at {settings['fs']:g} Hz, road seed "
-            f"{settings['seed']}. Linearity check: road classes {', '.join(settings['linearity_classes'])}, "
-            f"{settings['linearity_duration_s']:g} s at {LINEARITY_FS:g} Hz, same seed, at the case speed × "
-            f"{', '.join(f'{k:g}' for k in settings['linearity_speed_factors'])}.", PROSE_COLUMNS)
-        contents = ["1  Title page", "2  Configuration and parameters", "3  Vibration modes vs the paper",
-                    "4  Acceleration PSDs (paper Figs. 4-5)", "5  Time-domain run vs direct PSD",
-                    "6  Linearity check", "7  Comfort and road holding"]
-        y = 0.76
-        for heading, body, family in (("Cases", cases, MONO), ("Run settings", run, None),
-                                      ("Model", paragraph(MODEL_SUMMARY, PROSE_COLUMNS), None),
-                                      ("Contents", contents, None)):
-            fig.text(_TEXT_X, y, heading, fontsize=12, weight="bold", va="top")
-            fig.text(_TEXT_X, y - 0.025, "\n".join(body), va="top", linespacing=1.35,
-                     fontsize=TEXT_PT if family else 10, family=family or "sans-serif")
-            # Advance by the block height: line pitch over the page height, plus a gap.
-            pt = TEXT_PT if family else 10
-            y -= 0.025 + len(body) * 1.35 * pt / 72 / A4_PORTRAIT_IN[1] + 0.035
-    return fig
+    cases = Table(("case", "description", "source", "v [km/h]", "p [bar]", "road"),
+                  [(case_title(c), c.get("description", "—"), "built-in" if c.source in CASES else c.source,
+                    f"{c['speed_kmh']:g}", f"{c['tire_pressure_bar']:g}", str(c["road_class"])) for c in cfgs],
+                  (22, 38, 16, 8, 7, 6), (L, L, L, R, R, L))
+    run = (f"Time-domain check: {settings['duration_s']:g} s at {settings['fs']:g} Hz, road seed "
+           f"{settings['seed']}. Linearity check: road classes {', '.join(settings['linearity_classes'])}, "
+           f"{settings['linearity_duration_s']:g} s at {LINEARITY_FS:g} Hz, same seed, at the case speed × "
+           f"{', '.join(f'{k:g}' for k in settings['linearity_speed_factors'])}.")
+    blocks = [Paragraph("Vertical dynamics of a kick e-scooter on distributed road irregularity", size=13,
+                        align="center", space_after_pt=3),
+              Paragraph("after Asperti, Vignati, Braghin, Modeling of the Vertical Dynamics of a Kick e-Scooter on "
+                        "Distributed Road Irregularity", size=9, style="italic", align="center"),
+              Paragraph(f"freqscoot {_version()}  ·  {settings['date']}", size=11, align="center",
+                        space_after_pt=14),
+              Heading("Cases"), cases, Heading("Run settings"), Paragraph(run, size=10),
+              Heading("Model"), Paragraph(MODEL_SUMMARY, size=10), Heading("Contents"),
+              Paragraph("\n".join(SECTIONS), size=10)]
+    return Page("freqscoot report", blocks, bookmark=(SECTIONS[0], ""), title_size=22)
 
 
-def parameter_pages(cfg: Config) -> list:
-    """Every parameter of ``cfg`` with value, unit and source (long sources wrapped)."""
+def parameter_page(cfg: Config) -> Page:
+    """Every parameter of ``cfg`` with value, unit and source."""
     rows = [(path, _fmt_value(value), unit, source) for path, value, unit, source in parameter_table(cfg)]
-    lines = paragraph(f"Source: {cfg.source}" + (f" — {cfg['description']}" if cfg.get("description") else ""))
-    lines += [""] + table_lines(("parameter", "value", "unit", "source"), rows, (29, 7, 9, _last_width(29, 7, 9)),
-                                align=("<", ">", "<", "<"))
-    return text_pages(f"2  Configuration — {case_title(cfg)}", lines,
-                      subtitle="SI units as named; 'calibrated' parameters were fitted to the paper's modes")
+    intro = f"Source: {cfg.source}" + (f" — {cfg['description']}" if cfg.get("description") else "")
+    return Page(f"2  Configuration — {case_title(cfg)}",
+                [Paragraph(intro), Table(("parameter", "value", "unit", "source"), rows, (38, 9, 9, 44), (L, R, L, L))],
+                subtitle="SI units as named; 'calibrated' parameters were fitted to the paper's modes",
+                bookmark=(SECTIONS[1], case_title(cfg)))
 
 
 def rear_wheel_note(cfg: Config, model_hz: dict) -> str | None:
@@ -231,88 +154,134 @@ def rear_wheel_note(cfg: Config, model_hz: dict) -> str | None:
             f"{g['load_model_n']:.0f} N) — {verdict}")
 
 
-def modes_page(cfg: Config):
-    """Mode table against the paper's Section 4 values, and the rear-wheel note."""
+def pade_rows(tau_s: float, band_hz=(0.5, 100.0), n: int = 800) -> list[tuple]:
+    """One row per Padé order: order, the frequency up to which the complex error stays below
+    each of :data:`PADE_TOLERANCES` [Hz], and the largest magnitude error [-] over the band.
+
+    The approximant is all-pass, so the magnitude column is round-off and every error is
+    phase (:func:`freqscoot.model.delay.pade_error`)."""
+    band = np.linspace(*band_hz, n)
+    rows = []
+    for order in PADE_ORDERS:
+        cells = [f"{order}"]
+        for tol in PADE_TOLERANCES:
+            e = pade_error(tau_s, order, band, tolerance=tol)
+            hz = e["valid_up_to_hz"]
+            cells.append(f"≥ {band_hz[1]:g} (whole band)" if hz >= band[-1] else f"{hz:.1f}")
+        cells.append(f"{pade_error(tau_s, order, band)['max_magnitude_error']:.1e}")
+        rows.append(tuple(cells))
+    return rows
+
+
+def modes_page(cfg: Config) -> Page:
+    """Mode table against the paper's Section 4 values, the delay and Padé table, the rear-wheel note."""
     name = case_name(cfg)
     paper = PAPER_MODES.get(name or "", {})
     ms = modes(cfg)
-    rows = [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.label),
-             _pct(m.frequency_hz, paper.get(m.label))) for m in ms]
-    lines = table_lines(("mode", "model [Hz]", "damping ratio [-]", "paper [Hz]", "difference [%]"), rows,
-                        (14, 11, 17, 10, 14), align=("<", ">", ">", ">", ">"))
+    blocks = [Table(("mode", "model [Hz]", "damping ratio [-]", "paper [Hz]", "difference [%]"),
+                    [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.label),
+                      _pct(m.frequency_hz, paper.get(m.label))) for m in ms],
+                    (24, 14, 18, 14, 16), (L, R, R, R, R))]
     fw, fc = wheelbase_filter_hz(cfg), road_cutoff_hz(cfg)
-    lines += ["", *table_lines(("paper Eq. 3 / Section 4", "model [Hz]", "paper [Hz]", "difference [%]"),
-                               [("wheelbase filter v/p", f"{fw:.2f}", _fmt_paper(PAPER_WHEELBASE_FILTER_HZ, name),
-                                 _pct(fw, PAPER_WHEELBASE_FILTER_HZ.get(name))),
-                                ("road cut-off v/λ_min", f"{fc:.2f}", _fmt_paper(PAPER_CUTOFF_HZ, name),
-                                 _pct(fc, PAPER_CUTOFF_HZ.get(name)))],
-                               (24, 11, 10, 14), align=("<", ">", ">", ">"))]
+    blocks.append(Table(("paper Eq. 3 / Section 4", "model [Hz]", "paper [Hz]", "difference [%]"),
+                        [("wheelbase filter v/p", f"{fw:.2f}", _fmt_paper(PAPER_WHEELBASE_FILTER_HZ, name),
+                          _pct(fw, PAPER_WHEELBASE_FILTER_HZ.get(name))),
+                         ("road cut-off v/λ_min", f"{fc:.2f}", _fmt_paper(PAPER_CUTOFF_HZ, name),
+                          _pct(fc, PAPER_CUTOFF_HZ.get(name)))], (30, 14, 14, 16), (L, R, R, R)))
     tau = cfg["wheelbase_m"] / (cfg["speed_kmh"] / 3.6)
-    band = np.linspace(0.5, 100.0, 800)
-    pade_rows = []
-    for order in (4, 8, 12, 16):
-        e = pade_error(tau, order, band)
-        pade_rows.append((f"{order}", f"{e['valid_up_to_hz']:.1f}", f"{e['max_abs_error']:.3f}"))
-    lines += ["", f"Wheelbase delay τ = p/v = {1e3 * tau:.1f} ms: exact e^(-j2πfτ) in all PSDs; Padé "
-              "approximants for rational (time-domain) use:",
-              *table_lines(("Padé order", "error < 1 % up to [Hz]", "max |error| 0.5-100 Hz [-]"), pade_rows,
-                           (10, 22, 26), align=(">", ">", ">"))]
-    lines += [""] + paragraph(
+    blocks += [Heading("Wheelbase delay and its Padé approximants"),
+               Paragraph(f"Wheelbase delay τ = p/v = {1e3 * tau:.1f} ms: every PSD here uses the exact factor "
+                         "e^(−j2πfτ). Padé approximants stand in for it where a rational (time-domain) system is "
+                         "needed. They are all-pass, |P(j2πf)| = 1, so the magnitude is exact (last column: round-off) "
+                         "and the whole error is phase: |P − e^(−j2πfτ)| = 2·|sin(Δφ/2)|, so 1 % is a phase error of "
+                         "0.57° and 10 % one of 5.7°. Beyond that the approximant's phase stops following the delay's "
+                         "and the two drift into antiphase, where |P − e^(−j2πfτ)| reaches 2."),
+               Table(("Padé order", "error < 1 % up to [Hz]", "error < 10 % up to [Hz]",
+                      "max ||P| − 1|, 0.5-100 Hz [-]"), pade_rows(tau), (12, 22, 22, 24), (R, R, R, R))]
+    blocks.append(Paragraph(
         "Labels follow each mode's energy (frame-dominated modes are wheel hops, named after the tire that "
-        "stores more strain energy), not its frequency. The paper names three modes in its Section 4: the "
-        "pitch mode (seen in its Fig. 5 only), the front-wheel and the rear-wheel mode."
-        + ("" if paper else " This configuration has no paper case, so there is nothing to compare with."))
+        "stores more strain energy; with a suspension, frame bounce), not its frequency. The paper names three "
+        "modes in its Section 4: the pitch mode (seen in its Fig. 5 only), the front-wheel and the rear-wheel mode."
+        + ("" if paper else " This configuration has no paper case, so there is nothing to compare with.")))
     note = rear_wheel_note(cfg, {m.label: m.frequency_hz for m in ms})
     if note:
-        lines += ["", "Rear-wheel mode:"] + paragraph(note)
-    return text_pages(f"3  Modes vs the paper — {case_title(cfg)}", lines,
-                      subtitle="Undamped natural frequencies |λ|/2π and damping ratios of the linearised model")
+        blocks += [Heading("Rear-wheel mode"), Paragraph(note)]
+    return Page(f"3  Modes vs the paper — {case_title(cfg)}", blocks,
+                subtitle="Undamped natural frequencies |λ|/2π and damping ratios of the linearised model",
+                bookmark=(SECTIONS[2], case_title(cfg)))
 
 
-def linearity_page(cfg: Config, rows: list[dict]):
-    """Linearity table with :func:`linearity_figure` beneath, on one page."""
-    table = table_lines(
-        ("class", "v [km/h]", "loss F [%]", "loss R [%]", *POINTS, "max [dB]"),
-        [(r["road_class"], f"{r['speed_kmh']:g}", f"{100 * r['contact_loss_front']:.2f}",
-          f"{100 * r['contact_loss_rear']:.2f}", *(f"{r['psd_deviation_db'][p]:.2f}" for p in POINTS),
-          f"{r['max_psd_deviation_db']:.2f}") for r in rows],
-        (5, 8, 10, 10, 9, 9, 6, 9, 8), align=("<",) + (">",) * 8)
-    lines = table + [""] + paragraph(
+def linearity_page(cfg: Config, rows: list[dict]) -> Page:
+    """Linearity table with :func:`linearity_figure` beneath."""
+    table = Table(("class", "v [km/h]", "loss F [%]", "loss R [%]", *POINTS, "max [dB]"),
+                  [(r["road_class"], f"{r['speed_kmh']:g}", f"{100 * r['contact_loss_front']:.2f}",
+                    f"{100 * r['contact_loss_rear']:.2f}", *(f"{r['psd_deviation_db'][p]:.2f}" for p in POINTS),
+                    f"{r['max_psd_deviation_db']:.2f}") for r in rows],
+                  (6, 8, 9, 9, 10, 10, 8, 10, 9), (L,) + (R,) * 8)
+    text = Paragraph(
         "Same road (same seed) through the linear model and the nonlinear one (Table 1 tire law about the "
         "static deflection, no force once a tire unloads). Loss F/R: share of time the front/rear tire is "
         "off the road. Point columns: mean |10·log10(S_nonlinear/S_linear)| of Welch PSDs from 1 Hz to "
-        "min(100 Hz, v/λ_min) "
-        "[dB], df/f weighted. The linearised PSDs of sections 4-5 hold where both stay small.")
-    fig = _text_figure(f"6  Linearity check — {case_title(cfg)}",
-                       "Nonlinear vs linearised tires on ISO 8608 roads", lines)
-    # The plot takes the lower 60 %: the table above holds one line per road class.
-    linearity_figure(rows, fig=fig.subfigures(2, 1, height_ratios=[0.4, 0.6])[1], title="")
-    return fig
+        "min(100 Hz, v/λ_min) [dB], df/f weighted. The linearised PSDs of sections 4-5 hold where both stay small.")
+    plot = Plot(lambda fig: linearity_figure(rows, fig=fig, title=""), 4.6)
+    return Page(f"6  Linearity check — {case_title(cfg)}", [table, text, plot],
+                subtitle="Nonlinear vs linearised tires on ISO 8608 roads", bookmark=(SECTIONS[5], case_title(cfg)))
 
 
-def metrics_page(cfg: Config, riding_time_h: float = 1.0):
-    """Comfort (ISO 2631-1, ISO 5349-1, 2002/44/EC) and road-holding metrics of one case."""
+def metrics_tables(m: dict) -> list:
+    """The comfort and road-holding tables of one ``metrics_json`` document."""
+    d, h = m["deck"], m["handlebar"]
+    comfort = Table(("interface", "weighting", "a_w [m/s²]", "rms [m/s²]", "A(8) [m/s²]", "2002/44/EC",
+                     "ISO 2631-1 Annex C"),
+                    [("feet (deck or plate)", "Wk", f"{d['wk_rms']:.3f}", f"{d['rms']:.3f}", f"{d['a8']:.3f}",
+                      d["exposure"], d["comfort"]),
+                     ("hands (handlebar or sleeve)", "Wh", f"{h['wh_rms']:.3f}", f"{h['rms']:.3f}", f"{h['a8']:.3f}",
+                      h["exposure"], "—")], (20, 11, 9, 9, 9, 16, 19), (L, L, R, R, R, L, L))
+    holding = Table(("tire", "DLC [-]", "P(contact loss) [-]", "deflection rms [mm]", "hub rms [m/s²]"),
+                    [(end, f"{m[end]['dlc']:.3f}", f"{m[end]['contact_loss_probability']:.2e}",
+                      f"{1e3 * m[end]['deflection_rms_m']:.3f}", f"{m[end]['hub_rms']:.3f}")
+                     for end in ("front", "rear")], (10, 12, 20, 20, 16), (L, R, R, R, R))
+    return [comfort, holding]
+
+
+METRICS_NOTE = (
+    "Weighted RMS a_w = sqrt(∫|W|²S df) from the direct PSDs at the rider's interfaces (deck, or the "
+    "isolation plate when fitted; handlebar, or the grip sleeve): ISO 2631-1 Wk at the feet, ISO 5349-1 Wh at "
+    "the grip. A(8) against Directive 2002/44/EC action/limit values (whole body 0.5/1.15, hand-arm 2.5/5 m/s²). "
+    "DLC = σ(dynamic tire load)/static load; contact-loss probability under the Gaussian assumption, "
+    "½·erfc(1/(√2·DLC)).")
+
+
+def metrics_page(cfg: Config, riding_time_h: float = 1.0) -> Page:
+    """Comfort (ISO 2631-1, ISO 5349-1, 2002/44/EC) and road-holding metrics of one case, with its
+    weighted PSDs at feet and grip."""
     from ..metrics import metrics_json
 
     m = metrics_json(cfg, riding_time_h=riding_time_h)
-    d, h = m["deck"], m["handlebar"]
-    rows = [("feet (deck)", "Wk", f"{d['wk_rms']:.3f}", f"{d['rms']:.3f}", f"{d['a8']:.3f}", d["exposure"]),
-            ("hands (handlebar)", "Wh", f"{h['wh_rms']:.3f}", f"{h['rms']:.3f}", f"{h['a8']:.3f}", h["exposure"])]
-    lines = table_lines(("interface", "weighting", "a_w [m/s²]", "rms [m/s²]", "A(8) [m/s²]", "2002/44/EC"), rows,
-                        (18, 9, 10, 10, 11, 20), align=("<", "<", ">", ">", ">", "<"))
-    lines += ["", f"ISO 2631-1 Annex C comfort reaction at the feet: {d['comfort']}.", ""]
-    lines += table_lines(("tire", "DLC [-]", "P(contact loss) [-]", "deflection rms [mm]", "hub rms [m/s²]"),
-                         [(end, f"{m[end]['dlc']:.3f}", f"{m[end]['contact_loss_probability']:.2e}",
-                           f"{1e3 * m[end]['deflection_rms_m']:.3f}", f"{m[end]['hub_rms']:.3f}")
-                          for end in ("front", "rear")], (6, 9, 20, 20, 15), align=("<", ">", ">", ">", ">"))
-    lines += [""] + paragraph(
-        f"Weighted RMS a_w = sqrt(∫|W|²S df) from the direct PSDs at the rider's interfaces (deck, or the "
-        f"isolation plate when fitted; handlebar, or the grip sleeve). A(8) for {riding_time_h:g} h of riding "
-        "a day against the Directive's action/limit values (whole body 0.5/1.15, hand-arm 2.5/5 m/s²). "
-        "DLC = σ(dynamic tire load)/static load; contact-loss probability under the Gaussian assumption, "
-        "½·erfc(1/(√2·DLC)).")
-    return text_pages(f"7  Comfort and road holding — {case_title(cfg)}", lines,
-                      subtitle=f"{cfg['road_class']}-class road at {cfg['speed_kmh']:g} km/h")
+    op = operating_point_text(cfg, riding_time_h)
+    blocks = [Paragraph(f"Operating point: {op}.", weight="bold"), *metrics_tables(m), Paragraph(METRICS_NOTE),
+              Heading("Frequency-weighted PSDs at the rider's feet and grip"),
+              Plot(lambda fig: comfort_psd_figure(cfg, fig=fig), 4.0),
+              Paragraph("Grey: unweighted PSD at the interface; blue: the PSD times the ISO weighting's |W|², whose "
+                        "integral is a_w²; red dashed: the weighting's gain |W(f)| (right axis). Wk passes 4-16 Hz "
+                        "(whole-body vertical), Wh falls as 1/f above 16 Hz (hand-arm).", size=8.5)]
+    return Page(f"7  Comfort and road holding — {case_title(cfg)}", blocks, subtitle=op,
+                bookmark=(SECTIONS[6], case_title(cfg)))
+
+
+def speed_page(cfgs, riding_time_h: float = 1.0) -> Page:
+    """Wk/Wh RMS and DLC against speed for every case (batched :func:`freqscoot.metrics.evaluate`)."""
+    where = "; ".join(f"{case_title(c)}: class {str(c['road_class']).upper()} road, λ_min = {c['lambda_min_m']:g} m"
+                      for c in cfgs)
+    return Page(SECTIONS[7], [
+        Paragraph(f"Each case on its own road ({where}), all other parameters as in the case; 32 speeds, one "
+                  "batched evaluation per case. Dots: the case's own speed (the values of section 7)."),
+        Plot(lambda fig: speed_figure(cfgs, fig=fig, riding_time_h=riding_time_h), 5.6),
+        Paragraph("The road input's temporal PSD G_d(n0)·n0²·v/f² grows with speed and its cut-off v/λ_min moves up, "
+                  "so a_w and DLC grow with speed; the wheelbase filter v/p moves its notches through the modes, "
+                  "which gives the ripples.", size=8.5)],
+        subtitle="ISO 2631-1 Wk at the feet, ISO 5349-1 Wh at the grip, dynamic load coefficient per tire",
+        bookmark=(SECTIONS[7], ""))
 
 
 # ----------------------------------------------------------------------------- build
@@ -334,17 +303,75 @@ def _same_file(a: Path, b: Path) -> bool:
         return a.resolve() == b.resolve()
 
 
+def report_pages(cfgs, settings: dict, say=lambda _m: None):
+    """The report's pages in order (a generator: each time-domain record is freed after its page)."""
+    yield title_page(cfgs, settings)
+    for c in cfgs:
+        say(f"report: parameters ({case_title(c)})")
+        yield parameter_page(c)
+    for c in cfgs:
+        say(f"report: modes vs the paper ({case_title(c)})")
+        yield modes_page(c)
+    for c in cfgs:
+        say(f"report: direct PSDs ({case_title(c)})")
+        yield FigurePage(psd_figure(c, title=f"4  Acceleration PSDs — {case_title(c)}"), (SECTIONS[3], case_title(c)))
+    for c in cfgs:
+        say(f"report: time-domain run, {settings['duration_s']:g} s at {settings['fs']:g} Hz ({case_title(c)})")
+        sim = simulate(c, settings["duration_s"], settings["fs"], settings["seed"])
+        fig = overlay_figure(c, sim, title=f"5  Time-domain run vs direct PSD — {case_title(c)}")
+        del sim          # 120 s at 2 kHz is ~25 MB per case; do not keep it for section 6
+        yield FigurePage(fig, (SECTIONS[4], case_title(c)))
+    for c in cfgs:
+        say(f"report: linearity check, classes {','.join(settings['linearity_classes'])}, "
+            f"{settings['linearity_duration_s']:g} s each ({case_title(c)})")
+        rows = linearity_check(c, road_classes=settings["linearity_classes"],
+                               duration_s=settings["linearity_duration_s"],
+                               speeds_kmh=[round(k * c["speed_kmh"], 1) for k in settings["linearity_speed_factors"]],
+                               fs=LINEARITY_FS, seed=settings["seed"])
+        yield linearity_page(c, rows)
+    for c in cfgs:
+        say(f"report: comfort and road holding ({case_title(c)})")
+        yield metrics_page(c)
+    say("report: comfort and road holding against speed")
+    yield speed_page(cfgs)
+
+
+def report_metadata(cfgs, title: str = "freqscoot report") -> Metadata:
+    """Document information of a report: title, subject naming the cases, creator with the version."""
+    return Metadata(title=title, creator=f"freqscoot {_version()}",
+                    subject="Vertical dynamics of a kick e-scooter (Asperti, Vignati, Braghin): "
+                            + ", ".join(case_title(c) for c in cfgs),
+                    keywords="e-scooter, vertical dynamics, ISO 8608, ISO 2631-1, PSD")
+
+
+def output_format(out, fmt: str | None) -> str:
+    """``"pdf"`` or ``"html"``: ``fmt`` if given, else from the suffix of ``out`` (default pdf)."""
+    if fmt is None:
+        return FORMATS.get(Path(out).suffix.lower(), "pdf")
+    if fmt not in ("pdf", "html"):
+        raise FreqscootError("format", fmt, "must be pdf or html")
+    return fmt
+
+
+def write_document(pages, out, meta: Metadata, fmt: str, *, footer=None, field: str = "out_path") -> int:
+    """Render pages to ``out`` as PDF or HTML; returns the page (PDF) or section (HTML) count."""
+    if fmt == "html":
+        return write_html(pages, out, meta, field=field)
+    return write_pdf(pages, out, meta, footer=footer, field=field)
+
+
 def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0, fs: float = 2000.0,
                  progress=None, linearity_classes=("A", "B", "C", "D", "E"),
-                 linearity_duration_s: float = 30.0, linearity_speed_factors=(1.0, 1.5)) -> Path:
-    """Write the PDF report of one or more configurations.
+                 linearity_duration_s: float = 30.0, linearity_speed_factors=(1.0, 1.5),
+                 format: str | None = None) -> Path:
+    """Write the report of one or more configurations, as PDF or as one HTML file.
 
     Parameters
     ----------
     configs : list of (str, Path or Config)
         Case names, TOML paths or configurations (a single one is accepted too).
     out_path : str or Path
-        The PDF to write. Its directory is created if missing. The file is written to
+        The PDF (or HTML) to write. Its directory is created if missing. The file is written to
         a temporary file beside it and moved into place only when complete, so a
         failed run leaves any previous report untouched and no partial file.
     seed : int
@@ -361,6 +388,10 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
         against road class and speed).
     linearity_duration_s : float
         Length of each linearity run [s] (at 2 kHz, :data:`LINEARITY_FS`).
+    format : {"pdf", "html"}, optional
+        Default from the suffix of ``out_path`` (``.html``/``.htm``: HTML), else PDF. The
+        PDF has document metadata and a bookmark outline; the HTML is self-contained
+        (figures as embedded SVG).
 
     Returns
     -------
@@ -394,47 +425,13 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
         class_gd_n0(c)
     cfgs = [load_config(c) for c in configs]
     out = Path(out_path)
+    fmt = output_format(out, format)
     if any(_same_file(out, p) for p in _input_tomls(configs, cfgs)):
         raise FreqscootError("out_path", str(out), "is one of the input TOML files; choose another output name")
     settings = {"seed": seed, "duration_s": duration_s, "fs": fs, "linearity_classes": linearity_classes,
                 "linearity_duration_s": linearity_duration_s, "linearity_speed_factors": linearity_speed_factors,
                 "date": _dt.date.today().isoformat()}
-    n_pages = 0
-    with atomic_open(out, "wb", field="out_path") as fh:
-        with PdfPages(fh, metadata={"Title": "freqscoot report", "Creator": f"freqscoot {_version()}"}) as pdf:
-            def emit(figs):
-                nonlocal n_pages
-                for fig in figs if isinstance(figs, list) else [figs]:
-                    n_pages += 1
-                    fig.text(0.5, 0.012, f"freqscoot {_version()} · {settings['date']} · page {n_pages}",
-                             ha="center", fontsize=8, color="0.4")
-                    pdf.savefig(fig)
-
-            say(f"report: {len(cfgs)} case(s): {', '.join(case_title(c) for c in cfgs)}")
-            emit(title_page(cfgs, settings))
-            for c in cfgs:
-                say(f"report: parameters ({case_title(c)})")
-                emit(parameter_pages(c))
-            for c in cfgs:
-                say(f"report: modes vs the paper ({case_title(c)})")
-                emit(modes_page(c))
-            for c in cfgs:
-                say(f"report: direct PSDs ({case_title(c)})")
-                emit(psd_figure(c, title=f"4  Acceleration PSDs — {case_title(c)}"))
-            for c in cfgs:
-                say(f"report: time-domain run, {duration_s:g} s at {fs:g} Hz ({case_title(c)})")
-                sim = simulate(c, duration_s, fs, seed)
-                emit(overlay_figure(c, sim, title=f"5  Time-domain run vs direct PSD — {case_title(c)}"))
-                del sim          # 120 s at 2 kHz is ~25 MB per case; do not keep it for section 6
-            for c in cfgs:
-                say(f"report: linearity check, classes {','.join(linearity_classes)}, "
-                    f"{linearity_duration_s:g} s each ({case_title(c)})")
-                rows = linearity_check(c, road_classes=linearity_classes, duration_s=linearity_duration_s,
-                                       speeds_kmh=[round(k * c["speed_kmh"], 1) for k in linearity_speed_factors],
-                                       fs=LINEARITY_FS, seed=seed)
-                emit(linearity_page(c, rows))
-            for c in cfgs:
-                say(f"report: comfort and road holding ({case_title(c)})")
-                emit(metrics_page(c))
-    say(f"report: wrote {out} ({n_pages} pages, {time.perf_counter() - t0:.1f} s)")
+    n = write_document(report_pages(cfgs, settings, say), out, report_metadata(cfgs), fmt,
+                       footer=lambda k: f"freqscoot {_version()} · {settings['date']} · page {k}")
+    say(f"report: wrote {out} ({n} {'pages' if fmt == 'pdf' else 'sections'}, {time.perf_counter() - t0:.1f} s)")
     return out
