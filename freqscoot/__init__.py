@@ -9,8 +9,9 @@ ankle stiffness and hand-arm system; output PSDs computed directly in frequency.
 from .analysis import OutputPSD, default_frequencies, linear_model, modes, psd, state_space
 from .config import CASES, Config, load_config
 from .errors import FreqscootError
+from .design.compare import compare
 
 __version__ = "0.1.0"
 
-__all__ = ["CASES", "Config", "FreqscootError", "OutputPSD", "default_frequencies", "linear_model",
+__all__ = ["CASES", "Config", "FreqscootError", "OutputPSD", "compare", "default_frequencies", "linear_model",
            "load_config", "modes", "psd", "state_space"]

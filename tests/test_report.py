@@ -142,7 +142,8 @@ def test_refuses_a_directory_as_output(tmp_path):
 
 # ----------------------------------------------------------------------------- layout, outline, HTML
 
-from freqscoot.report.document import FigurePage, Page, page_figures, write_html, write_pdf  # noqa: E402
+from freqscoot.report.document import (FigurePage, Page, page_figures, texts_outside, write_html,  # noqa: E402
+                                       write_pdf)
 from freqscoot.report.figures import marked_modes  # noqa: E402
 from freqscoot.report.pdf import SECTIONS, pade_rows, report_metadata, report_pages  # noqa: E402
 
@@ -161,30 +162,9 @@ def figures(pages):
     return [(p, fig) for p in pages for fig in page_figures(p)]
 
 
-def drawn_texts(fig):
-    """Every Text the figure draws: tick labels only of the ticks inside the view (matplotlib
-    keeps Text objects of ticks outside it, which it does not draw)."""
-    ticks, drawn = set(), []
-    for ax in fig.findobj(mpl.axes.Axes):
-        for axis in ax._axis_map.values():
-            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
-                ticks.update({id(tick.label1), id(tick.label2)})
-            for tick in axis._update_ticks():
-                drawn += [lab for lab in (tick.label1, tick.label2) if lab.get_visible()]
-    drawn += [t for t in fig.findobj(mpl.text.Text) if id(t) not in ticks and t.get_visible()]
-    return [t for t in drawn if t.get_text().strip()]
-
-
 def test_every_text_lies_inside_its_page(figures):
     for k, (page, fig) in enumerate(figures, 1):
-        renderer = fig.canvas.get_renderer()
-        fig.canvas.draw()                      # lay out ticks, legends and annotations
-        page_box = fig.bbox
-        for t in drawn_texts(fig):
-            bb = t.get_window_extent(renderer)
-            inside = (bb.x0 >= page_box.x0 - 0.5 and bb.x1 <= page_box.x1 + 0.5 and bb.y0 >= page_box.y0 - 0.5
-                      and bb.y1 <= page_box.y1 + 0.5)
-            assert inside, f"page {k}: {t.get_text()[:60]!r} at {bb.bounds} leaves the page {page_box.bounds}"
+        assert texts_outside(fig) == [], f"page {k} ({page.bookmark})"
 
 
 def test_text_is_typeset_in_a_proportional_font(figures):

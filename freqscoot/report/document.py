@@ -159,6 +159,37 @@ def wrap(text: str, width_pt: float, size: float, weight: str = "normal", style:
     return out
 
 
+def drawn_texts(fig) -> list:
+    """Every non-empty Text a figure draws. Tick labels count only for ticks inside the view:
+    matplotlib keeps Text objects of the ticks outside it, which it does not draw."""
+    from matplotlib.axes import Axes
+    from matplotlib.text import Text
+
+    ticks, drawn = set(), []
+    for ax in fig.findobj(Axes):
+        for axis in ax._axis_map.values():
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update({id(tick.label1), id(tick.label2)})
+            for tick in axis._update_ticks():
+                drawn += [lab for lab in (tick.label1, tick.label2) if lab.get_visible()]
+    drawn += [t for t in fig.findobj(Text) if id(t) not in ticks and t.get_visible()]
+    return [t for t in drawn if t.get_text().strip()]
+
+
+def texts_outside(fig, tolerance_px: float = 0.5) -> list:
+    """(text, extent) of every drawn Text whose window extent leaves the figure (the page)."""
+    fig.canvas.draw()                      # lay out ticks, legends and annotations first
+    renderer = fig.canvas.get_renderer()
+    page = fig.bbox
+    out = []
+    for t in drawn_texts(fig):
+        bb = t.get_window_extent(renderer)
+        if (bb.x0 < page.x0 - tolerance_px or bb.x1 > page.x1 + tolerance_px or bb.y0 < page.y0 - tolerance_px
+                or bb.y1 > page.y1 + tolerance_px):
+            out.append((t.get_text()[:60], tuple(round(v, 1) for v in bb.extents)))
+    return out
+
+
 # ----------------------------------------------------------------------------- PDF flow
 
 class _Flow:
