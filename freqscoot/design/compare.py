@@ -39,6 +39,8 @@ MEMO_METRICS = (
     ("rear", "deflection_rms_m", "rear tire: deflection RMS", "m", None),
     ("rear", "hub_rms", "rear hub: acceleration RMS", "m/s²", None),
 )
+#: The metrics ``freqscoot compare`` prints (the memo has all of :data:`MEMO_METRICS`).
+HEADLINE = (("deck", "wk_rms"), ("handlebar", "wh_rms"), ("front", "dlc"), ("rear", "dlc"))
 #: Metrics over the speed range: :data:`freqscoot.metrics.METRICS` names.
 SPEED_METRICS = ("deck.wk_rms", "handlebar.wh_rms", "front.dlc", "rear.dlc")
 #: Frequency grid of the overlaid PSDs [Hz] (the paper's 1-100 Hz band, log-spaced).
@@ -153,8 +155,8 @@ class Comparison:
         lines = [f"compare at {self.operating_point_text()}"]
         for i in range(1, len(self.designs)):
             lines.append(f"{self.names[i]} vs {self.names[0]}:")
-            for row in self.metric_rows(i):
-                if row[0].split(":")[1].strip().split(" ")[0] in ("Wk-weighted", "Wh-weighted", "dynamic"):
+            for (group, key, *_), row in zip(MEMO_METRICS, self.metric_rows(i)):
+                if (group, key) in HEADLINE:
                     lines.append(f"  {row[0]:<42} {row[2]:>9} → {row[3]:>9} {row[1]:<5} {row[4]:>9}"
                                  + (f"  ({row[5]})" if row[5] != "—" else ""))
             for row in self.mode_rows(i):

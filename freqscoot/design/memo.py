@@ -7,8 +7,9 @@ import numpy as np
 
 from ..analysis import POINTS
 from ..report.document import FigurePage, Heading, Page, Paragraph, Plot, Table
-from ..report.figures import (A4_PORTRAIT_IN, STYLE, _legend_and_caption, _mark_cutoff, _positive, _set_ylim,
+from ..report.figures import (A4_PORTRAIT_IN, STYLE, _legend_and_caption, _mark_cutoff, _positive, _set_ylim, _wrap,
                               new_figure, psd_panels, speed_figure)
+from .compare import _options
 
 L, R = "left", "right"
 
@@ -41,7 +42,6 @@ def overlay_psd_figure(cmp, *, figsize=A4_PORTRAIT_IN, title: str | None = None)
     rms = "; ".join(f"{n}: deck {np.sqrt(np.trapezoid(p['deck'], cmp.frequency_hz)):.2f}, handlebar "
                     f"{np.sqrt(np.trapezoid(p['handlebar'], cmp.frequency_hz)):.2f} m/s²"
                     for n, p in zip(cmp.names, cmp.psd))
-    from ..report.figures import _wrap
     caption = _wrap("Direct PSDs of each design at the same operating point. The deck and handlebar are points of "
                     "the frame; with an isolation layer the rider stands on the plate (feet) and holds the sleeve "
                     "(grip), whose weighted RMS values the comfort metrics give. RMS over 1-100 Hz: " + rms + ".")
@@ -53,7 +53,7 @@ def memo_pages(cmp) -> list:
     """Summary with the metrics table of each variant, the modes side by side, the PSD overlay,
     and (over a speed range) the metrics against speed."""
     designs = Table(("design", "source", "description", "design options"),
-                    [(n, str(c.source), c.get("description", "—"), _opt(c)) for n, c in zip(cmp.names, cmp.designs)],
+                    [(n, str(c.source), c.get("description", "—"), _options(c)) for n, c in zip(cmp.names, cmp.designs)],
                     (20, 22, 38, 20))
     blocks = [Paragraph(f"Operating point of every design: {cmp.operating_point_text()}.", weight="bold"),
               designs]
@@ -93,8 +93,3 @@ def memo_pages(cmp) -> list:
                        Table(head, cmp.speed_rows(i, every), (7,) + (7, 7, 8) * 4, (R,) * 13, size=8)]
         pages.append(Page("Comfort and road holding against speed", blocks, bookmark=("Against speed", "")))
     return pages
-
-
-def _opt(cfg) -> str:
-    from .compare import _options
-    return _options(cfg)
