@@ -45,7 +45,7 @@ class CheckResult:
 
     source: str                       #: the case name or file checked
     outcomes: list
-    operating_point: dict             #: speed_kmh, road_class, lambda_min_m of the checked state
+    operating_point: dict             #: :func:`freqscoot.metrics.operating_point` of the checked state
     at: dict = field(default_factory=dict)   #: overrides of the checked state (empty: the case as given)
     elapsed_s: float = 0.0
 
@@ -61,9 +61,9 @@ class CheckResult:
         op = self.operating_point
         at = "" if not self.at else "; with " + ", ".join(f"{k} = {v}" for k, v in self.at.items())
         n, bad = len(self.outcomes), len(self.failures)
+        from ..metrics import describe_operating_point
         return (f"check {self.source}: {n - bad} of {n} expectations hold "
-                f"(metrics at {op['speed_kmh']:g} km/h, ISO 8608 class {op['road_class']} road, "
-                f"λ_min = {op['lambda_min_m']:g} m{at})")
+                f"(metrics at {describe_operating_point(op)}{at})")
 
 
 def _flat_numeric(doc: Mapping, prefix: str = "") -> dict:
@@ -191,8 +191,8 @@ def check_design(config, expectations=None, *, at: Mapping | None = None, riding
         else:
             value = values[name]
             outcomes.append(Outcome(name, "metric", band, value, units.get(name, ""), band.holds(value)))
-    op = {"speed_kmh": state["speed_kmh"], "road_class": state["road_class"], "lambda_min_m": state["lambda_min_m"]}
-    return CheckResult(str(reference.source), outcomes, op, at, time.perf_counter() - t0)
+    from ..metrics import operating_point
+    return CheckResult(str(reference.source), outcomes, operating_point(state), at, time.perf_counter() - t0)
 
 
 def junit_xml(result: CheckResult, *, suite: str | None = None) -> str:

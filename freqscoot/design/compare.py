@@ -1,8 +1,8 @@
 """Baseline against variants: the design memo (``freqscoot compare``, :func:`compare`).
 
 Every design is evaluated at **one operating point**: the base design's speed, ISO 8608
-road class and λ_min, unless ``speed_kmh`` / ``road_class`` say otherwise, so that the
-comparison is between designs, not between roads. Over a speed range the comfort and
+road class, short-wavelength model (``short_wavelength``) and λ_min, unless ``speed_kmh`` /
+``road_class`` say otherwise, so that the comparison is between designs, not between roads. Over a speed range the comfort and
 road-holding metrics are also evaluated at every speed (one batched
 :func:`freqscoot.metrics.evaluate` per design).
 
@@ -94,7 +94,7 @@ class Comparison:
 
     designs: list                     #: Config of each design at the operating point, base first
     names: list                       #: display names, base first
-    operating_point: dict             #: speed_kmh, road_class, lambda_min_m (every design)
+    operating_point: dict             #: :func:`freqscoot.metrics.operating_point` (every design's road)
     frequency_hz: np.ndarray          #: PSD grid [Hz]
     psd: list                         #: per design: point -> PSD [(m/s²)²/Hz]
     modes: list                       #: per design: list of Mode
@@ -146,9 +146,8 @@ class Comparison:
         return rows
 
     def operating_point_text(self) -> str:
-        op = self.operating_point
-        return (f"{op['speed_kmh']:g} km/h, ISO 8608 class {op['road_class']} road, λ_min = {op['lambda_min_m']:g} m, "
-                f"A(8) for {self.riding_time_h:g} h/day")
+        from ..report.figures import operating_point_text
+        return operating_point_text(self.designs[0], self.riding_time_h)
 
     def summary_lines(self) -> list[str]:
         """What ``freqscoot compare`` prints: the headline metrics and the shape-matched main modes."""
@@ -216,15 +215,19 @@ def compare(base, *variants, speed_kmh: float | None = None, speed_range_kmh=Non
         No variant, an invalid design or operating point.
     """
     from ..analysis import POINTS, modes, psd
-    from ..metrics import evaluate, metrics_json
+    from ..enveloping import model_of
+    from ..metrics import evaluate, metrics_json, operating_point
     from ..model.matching import match_modes
 
     if not variants:
         raise FreqscootError("variants", [], "compare needs at least one variant design besides the base")
     base_cfg = load_config(base)
-    op = {"speed_kmh": check_positive("speed_kmh", speed_kmh) if speed_kmh is not None else base_cfg["speed_kmh"],
-          "road_class": str(road_class or base_cfg["road_class"]).upper(), "lambda_min_m": base_cfg["lambda_min_m"]}
-    designs = [load_config(c).replace(**op) for c in (base, *variants)]
+    # The road is the base's (class, short-wavelength model, λ_min), the speed too unless given.
+    road = {"speed_kmh": check_positive("speed_kmh", speed_kmh) if speed_kmh is not None else base_cfg["speed_kmh"],
+            "road_class": str(road_class or base_cfg["road_class"]).upper(), "lambda_min_m": base_cfg["lambda_min_m"],
+            "short_wavelength": model_of(base_cfg)}
+    designs = [load_config(c).replace(**road) for c in (base, *variants)]
+    op = operating_point(designs[0])
     names = [_name(c) for c in designs]
     for i, n in enumerate(names):          # two variants from files of one name stay apart
         if names.count(n) > 1:

@@ -80,8 +80,8 @@ def memo_pages(cmp) -> list:
     pages.append(FigurePage(overlay_psd_figure(cmp), ("PSDs at the four points", "")))
     if cmp.speeds_kmh is not None:
         v = cmp.speeds_kmh
-        blocks = [Paragraph(f"Each design on the same road (class {cmp.operating_point['road_class']}, λ_min = "
-                            f"{cmp.operating_point['lambda_min_m']:g} m) at {v.size} speeds, "
+        road = cmp.operating_point_text().split(", ", 1)[1].split(";")[0]
+        blocks = [Paragraph(f"Each design on the same road ({road}) at {v.size} speeds, "
                             f"{v[0]:g}-{v[-1]:g} km/h; dots: the operating point of the summary."),
                   Plot(lambda fig: speed_figure(cmp.designs, v, fig=fig, riding_time_h=cmp.riding_time_h), 5.6)]
         every = max(1, int(np.ceil(v.size / 12)))

@@ -216,15 +216,16 @@ def _place(ann, renderer, placed: list, frame, pt: float, rows: int) -> None:
     placed.append(_text_extent(ann, renderer, _LABEL_GAP_PT * pt / 2))
 
 
-#: Mode labels marked on the PSD plots: the rigid pitch mode, wheel hops and (with a
-#: suspension) frame bounce; rider and hand-arm modes stay unmarked. A substring test, so
-#: composite labels (a mode mixed near a veering) are marked too.
+#: Mode characters marked on the PSD plots: the rigid pitch mode, wheel hops and (with a
+#: suspension) frame bounce; rider and hand-arm modes stay unmarked.
 MARKED_MODE_WORDS = ("pitch", "wheel", "bounce")
 
 
 def marked_modes(cfg) -> dict:
-    """label -> frequency [Hz] of the modes the PSD plots mark (see :data:`MARKED_MODE_WORDS`)."""
-    return {m.label: m.frequency_hz for m in modes(cfg) if any(w in m.label for w in MARKED_MODE_WORDS)}
+    """label -> frequency [Hz] of the modes the PSD plots mark: those whose character
+    (:class:`~freqscoot.model.modes.Mode`) is a pitch, wheel or bounce mode. The label is
+    shown, so a mode mixed near a veering reads as mixed (``pitch+rider_upper``)."""
+    return {m.label: m.frequency_hz for m in modes(cfg) if any(w in m.character for w in MARKED_MODE_WORDS)}
 
 
 def _legend_and_caption(fig, ax, caption: str, y: float = 0.255) -> None:
@@ -508,10 +509,12 @@ _COMFORT_EDGE_STYLE = dict(color="0.6", lw=0.6, ls=":")
 
 
 def operating_point_text(cfg, riding_time_h: float | None = None) -> str:
-    """"23 km/h, ISO 8608 class A road, λ_min = 0.1 m" (+ the A(8) riding time): where metrics hold."""
-    txt = (f"{cfg['speed_kmh']:g} km/h, ISO 8608 class {str(cfg['road_class']).upper()} road, "
-           f"λ_min = {cfg['lambda_min_m']:g} m")
-    return txt + (f", A(8) for {riding_time_h:g} h/day" if riding_time_h is not None else "")
+    """Where a configuration's metrics hold (:func:`freqscoot.metrics.describe_operating_point`:
+    speed, road class, short-wavelength model and λ_min), plus the A(8) riding time if given."""
+    from ..metrics import describe_operating_point, operating_point
+
+    txt = describe_operating_point(operating_point(cfg))
+    return txt + (f"; A(8) for {riding_time_h:g} h/day" if riding_time_h is not None else "")
 
 
 @mpl.rc_context(STYLE)
@@ -602,7 +605,7 @@ def speed_figure(configs, speeds_kmh=None, *, fig=None, figsize=(8.27, 6.0), rid
         r = evaluate(cfg, {"speed_kmh": v}, riding_time_h=riding_time_h)
         own = evaluate(cfg, riding_time_h=riding_time_h)
         colour, name = f"C{k}", case_title(cfg)
-        label = f"{name} ({str(cfg['road_class']).upper()}, λ_min {cfg['lambda_min_m']:g} m)"
+        label = f"{name} ({operating_point_text(cfg).split(', ', 1)[1]})"
         for ax, key in ((axes[0], "deck.wk_rms"), (axes[1], "handlebar.wh_rms")):
             ax.plot(v, r[key], color=colour, lw=1.2, label=label)
             ax.plot([cfg["speed_kmh"]], own[key], "o", color=colour, ms=4)

@@ -179,8 +179,8 @@ def modes_page(cfg: Config) -> Page:
     paper = PAPER_MODES.get(name or "", {})
     ms = modes(cfg)
     blocks = [Table(("mode", "model [Hz]", "damping ratio [-]", "paper [Hz]", "difference [%]"),
-                    [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.label),
-                      _pct(m.frequency_hz, paper.get(m.label))) for m in ms],
+                    [(m.label, f"{m.frequency_hz:.2f}", f"{m.damping_ratio:.3f}", _fmt_paper(paper, m.character),
+                      _pct(m.frequency_hz, paper.get(m.character))) for m in ms],
                     (24, 14, 18, 14, 16), (L, R, R, R, R))]
     fw, fc = wheelbase_filter_hz(cfg), road_cutoff_hz(cfg)
     blocks.append(Table(("paper Eq. 3 / Section 4", "model [Hz]", "paper [Hz]", "difference [%]"),
@@ -203,7 +203,7 @@ def modes_page(cfg: Config) -> Page:
         "stores more strain energy; with a suspension, frame bounce), not its frequency. The paper names three "
         "modes in its Section 4: the pitch mode (seen in its Fig. 5 only), the front-wheel and the rear-wheel mode."
         + ("" if paper else " This configuration has no paper case, so there is nothing to compare with.")))
-    note = rear_wheel_note(cfg, {m.label: m.frequency_hz for m in ms})
+    note = rear_wheel_note(cfg, {m.character: m.frequency_hz for m in ms})
     if note:
         blocks += [Heading("Rear-wheel mode"), Paragraph(note)]
     return Page(f"3  Modes vs the paper — {case_title(cfg)}", blocks,
@@ -271,8 +271,7 @@ def metrics_page(cfg: Config, riding_time_h: float = 1.0) -> Page:
 
 def speed_page(cfgs, riding_time_h: float = 1.0) -> Page:
     """Wk/Wh RMS and DLC against speed for every case (batched :func:`freqscoot.metrics.evaluate`)."""
-    where = "; ".join(f"{case_title(c)}: class {str(c['road_class']).upper()} road, λ_min = {c['lambda_min_m']:g} m"
-                      for c in cfgs)
+    where = "; ".join(f"{case_title(c)}: {operating_point_text(c).split(', ', 1)[1]}" for c in cfgs)
     return Page(SECTIONS[7], [
         Paragraph(f"Each case on its own road ({where}), all other parameters as in the case; 32 speeds, one "
                   "batched evaluation per case. Dots: the case's own speed (the values of section 7)."),
