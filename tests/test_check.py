@@ -68,30 +68,51 @@ def test_values_are_the_models_own(tmp_path):
 
 
 def test_every_metric_key_is_a_target():
-    names = set(METRICS) | {f"{g}.{k}" for g, d in metrics_json(CASE).items() if g != "units"
-                            for k, v in d.items() if isinstance(v, float)}
-    res = check_design(CASE, {n: "-1e300:1e300" for n in names})
-    assert {o.name for o in res.outcomes} == names and res.passed
+    doc = metrics_json(CASE)
+    names = set(METRICS) | {f"{g}.{k}" for g, d in doc.items() if g != "units" for k, v in d.items()
+                            if isinstance(v, float)}
+    # The enveloping contact lengths are NaN on the paper case's 'cutoff' road: a band on
+    # them is bad input, not a failure.
+    undefined = {n for n in METRICS if n.endswith("contact_length_m")}
+    assert doc["operating_point"]["short_wavelength"] == "cutoff"
+    res = check_design(CASE, {n: "-1e300:1e300" for n in names - undefined})
+    assert {o.name for o in res.outcomes} == names - undefined and res.passed
+    for n in undefined:
+        with pytest.raises(FreqscootError, match="not defined"):
+            check_design(CASE, {n: "0:1"})
+
+
+def _partner(case, label, at):
+    """The checked state's mode with the reference mode's shape (largest MAC) and the state's modes."""
+    ref, state = fs.modes(case), fs.modes(fs.load_config(case).replace(**at))
+    i = [m.label for m in ref].index(label)
+    return state[int(np.argmax(mac_matrix(ref, state)[i]))], state
 
 
 def test_mode_band_follows_the_shape_not_the_label():
-    # At 60 kg the rider's two 4.4-4.6 Hz modes swap labels (a veering): the reference's
-    # "pitch" shape is now called rider_upper. The band must judge that mode.
+    # At 60 kg the paper scooter's two 4.4-4.6 Hz rider modes mix near their veering: no mode
+    # is labelled "pitch" any more. The band must judge the mode with the pitch shape.
     res = check_design(CASE, {"pitch": "4.0:5.0"}, at={"rider_mass_kg": 60.0})
     (o,) = res.outcomes
-    ref, state = fs.modes(CASE), fs.modes(fs.load_config(CASE).replace(rider_mass_kg=60.0))
-    i = [m.label for m in ref].index("pitch")
-    partner = state[int(np.argmax(mac_matrix(ref, state)[i]))]
-    assert partner.label != "pitch"                       # the premise: labels have swapped
+    partner, state = _partner(CASE, "pitch", {"rider_mass_kg": 60.0})
+    assert partner.label != "pitch"                       # the premise: the label moved
     assert o.value == pytest.approx(partner.frequency_hz, rel=1e-12)
-    assert o.value != pytest.approx(next(m.frequency_hz for m in state if m.label == "pitch"), rel=1e-3)
     assert f"now labelled {partner.label}" in o.detail
     assert res.operating_point["speed_kmh"] == 23.0 and res.at == {"rider_mass_kg": 60.0}
+    # With a 40 kg rider the suspension case's two mixed rear modes swap labels: the band on
+    # one label judges the mode of its shape, not the one that now carries the label.
+    case, label, at = "design-suspension-isolation", "rear_wheel+rear_bounce", {"rider_mass_kg": 40.0}
+    (o,) = check_design(case, {label: "1:1000"}, at=at).outcomes
+    partner, state = _partner(case, label, at)
+    same_label = [m for m in state if m.label == label]
+    assert same_label and same_label[0] is not partner                # the premise: labels swapped
+    assert o.value == pytest.approx(partner.frequency_hz, rel=1e-12)
+    assert o.value != pytest.approx(same_label[0].frequency_hz, rel=1e-2)
 
 
 def test_lost_mode_fails_instead_of_taking_the_next_one():
-    # A 5 kg frame: the suspension case's second rear-bounce shape has no partner (MAC 0.08).
-    res = check_design("design-suspension-isolation", {"rear_bounce_2": "1:1000"}, at={"frame.mass_kg": 5.0})
+    # A 5 kg frame: the suspension case's second rear mode has no partner (MAC 0.08).
+    res = check_design("design-suspension-isolation", {"rear_bounce+rear_wheel": "1:1000"}, at={"frame.mass_kg": 5.0})
     (o,) = res.outcomes
     assert not o.passed and math.isnan(o.value) and "MAC" in o.detail
 

@@ -16,14 +16,25 @@ from freqscoot.report.document import page_figures, texts_outside
 BASE, VARIANT = "paper-2.5bar-23kmh", "design-suspension-isolation"
 
 
+def on_base_road(name, **op):
+    """A design on the base design's road (class, short-wavelength model, λ_min) and speed."""
+    b = fs.load_config(BASE)
+    road = {"speed_kmh": b["speed_kmh"], "road_class": b["road_class"], "lambda_min_m": b["lambda_min_m"],
+            "short_wavelength": b["short_wavelength"], **op}
+    return fs.load_config(name).replace(**road)
+
+
 @pytest.fixture(scope="module")
 def cmp():
     return fs.compare(BASE, VARIANT, speed_range_kmh=[10.0, 23.0, 30.0])
 
 
 def test_metrics_are_each_designs_own_at_the_common_operating_point(cmp):
-    assert cmp.operating_point == {"speed_kmh": 23.0, "road_class": "A", "lambda_min_m": 0.1}
-    b, v = metrics_json(BASE), metrics_json(VARIANT)
+    assert cmp.operating_point == {"speed_kmh": 23.0, "road_class": "A", "short_wavelength": "cutoff",
+                                   "lambda_min_m": 0.1}
+    # The variant file rides on 'enveloping'; the memo puts it on the base's road.
+    assert fs.load_config(VARIANT)["short_wavelength"] != cmp.designs[1]["short_wavelength"]
+    b, v = metrics_json(BASE), metrics_json(on_base_road(VARIANT))
     rows = cmp.metric_rows(1)
     assert len(rows) == len(MEMO_METRICS)
     for (group, key, *_), row in zip(MEMO_METRICS, rows):
@@ -35,7 +46,7 @@ def test_metrics_are_each_designs_own_at_the_common_operating_point(cmp):
 
 
 def test_speed_range_is_the_batched_evaluation(cmp):
-    r = evaluate(VARIANT, {"speed_kmh": cmp.speeds_kmh})
+    r = evaluate(on_base_road(VARIANT), {"speed_kmh": cmp.speeds_kmh})
     np.testing.assert_allclose(cmp.speed_metrics[1]["deck.wk_rms"], r["deck.wk_rms"], rtol=1e-12)
     # At the operating speed the range agrees with the single-point table.
     i = int(np.argmin(abs(cmp.speeds_kmh - 23.0)))
@@ -45,7 +56,7 @@ def test_speed_range_is_the_batched_evaluation(cmp):
 def test_operating_point_applies_to_every_design():
     c = fs.compare(BASE, VARIANT, speed_kmh=15.0, road_class="b")
     assert all(d["speed_kmh"] == 15.0 and d["road_class"] == "B" for d in c.designs)
-    want = metrics_json(fs.load_config(VARIANT).replace(speed_kmh=15.0, road_class="B"))
+    want = metrics_json(on_base_road(VARIANT, speed_kmh=15.0, road_class="B"))
     assert c.metrics[1]["deck"]["wk_rms"] == pytest.approx(want["deck"]["wk_rms"], rel=1e-12)
 
 

@@ -150,6 +150,7 @@ def check_design(config, expectations=None, *, at: Mapping | None = None, riding
         non-numeric metric, a bad band, or an invalid override.
     """
     from ..analysis import modes
+    from ..metrics import describe_operating_point, operating_point
     from ..model.matching import match_modes
 
     t0 = time.perf_counter()
@@ -190,8 +191,11 @@ def check_design(config, expectations=None, *, at: Mapping | None = None, riding
             outcomes.append(Outcome(name, "mode", band, value, "Hz", band.holds(value), detail))
         else:
             value = values[name]
+            if not math.isfinite(value):
+                # e.g. the enveloping contact length of a case on the 'cutoff' road model
+                raise FreqscootError("expect", name, f"is not defined for this configuration at "
+                                                     f"{describe_operating_point(operating_point(state))}")
             outcomes.append(Outcome(name, "metric", band, value, units.get(name, ""), band.holds(value)))
-    from ..metrics import operating_point
     return CheckResult(str(reference.source), outcomes, operating_point(state), at, time.perf_counter() - t0)
 
 
