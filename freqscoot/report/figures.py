@@ -125,7 +125,12 @@ def psd_panels(fig, units: dict, *, band=PSD_BAND_HZ, top=0.895, bottom=0.30) ->
 
 
 def _mark_cutoff(ax, fc: float):
-    """Dashed line at the road cut-off v/λ_min, labelled on the panel; returns the label."""
+    """Dashed line at the road cut-off v/λ_min, labelled on the panel; returns the label, or
+    None when the cut-off lies outside the panel's band (e.g. the numerical λ_min of the
+    enveloping road model), where a label would land in the next panel."""
+    lo, hi = ax.get_xlim()
+    if not lo <= fc <= hi:
+        return None
     ax.axvline(fc, color=_C_CUTOFF, ls="--", lw=1.0, label=f"road cut-off v/λ_min = {fc:.1f} Hz")
     # Top right of the line: mode labels sit in rows along the top or, above the cut-off, at the bottom.
     return ax.text(fc, 0.98, "v/λ_min ", transform=blended_transform_factory(ax.transData, ax.transAxes),
@@ -156,7 +161,7 @@ def _mark_modes(ax, f, S, mode_hz: dict, obstacles=()) -> None:
     logS = np.log(np.where(S > 0, S, np.nan))
     edge = blended_transform_factory(ax.transData, ax.transAxes)
     renderer = ax.figure.canvas.get_renderer()
-    placed = [o.get_window_extent(renderer) for o in obstacles]
+    placed = [o.get_window_extent(renderer) for o in obstacles if o is not None]
     frame = ax.get_window_extent(renderer)
     pt = ax.figure.dpi / 72.0                           # display pixels per point
     for label, fm in sorted(mode_hz.items(), key=lambda kv: kv[1]):
@@ -588,8 +593,8 @@ def speed_figure(configs, speeds_kmh=None, *, fig=None, figsize=(8.27, 6.0), rid
     Returns
     -------
     Figure or SubFigure
-        Three panels sharing the speed axis, one line per case (each on its own road class
-        and λ_min), the case's own speed marked; the ISO 2631-1 Annex C comfort-band edges
+        Three panels sharing the speed axis, one line per case (each on its own road: state
+        it with :func:`operating_point_text`), the case's own speed marked; the ISO 2631-1 Annex C comfort-band edges
         on the Wk panel. From one batched :func:`freqscoot.metrics.evaluate` per case.
     """
     from ..comfort import COMFORT_THRESHOLDS
@@ -605,7 +610,7 @@ def speed_figure(configs, speeds_kmh=None, *, fig=None, figsize=(8.27, 6.0), rid
         r = evaluate(cfg, {"speed_kmh": v}, riding_time_h=riding_time_h)
         own = evaluate(cfg, riding_time_h=riding_time_h)
         colour, name = f"C{k}", case_title(cfg)
-        label = f"{name} ({operating_point_text(cfg).split(', ', 1)[1]})"
+        label = name            # each case's road is stated beside the figure (it can be long)
         for ax, key in ((axes[0], "deck.wk_rms"), (axes[1], "handlebar.wh_rms")):
             ax.plot(v, r[key], color=colour, lw=1.2, label=label)
             ax.plot([cfg["speed_kmh"]], own[key], "o", color=colour, ms=4)
