@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 import matplotlib as mpl
-from matplotlib.backends.backend_agg import RendererAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
+from matplotlib.textpath import TextToPath
 
 from ..files import atomic_open
 from .figures import A4_PORTRAIT_IN, STYLE, new_figure
@@ -36,7 +36,7 @@ from .figures import A4_PORTRAIT_IN, STYLE, new_figure
 PAGE_W_IN, PAGE_H_IN = A4_PORTRAIT_IN
 #: Page margins [in]: left/right, top of the first block (below title and subtitle), bottom
 #: (above the footer line).
-MARGIN_IN, BODY_TOP_IN, BODY_BOTTOM_IN = 0.6, 1.05, 0.45
+MARGIN_IN, BODY_TOP_IN, BODY_BOTTOM_IN = 0.6, 1.1, 0.45
 TEXT_W_IN = PAGE_W_IN - 2 * MARGIN_IN
 #: Body and table font sizes [pt]: ≥ 8 pt for print.
 BODY_PT, TABLE_PT = 9.0, 8.5
@@ -46,7 +46,13 @@ LEADING = 1.28
 CELL_PAD_PT = 2.5
 FONT_FAMILY = "DejaVu Sans"
 
-_MEASURE = RendererAgg(8, 8, 72)          # 72 dpi: widths come out in points
+#: Unhinted outline metrics (in points): a raster renderer at 72 dpi hints glyph advances to
+#: whole pixels, off by up to ±9 % at 9 pt, which the PDF (and any higher dpi) does not do.
+_MEASURE = TextToPath()
+#: Lines are wrapped to the width divided by this: raster output (Agg, the HTML's fallbacks,
+#: screen previews) hints advances and draws up to 4 % wider at 100 dpi (measured: 9 pt
+#: DejaVu Sans, normal +2.9 %, bold +4.0 %; +1.2 % at 300 dpi).
+WRAP_SLACK = 1.05
 
 
 # ----------------------------------------------------------------------------- blocks
@@ -134,6 +140,7 @@ def text_width_pt(text: str, size: float, weight: str = "normal", style: str = "
 
 def wrap(text: str, width_pt: float, size: float, weight: str = "normal", style: str = "normal") -> list[str]:
     """Greedy word wrap of ``text`` to ``width_pt`` by measured width; overlong words are split."""
+    width_pt = width_pt / WRAP_SLACK
     out = []
     for para in str(text).split("\n"):
         words, line = para.split(" "), ""
@@ -209,9 +216,12 @@ class _Flow:
         fig.text(MARGIN_IN / PAGE_W_IN, 1 - 0.50 / PAGE_H_IN, title, fontsize=self.page.title_size,
                  weight="bold", va="top", family=FONT_FAMILY)
         if self.page.subtitle:
-            sub = wrap(self.page.subtitle, width, 9)[0]
-            fig.text(MARGIN_IN / PAGE_W_IN, 1 - 0.80 / PAGE_H_IN, sub, fontsize=9, va="top", color="0.3",
-                     family=FONT_FAMILY)
+            # Two lines fit above the body; a longer subtitle ends in an ellipsis.
+            sub = wrap(self.page.subtitle, width, 8)
+            if len(sub) > 2:
+                sub = [sub[0], wrap(sub[1] + " …", width * 0.97, 8)[0].rstrip(" …") + " …"]
+            fig.text(MARGIN_IN / PAGE_W_IN, 1 - 0.78 / PAGE_H_IN, "\n".join(sub), fontsize=8, va="top", color="0.3",
+                     family=FONT_FAMILY, linespacing=1.2)
         self.fig, self.y = fig, BODY_TOP_IN
         self.figures.append(fig)
 

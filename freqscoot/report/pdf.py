@@ -265,7 +265,8 @@ def metrics_page(cfg: Config, riding_time_h: float = 1.0) -> Page:
               Paragraph("Grey: unweighted PSD at the interface; blue: the PSD times the ISO weighting's |W|², whose "
                         "integral is a_w²; red dashed: the weighting's gain |W(f)| (right axis). Wk passes 4-16 Hz "
                         "(whole-body vertical), Wh falls as 1/f above 16 Hz (hand-arm).", size=8.5)]
-    return Page(f"7  Comfort and road holding — {case_title(cfg)}", blocks, subtitle=op,
+    return Page(f"7  Comfort and road holding — {case_title(cfg)}", blocks,
+                subtitle="ISO 2631-1 / ISO 5349-1 comfort, Directive 2002/44/EC exposure and road holding",
                 bookmark=(SECTIONS[6], case_title(cfg)))
 
 
