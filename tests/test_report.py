@@ -252,3 +252,19 @@ def test_html_is_one_self_contained_file(pages, tmp_path):
     # The contents are the PDF's outline, and each entry points at a section of the file.
     assert all(sec in text for sec in SECTIONS)
     assert scan.links and all(h.startswith("#") and h[1:] in scan.ids for h in scan.links)
+
+
+def test_cli_report_format_picks_the_default_output(monkeypatch, tmp_path):
+    import freqscoot.report
+    from freqscoot.cli import main
+    calls = []
+    monkeypatch.setattr(freqscoot.report, "build_report", lambda configs, out, **kw: calls.append((out, kw["format"])))
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--format", "html"]) == 0
+    assert main(["report"]) == 0
+    assert main(["report", "--out", "x/memo.html"]) == 0
+    assert calls == [("reports/freqscoot-report.html", "html"), ("reports/freqscoot-report.pdf", None),
+                     ("x/memo.html", None)]
+    with pytest.raises(SystemExit) as exc:
+        main(["report", "--format", "docx"])
+    assert exc.value.code == 2
