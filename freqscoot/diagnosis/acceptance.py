@@ -13,6 +13,8 @@ no finding, and no threshold depends on the run.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from ..errors import FreqscootError
@@ -22,17 +24,30 @@ from .road_level import Context
 from .spectra import measured_spectra
 
 
+@dataclass(frozen=True)
+class Record:
+    """A run's time record: ``channels`` {location: (n,)} [m/s²], ``sample_rate_hz`` [Hz] and
+    the other axes ``axes`` {name: (n,)} (triaxial ``<location>_x/_y/_z`` [m/s²], gyro
+    ``<location>_gyro_*`` [rad/s]) where the run has them."""
+
+    channels: dict
+    sample_rate_hz: float
+    axes: dict = field(default_factory=dict)
+
+
 def halves(run, band, resolution_hz, cache):
     """Contexts of the first and second half of the record, or None if a half is too short."""
-    n = run.n_samples if hasattr(run, "n_samples") else len(run.time_s)
+    n = len(next(iter(run.channels.values())))
+    axes = getattr(run, "axes", None) or {}
+    parts = [Record({c: x[: n // 2] for c, x in run.channels.items()}, run.sample_rate_hz,
+                    {c: x[: n // 2] for c, x in axes.items()}),
+             Record({c: x[n // 2:] for c, x in run.channels.items()}, run.sample_rate_hz,
+                    {c: x[n // 2:] for c, x in axes.items()})]
     try:
-        a = measured_spectra({c: x[: n // 2] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz)
-        b = measured_spectra({c: x[n // 2:] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz)
+        return tuple(Context(measured_spectra(p.channels, p.sample_rate_hz, band=band, resolution_hz=resolution_hz),
+                             cache, p) for p in parts)
     except FreqscootError:
         return None
-    return Context(a, cache), Context(b, cache)
 
 
 def holdout_gain(cause: str, halves, state: ModelState):

@@ -29,10 +29,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FreqscootError
-from .acceptance import best_candidate, halves
+from .acceptance import Record, best_candidate, halves
 from .causes import CAUSES, DESCRIPTIONS
 from .expected import ModelState
-from .gain import affected_band_gain_db, finding_band_gain
+from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
+from .significance import estimator_floor_db
 from .road_level import Context, operating_config, road_summary
 from .spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
 
@@ -64,6 +65,9 @@ class Diagnosis:
                          "per_channel": {c: {"before": self.error_before[c], "after": self.error_after[c]}
                                          for c in self.context.channels}},
             "gain_db": before - after,
+            "estimator_floor_db": estimator_floor_db(self.context.spectra.dof),
+            "independent_bins": full_band_independent_bins(self.context),
+            "welch_dof": self.context.spectra.dof,
             "findings": self.findings,
             "extensions": self.extensions,
             "band_hz": list(self.context.spectra.band),
@@ -92,7 +96,7 @@ def _jsonable(x):
 
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
-             max_rounds: int = 4, holdout: bool = True) -> Diagnosis:
+             max_rounds: int = 8, holdout: bool = True, axes: dict | None = None) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters
@@ -112,14 +116,20 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         Most extensions accepted.
     holdout : bool
         Require the split-half check as well as the information criterion.
+    axes : dict, optional
+        The run's other axes {name: (n,)} (``<location>_x/_y/_z`` [m/s²], ``<location>_gyro_*``
+        [rad/s]) for the ``orientation_leak`` detector; default ``run.axes`` if the run has them.
     """
     names = list(CAUSES) if causes is None else list(causes)
     for c in names:
         if c not in CAUSES:
             raise FreqscootError("causes", c, f"must be among {', '.join(CAUSES)}")
     cfg = operating_config(config, run)
+    axes = dict(getattr(run, "axes", None) or {}) if axes is None else dict(axes)
+    notes = tuple(getattr(run, "notes", ()))
+    run = Record(run.channels, float(run.sample_rate_hz), axes) if axes else run
     cache: dict = {}
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz), cache)
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz), cache, run)
     split = halves(run, band, resolution_hz, cache) if holdout else None
     state0 = ctx.initial_state(cfg)
     state = state0
@@ -142,7 +152,10 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],
                    "finding_band_error_before_db": fb["error_before_db"],
                    "finding_band_error_after_db": fb["error_after_db"],
-                   "finding_band_threshold_db": fb["threshold_db"], "road_level_shift_db": fb["road_level_shift_db"]})
+                   "finding_band_threshold_db": fb["threshold_db"], "road_level_shift_db": fb["road_level_shift_db"],
+                   "finding_band_independent_bins": fb["independent_bins"],
+                   "estimator_floor_db": fb["estimator_floor_db"], "floor_upper_db": fb["floor_upper_db"],
+                   "gain_criterion_met": fb["criterion_met"]})
         findings.append({"cause": cand.cause, "channels": list(cand.channels), "frequency_hz": cand.frequency_hz,
                          "evidence": ev, "description": DESCRIPTIONS[cand.cause]})
         extensions.append({"name": cand.extension, "cause": cand.cause, "parameters": cand.parameters,
@@ -150,4 +163,4 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         steps.append((cand, new_err))
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
-    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, tuple(getattr(run, "notes", ())))
+    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes)

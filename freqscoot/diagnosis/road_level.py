@@ -25,8 +25,8 @@ from ..analysis import psd
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
-from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, mode_factor,
-                       welch_kernel_matrix)
+from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, low_shape,
+                       mode_factor, welch_kernel_matrix)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
                       resolved_weight)
 
@@ -56,8 +56,13 @@ class Context:
     the road, modes, lines or noise cost array arithmetic only.
     """
 
-    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None):
+    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None, record=None):
         self.spectra = spectra
+        #: The time record (``channels`` {location: (n,)} [m/s²], ``sample_rate_hz``) for
+        #: detectors that need more than the Welch spectrum (the harmonic F-test); or None.
+        self.record = record
+        #: Per-context results of state-independent detectors.
+        self.memo: dict = {}
         self.channels = spectra.channels
         self.f = spectra.frequency_hz
         self.df = spectra.df_hz
@@ -89,15 +94,62 @@ class Context:
             self._cache[key] = T
         return T
 
-    def road(self, state: ModelState, f=None) -> np.ndarray:
-        """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter.
+    def transfer_batch(self, cfg, overrides: dict) -> np.ndarray:
+        """``|h_c(f)|²`` on the fine grid for a batch of configurations, (B, n_channels, n_fine).
+
+        ``overrides`` {config path: (B,) values} replaces parameters of ``cfg``; the batch
+        is one :func:`~freqscoot.model.assembly.assemble` call and one batched modal
+        response (:func:`~freqscoot.model.response.road_power`, double precision), as
+        :mod:`freqscoot.metrics` evaluates sweeps.
+        """
+        from ..model.assembly import OUTPUTS, assemble
+        from ..model.response import road_power
+
+        par = dict(cfg.flat())
+        par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items()})
+        model = assemble(par)
+        idx = [OUTPUTS.index(c) for c in self.channels]
+        return road_power(model, self.f_fine, model.delay_s, idx, np.float64)
+
+    def chi2_level_batch(self, state: ModelState, T: np.ndarray, road=None, iterations: int = 6) -> tuple:
+        """Road level fitted and chi-square for each transfer of a batch ``T`` (B, nch, n_fine).
+
+        The state's road, added modes and additive terms are kept; ``road`` (B, n_fine)
+        replaces the road per member (e.g. a speed scan). Returns ``(log_gd (B,), chi2 (B,))``,
+        the batch form of :meth:`fit_level` followed by :meth:`chi2`.
+        """
+        G = self.road(state)[None, :] if road is None else road
+        M = T * G[:, None, :]
+        for m in state.modes:
+            p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
+            M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)[None]
+        Bu = np.maximum(M @ self.kernel.T, 0.0)                                  # (B, nch, nb)
+        A = self.additive(state)[None]
+        lg = np.full(T.shape[0], state.log_gd if np.isfinite(state.log_gd) else 0.0)
+        for _ in range(iterations):
+            g = np.exp(lg)[:, None, None]
+            Mt = g * Bu + A
+            r = self.lnS[None] - np.log(np.maximum(Mt, 1e-300))
+            sgn = np.where(np.abs(r) < _CLIP, g * Bu / np.maximum(Mt, 1e-300), 0.0)
+            den = np.sum(self.weight * sgn * sgn, axis=(1, 2))
+            step = np.where(den > 0, np.sum(self.weight * sgn * r, axis=(1, 2)) / np.where(den > 0, den, 1.0), 0.0)
+            lg = lg + np.clip(step, -10.0, 10.0)
+            if np.all(np.abs(step) < 1e-6):
+                break
+        Mt = np.exp(lg)[:, None, None] * Bu + A
+        r = np.clip(self.lnS[None] - np.log(np.maximum(Mt, 1e-300)), -_CLIP, _CLIP)
+        return lg, np.sum(self.weight * r * r, axis=(1, 2)) / self.var / BIN_CORRELATION
+
+    def road(self, state: ModelState, f=None, speed_m_s: float | None = None) -> np.ndarray:
+        """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter
+        (at the state's speed, or at ``speed_m_s`` [m/s]).
 
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
         and the speed.
         """
-        v = state.speed_m_s
+        v = state.speed_m_s if speed_m_s is None else float(speed_m_s)
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
         if f is None:
             f, h = self.f_fine, self.cell
@@ -122,10 +174,13 @@ class Context:
         return M_fine @ self.kernel.T
 
     def additive(self, state: ModelState) -> np.ndarray:
-        """Lines and noise floor on the bins (n_channels, nb) [(m/s²)²/Hz]."""
+        """Lines, noise floor and low-frequency content on the bins (n_channels, nb) [(m/s²)²/Hz]."""
         A = np.zeros((len(self.channels), self.f.size))
         for i, c in enumerate(self.channels):
             A[i] += state.noise.get(c, 0.0)
+            if c in state.low:
+                P, fc = state.low[c]
+                A[i] += P * low_shape(self.f, fc)
         if state.lines is not None:
             K = self.line_shapes(state.lines.fundamental_hz, state.lines.orders)   # (n_orders, nb)
             for i, c in enumerate(self.channels):

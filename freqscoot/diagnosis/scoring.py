@@ -9,6 +9,7 @@ import numpy as np
 
 from .diagnose import diagnose
 from .generator import hidden_effect_run
+from .significance import NARROW_CAUSES, gain_criterion
 
 #: Causes that change the road input every channel shares (its spectrum's level, slope or
 #: extent). The finding band removes the shared road-level shift by construction, so for
@@ -18,12 +19,19 @@ ROAD_CAUSES = frozenset({"road_cutoff", "road_waviness", "tire_enveloping"})
 
 
 def issue_band_errors(cause: str, row: dict) -> dict:
-    """The figures the issue's "gain ≥ 3 dB" is judged on, for one graded row (see ROAD_CAUSES):
-    ``gain_db``, and the errors before and after over the same band [dB]. The error before
-    is the ceiling of any gain; the error after is the estimator floor once a fit converged."""
-    keys = (("gain_db", "error_before_db", "error_after_db") if cause in ROAD_CAUSES else
-            ("gain_db_finding_band", "finding_band_error_before_db", "finding_band_error_after_db"))
-    return dict(zip(("gain_db", "error_before_db", "error_after_db"), (row[k] for k in keys)))
+    """The figures the issue's gain criterion is judged on, for one graded row (see ROAD_CAUSES):
+    ``gain_db``, the errors before and after over the same band [dB], the Welch ``dof`` and
+    the band's ``independent_bins``; ``criterion_met`` is
+    :func:`~freqscoot.diagnosis.significance.gain_criterion` on them (issue #8 item 5)."""
+    keys = (("gain_db", "error_before_db", "error_after_db", "independent_bins") if cause in ROAD_CAUSES else
+            ("gain_db_finding_band", "finding_band_error_before_db", "finding_band_error_after_db",
+             "finding_band_independent_bins"))
+    out = dict(zip(("gain_db", "error_before_db", "error_after_db", "independent_bins"), (row.get(k) for k in keys)))
+    out["dof"] = row.get("welch_dof")
+    out["criterion_met"] = (out["dof"] is not None and out["independent_bins"] is not None and
+                            gain_criterion(out["gain_db"], out["error_before_db"], out["error_after_db"], out["dof"],
+                                           out["independent_bins"]))
+    return out
 
 
 def grade(truth: tuple, result: dict) -> list[dict]:
@@ -41,9 +49,13 @@ def grade(truth: tuple, result: dict) -> list[dict]:
                      "gain_db_finding_band": f["evidence"]["gain_db_finding_band"] if f else None,
                      "finding_band_error_before_db": f["evidence"]["finding_band_error_before_db"] if f else None,
                      "finding_band_error_after_db": f["evidence"]["finding_band_error_after_db"] if f else None,
+                     "finding_band_independent_bins": f["evidence"]["finding_band_independent_bins"] if f else None,
+                     "independent_bins": result.get("independent_bins"), "welch_dof": result.get("welch_dof"),
                      "error_before_db": result["error_db"]["before"], "error_after_db": result["error_db"]["after"],
                      "extra_findings": [g["cause"] for g in result["findings"] if g["cause"] not in
-                                        {x["cause"] for x in truth}]})
+                                        {x["cause"] for x in truth}],
+                     "extra_narrow_findings": [g["cause"] for g in result["findings"] if g["cause"] in NARROW_CAUSES
+                                               and g["cause"] not in {x["cause"] for x in truth}]})
     return rows
 
 
