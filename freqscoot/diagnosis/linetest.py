@@ -58,6 +58,13 @@ def fisher_statistic(x: np.ndarray, fs: float, fmax: float) -> tuple:
     amplitude : (n_channels, nf) line amplitude A = 2|μ̂| [unit], mean over segments
     """
     x = np.atleast_2d(np.asarray(x, dtype=float))
+    # Decimate to ≥ 2.5·fmax first (zero-phase Chebyshev anti-alias filter, corner at 0.8 of
+    # the new Nyquist ≥ fmax): the test needs nothing above fmax, and tapers and FFTs shrink.
+    q = int(fs // (2.5 * fmax))
+    if q >= 2:
+        from scipy.signal import decimate
+        x = decimate(x, q, axis=1, zero_phase=True)
+        fs = fs / q
     m, ns = segment_plan(x.shape[1], fs)
     tapers = dpss(ns, NW, K)                                 # (K, ns), unit energy
     U0 = tapers.sum(axis=1)                                  # U_k(0)

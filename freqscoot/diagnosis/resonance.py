@@ -84,7 +84,7 @@ def matched_filter(ctx, r, idx, g, tau_s: float | None = None, J=None) -> np.nda
     XtW = np.swapaxes(X, 1, 2) * W[:, None, :]                    # (nch, ncol, nw)
     A = XtW @ X                                                   # (nch, ncol, ncol)
     b = XtW @ g                                                   # (nch, ncol)
-    reg = 1e-9 * np.trace(A, axis1=1, axis2=2)[:, None, None] * np.eye(X.shape[-1])
+    reg = (1e-9 * np.trace(A, axis1=1, axis2=2)[:, None, None] + 1e-12) * np.eye(X.shape[-1])
     coef = np.linalg.solve(A + reg, b[..., None])                 # (nch, ncol, 1)
     gp = g[None, :] - (X @ coef)[..., 0]                          # (nch, nw)
     u = W * gp

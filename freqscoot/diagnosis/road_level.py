@@ -21,7 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import polygamma, psi
 
-from ..analysis import psd
+from ..analysis import check_stable
+from ..model.assembly import OUTPUTS, assemble
+from ..model.response import road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
@@ -80,15 +82,26 @@ class Context:
         self.n_eff = float(np.sum(self.weight)) / BIN_CORRELATION
         # Shareable between contexts with the same bins (e.g. the two halves of a record).
         self._cache: dict = {} if cache is None else cache
+        self._flat: dict = {}
 
     # -- model evaluation
+    def flat(self, cfg) -> dict:
+        """``cfg.flat()``, memoised per configuration object (it is immutable)."""
+        hit = self._flat.get(id(cfg))
+        if hit is None or hit[0] is not cfg:
+            if len(self._flat) > 512:
+                self._flat.clear()
+            hit = self._flat[id(cfg)] = (cfg, cfg.flat())
+        return hit[1]
+
     def transfer(self, cfg) -> np.ndarray:
         """``|h_c(f)|²`` [(m/s²)²/m²·Hz/Hz] on the fine grid, (n_channels, n_fine)."""
-        key = (self.f_fine.size, float(self.f_fine[0]), float(self.df), self.channels, tuple(sorted(cfg.flat().items())))
+        flat = self.flat(cfg)
+        key = (self.f_fine.size, float(self.f_fine[0]), float(self.df), self.channels, tuple(sorted(flat.items())))
         T = self._cache.get(key)
         if T is None:
-            r = psd(cfg, self.f_fine, outputs=self.channels, road_psd=np.ones_like(self.f_fine))
-            T = np.stack([r.psd[c] for c in self.channels])
+            check_stable(assemble(flat))
+            T = self.transfer_batch(cfg, {})
             if len(self._cache) > 256:
                 self._cache.clear()
             self._cache[key] = T
@@ -100,12 +113,10 @@ class Context:
         ``overrides`` {config path: (B,) values} replaces parameters of ``cfg``; the batch
         is one :func:`~freqscoot.model.assembly.assemble` call and one batched modal
         response (:func:`~freqscoot.model.response.road_power`, double precision), as
-        :mod:`freqscoot.metrics` evaluates sweeps.
+        :mod:`freqscoot.metrics` evaluates sweeps: ``|H_f + H_r·e^{−j2πfτ}|²``
+        (:func:`freqscoot.psd`'s form).
         """
-        from ..model.assembly import OUTPUTS, assemble
-        from ..model.response import road_power
-
-        par = dict(cfg.flat())
+        par = dict(self.flat(cfg))
         par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items()})
         model = assemble(par)
         idx = [OUTPUTS.index(c) for c in self.channels]

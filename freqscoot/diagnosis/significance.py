@@ -31,6 +31,8 @@ error of a perfect model lies below :func:`floor_upper_db` with probability 95 %
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import integrate, stats
 
@@ -64,6 +66,7 @@ def normal_threshold(alpha: float) -> float:
     return float(stats.norm.isf(alpha))
 
 
+@lru_cache(maxsize=64)
 def _log_ratio_moments(dof: float) -> tuple:
     """``(E|x|, sd|x|)`` [dB] of ``x = 10·log10(χ²_ν/ν)`` by quadrature."""
     d = stats.chi2(dof)

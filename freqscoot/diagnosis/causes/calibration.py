@@ -51,7 +51,7 @@ PARAMETERS = {
          "assumption: axle-to-axle distance of one scooter class ±7 % (the ripple spacing v/p is sensitive to it)"),
     ],
 }
-_GRID = 25
+_GRID = 33
 _REFINE = 9
 
 
@@ -66,19 +66,21 @@ def _attributed_mode(cfg, element: str):
 
 
 def scan_parameter(ctx: Context, state: ModelState, path: str, lo: float, hi: float) -> tuple:
-    """Best value of ``path`` in [lo, hi] (log scan, one batch, then one finer batch).
+    """Best value of ``path`` in [lo, hi]: a log scan in one batch, refined by the parabola
+    through the best point and its neighbours (in log θ).
 
-    Returns ``(value, chi2, on_edge, log_gd)``.
+    Returns ``(value, chi2 at the best grid point, on_edge)``.
     """
     grid = np.geomspace(lo, hi, _GRID)
-    lg, chi = ctx.chi2_level_batch(state, ctx.transfer_batch(state.config, {path: grid}))
+    _, chi = ctx.chi2_level_batch(state, ctx.transfer_batch(state.config, {path: grid}))
     i = int(np.argmin(chi))
-    on_edge = i in (0, grid.size - 1)
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    fine = np.geomspace(a, b, _REFINE)
-    lg2, chi2 = ctx.chi2_level_batch(state, ctx.transfer_batch(state.config, {path: fine}))
-    j = int(np.argmin(chi2))
-    return float(fine[j]), float(chi2[j]), on_edge, float(lg2[j])
+    if i in (0, grid.size - 1):
+        return float(grid[i]), float(chi[i]), True
+    y0, y1, y2 = chi[i - 1], chi[i], chi[i + 1]
+    h = np.log(grid[1] / grid[0])
+    den = y0 - 2 * y1 + y2
+    shift = 0.5 * h * (y0 - y2) / den if den > 0 else 0.0
+    return float(grid[i] * np.exp(np.clip(shift, -h, h))), float(y1), False
 
 
 def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> Candidate | None:
@@ -88,7 +90,7 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
         v0 = float(state.config[path])
         if v0 <= 0:
             continue
-        val, chi, edge, lg = scan_parameter(ctx, state, path, v0 * f_lo, v0 * f_hi)
+        val, chi, edge = scan_parameter(ctx, state, path, v0 * f_lo, v0 * f_hi)
         if edge:
             continue
         if best is None or chi < best[0]:
