@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import FreqscootError
 from .acceptance import Record, best_candidate, halves
 from .causes import CAUSES, DESCRIPTIONS
+from .causes.calibration import CALIBRATION_CAUSES, calibration_interval
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
 from .significance import estimator_floor_db
@@ -96,7 +97,8 @@ def _jsonable(x):
 
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
-             max_rounds: int = 8, holdout: bool = True, axes: dict | None = None) -> Diagnosis:
+             max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
+             intervals: bool = True) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters
@@ -119,6 +121,9 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     axes : dict, optional
         The run's other axes {name: (n,)} (``<location>_x/_y/_z`` [m/s²], ``<location>_gyro_*``
         [rad/s]) for the ``orientation_leak`` detector; default ``run.axes`` if the run has them.
+    intervals : bool
+        95 % intervals of calibration findings (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`,
+        by :mod:`freqscoot.identification`).
     """
     names = list(CAUSES) if causes is None else list(causes)
     for c in names:
@@ -147,6 +152,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         local = affected_band_gain_db(ctx, state, cand.state, cand.channels)
         fb = finding_band_gain(ctx, state, cand.state, cand.channels)
         ev = dict(cand.evidence)
+        if intervals and cand.cause in CALIBRATION_CAUSES:
+            ev.update(calibration_interval(ctx, state, cand))
         ev.update({"delta_chi2": d, "bic_gain": score, "n_params": cand.n_params,
                    "holdout_delta_chi2": ho, "gain_db_per_channel": gains, "gain_db_affected_band": local,
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],

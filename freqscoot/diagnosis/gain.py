@@ -75,6 +75,17 @@ def _weighted_median(x: np.ndarray, w: np.ndarray) -> float:
     return float(x[o][min(int(np.searchsorted(c, 0.5 * c[-1])), x.size - 1)])
 
 
+def finding_band_mask(ctx: Context, before: ModelState, after: ModelState) -> tuple:
+    """``(mask (n_channels, nb) bool, road_level_shift_db)``: the channel-bins where the
+    extension itself changes the model by more than :func:`finding_band_threshold_db`
+    (:func:`finding_band_gain`)."""
+    Mb, Ma = ctx.evaluate(before), ctx.evaluate(after)
+    d = np.clip(10 * np.log10(np.maximum(Ma, 1e-300) / np.maximum(Mb, 1e-300)), -CLIP_DB, CLIP_DB)
+    w = np.gradient(ctx.f) / ctx.f
+    shift = _weighted_median(d.ravel(), np.broadcast_to(w, d.shape).ravel())
+    return np.abs(d - shift) > finding_band_threshold_db(ctx.spectra.dof), shift
+
+
 def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, channels) -> dict:
     """The finding's gain [dB]: error before − error after over the finding band (module docstring).
 
@@ -98,14 +109,13 @@ def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, chann
         return np.abs(10 * np.log10(S / np.clip(M, S / k, S * k)))
 
     eb, ea = err(Mb), err(Ma)
-    d = np.clip(10 * np.log10(np.maximum(Ma, 1e-300) / np.maximum(Mb, 1e-300)), -CLIP_DB, CLIP_DB)
+    mask, shift = finding_band_mask(ctx, before, after)
     w = np.gradient(ctx.f) / ctx.f
-    shift = _weighted_median(d.ravel(), np.broadcast_to(w, d.shape).ravel())
     nb = na = den = tot = 0.0
     ws = []
     for c in channels:
         i = ctx.channels.index(c)
-        sel = np.abs(d[i] - shift) > thr
+        sel = mask[i]
         nb += np.sum(w[sel] * eb[i, sel])
         na += np.sum(w[sel] * ea[i, sel])
         den += np.sum(w[sel])

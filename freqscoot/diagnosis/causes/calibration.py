@@ -94,10 +94,10 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
         if edge:
             continue
         if best is None or chi < best[0]:
-            best = (chi, path, element, v0, val, source)
+            best = (chi, path, element, v0, val, source, (f_lo, f_hi))
     if best is None:
         return None
-    chi, path, element, v0, val, source = best
+    chi, path, element, v0, val, source, f_lo_hi = best
     new = ctx.fit_level(state.with_(config=state.config.replace(**{path: val})))
     share0, m0 = _attributed_mode(state.config, element)
     _, m1 = _attributed_mode(new.config, element)
@@ -117,8 +117,8 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
                       "fitted_mode_damping_ratio": m1.damping_ratio if m1 is not None else None,
                       "wheel": {"tire_front": "front", "tire_rear": "rear"}.get(element),
                       "model_error_pct": pct, "statement": statement, "plausible_range_source": source,
-                      # TODO(h5-identify): 95 % interval from freqscoot.identification once merged.
-                      "interval_95": None, quantity + "_ratio": val / v0})
+                      "interval_95": None, "plausible_range": [v0 * f_lo_hi[0], v0 * f_lo_hi[1]],
+                      quantity + "_ratio": val / v0})
 
 
 def fit_stiffness_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
@@ -188,3 +188,36 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
                      {"ripple_spacing_logged_hz": v0 / 3.6 / p, "ripple_spacing_fitted_hz": v0 * x / 3.6 / p,
                       "speed_ratio": x, "likelihood_ratio": lr, "likelihood_ratio_threshold": thr,
                       "dispersion": dispersion})
+
+
+#: Causes whose finding is a calibrated model parameter (they get an interval).
+CALIBRATION_CAUSES = tuple(PARAMETERS)
+
+
+def calibration_interval(ctx: Context, state: ModelState, cand: Candidate) -> dict:
+    """95 % interval of a calibration finding's parameter by :func:`freqscoot.identification.identify_spectra`
+    (Whittle likelihood of the Welch spectra, sandwich-adjusted profile likelihood; the
+    identification's method string says so), within the parameter's plausible range.
+
+    The identification fits the model's own parameters only: the diagnosis's other accepted
+    extensions (noise floors, lines, added modes, low-frequency terms) are not part of its
+    model, so on a run that has them the interval is that of the unextended model (said in
+    ``interval_note``). Returns the evidence entries.
+    """
+    from ...identification import WelchData, identify_spectra
+
+    path = cand.evidence["parameter"]
+    lo, hi = cand.evidence["plausible_range"]
+    cfg = state.config.replace(lambda_min_m=float(state.lambda_min_m), road_waviness=float(state.waviness))
+    data = WelchData(ctx.channels, ctx.f, ctx.spectra.psd, ctx.spectra.dof, ctx.weight)
+    try:
+        idn = identify_spectra(data, cfg, {path: (float(lo), float(hi))})
+    except Exception as exc:  # noqa: BLE001 — an interval that cannot be computed is said, not fatal
+        return {"interval_95": None, "identifiable": None, "interval_note": f"identification failed: {exc}"}
+    est = idn.parameters[path]
+    extra = bool(state.modes or state.lines is not None or state.noise or state.low or state.envelope_m > 0)
+    return {"interval_95": None if est.interval_95 is None else [float(x) for x in est.interval_95],
+            "identifiable": bool(est.identifiable), "identified_estimate": est.estimate,
+            "interval_method": idn.method,
+            "interval_note": ("the identification's model lacks the diagnosis's other extensions" if extra else "")
+            + (f"; {est.reason}" if est.reason else "")}
