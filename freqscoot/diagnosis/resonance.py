@@ -61,7 +61,7 @@ def templates(ctx, zetas=ZETAS):
 def matched_filter(ctx, r, idx, g, tau_s: float | None = None, J=None) -> np.ndarray:
     """z per channel (n_channels,) of template ``g`` on the residual ``r`` (n_channels, nb) at bins ``idx``.
 
-    ``tau_s`` [s]: the wheelbase delay p/v; its ripple ``cos, sin(2π f k τ)``, k = 1, 2, joins
+    ``tau_s`` [s]: the wheelbase delay p/v (one or several values); its ripple ``cos, sin(2π f k τ)``, k = 1, 2, joins
     the continuum (a slightly wrong wheelbase or speed leaves a comb of narrow peaks in the
     residual, one per notch of the wheelbase filter, that are no resonance). ``J``
     (n_params, n_channels, nb): per-channel shapes that also join the continuum — the
@@ -73,9 +73,9 @@ def matched_filter(ctx, r, idx, g, tau_s: float | None = None, J=None) -> np.nda
     fi = ctx.f[idx]
     x = (fi - fi.mean()) / max(np.ptp(fi), 1e-12)
     cols = [np.ones_like(x), x, x * x]
-    if tau_s:
+    for tau in np.atleast_1d(tau_s if tau_s else []):
         for k in (1, 2):
-            cols += [np.cos(2 * np.pi * k * fi * tau_s), np.sin(2 * np.pi * k * fi * tau_s)]
+            cols += [np.cos(2 * np.pi * k * fi * tau), np.sin(2 * np.pi * k * fi * tau)]
     X = np.broadcast_to(np.stack(cols, axis=1), (W.shape[0], idx.size, len(cols)))   # (nch, nw, n_nuisance)
     if J is not None:
         Jw = np.moveaxis(J[:, :, idx], 0, -1)                     # (nch, nw, n_params)
@@ -102,6 +102,17 @@ def scan(ctx, r, tau_s: float | None = None, J=None) -> tuple:
     T = templates(ctx)
     z = np.array([matched_filter(ctx, r, idx, g, tau_s, J) for _, _, idx, g in T]).reshape(len(T), len(ctx.channels))
     return np.array([t[0] for t in T]), np.array([t[1] for t in T]), z
+
+
+def ripple_delay(ctx, r, tau_s: float, span=(0.75, 1.35)) -> float:
+    """The delay τ [s] within ``tau_s·span`` whose ripple ``e^{j2πfτ}`` the residual ``r`` holds
+    most (largest weighted periodogram of r over f, summed over channels): where the true
+    speed differs from the logged one, the residual's comb is at p/v_true, not p/v_logged."""
+    taus = tau_s * np.linspace(span[0], span[1], 121)
+    rc = (r - np.average(r, axis=1, weights=None)[:, None]) * ctx.weight
+    E = np.exp(2j * np.pi * ctx.f[None, :] * taus[:, None])                   # (nt, nb)
+    power = np.sum(np.abs(rc @ E.T) ** 2, axis=0)                              # (nt,)
+    return float(taus[int(np.argmax(power))])
 
 
 def calibration_jacobian(ctx, state, paths, step: float = 0.05) -> np.ndarray:

@@ -164,7 +164,8 @@ def grade_bench(bench, result: dict) -> dict:
             "calibration": fitted}
 
 
-def run_bench(seed: int, effects=(), *, duration_s: float = 60.0, fs: float = 1000.0, sizes=None) -> tuple:
+def run_bench(seed: int, effects=(), *, duration_s: float = 60.0, fs: float = 1000.0, sizes=None,
+              intervals: bool = True) -> tuple:
     """Make, diagnose and grade one test-bench run: ``(grade, result, cpu seconds of the diagnosis)``."""
     import time
 
@@ -172,7 +173,7 @@ def run_bench(seed: int, effects=(), *, duration_s: float = 60.0, fs: float = 10
 
     b = bench_run(seed, effects, sizes, duration_s=duration_s, fs=fs)
     t = time.process_time()
-    res = diagnose(b.run, None, axes=b.axes).to_dict()
+    res = diagnose(b.run, None, axes=b.axes, intervals=intervals).to_dict()
     return grade_bench(b, res), res, time.process_time() - t
 
 

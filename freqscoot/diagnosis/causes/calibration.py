@@ -160,8 +160,11 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     v0 = float(state.config["speed_kmh"])
     p = float(state.config["wheelbase_m"])
 
+    # The road's cut-off and contact-patch filter stay where the data put them in
+    # frequency (λ_min and a scale with the speed): the scan moves the wheelbase delay p/v.
     def batch(xs):
-        roads = np.stack([ctx.road(state, speed_m_s=v0 * x / 3.6) for x in xs])
+        roads = np.stack([ctx.road(state.with_(lambda_min_m=state.lambda_min_m * x, envelope_m=state.envelope_m * x),
+                                   speed_m_s=v0 * x / 3.6) for x in xs])
         return ctx.chi2_level_batch(state, ctx.transfer_batch(state.config, {"speed_kmh": v0 * xs}), road=roads)
 
     grid = np.linspace(SPEED_RANGE[0], SPEED_RANGE[1], 51)
@@ -174,7 +177,8 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     x = float(fine[int(np.argmin(chi_f))])
     if abs(x - 1.0) < SPEED_TOLERANCE:
         return None
-    new = ctx.fit_level(state.with_(config=state.config.replace(speed_kmh=float(v0 * x))))
+    new = ctx.fit_level(state.with_(config=state.config.replace(speed_kmh=float(v0 * x)),
+                                    lambda_min_m=state.lambda_min_m * x, envelope_m=state.envelope_m * x))
     chi0, chi1 = ctx.chi2(state), ctx.chi2(new)
     dispersion = max(1.0, chi1 / max(ctx.n_eff - 1.0, 1.0))
     tau = p / (v0 / 3.6)

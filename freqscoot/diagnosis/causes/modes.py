@@ -54,7 +54,8 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
         # residual; a mode moves channels by different amounts. Only the channel-specific
         # part (residual less its median over channels) is evidence of a mode.
         r = r - np.median(r, axis=0, keepdims=True)
-    tau = float(state.config["wheelbase_m"]) / state.speed_m_s
+    tau0 = float(state.config["wheelbase_m"]) / state.speed_m_s
+    tau = (tau0, resonance.ripple_delay(ctx, r, tau0))
     J = resonance.calibration_jacobian(ctx, state, CALIBRATION_PATHS)
     if len(ctx.channels) >= 3:
         J = J - np.median(J, axis=1, keepdims=True)
