@@ -34,7 +34,7 @@ from .causes import CAUSES, DESCRIPTIONS
 from .causes.calibration import CALIBRATION_CAUSES, calibration_interval
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
-from .significance import estimator_floor_db
+from .significance import NARROW_CAUSES, estimator_floor_db
 from .road_level import Context, operating_config, road_summary
 from .spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
 
@@ -98,7 +98,7 @@ def _jsonable(x):
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
              max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
-             intervals: bool = True) -> Diagnosis:
+             intervals: bool = True, broad_first: bool = True) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters
@@ -121,6 +121,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     axes : dict, optional
         The run's other axes {name: (n,)} (``<location>_x/_y/_z`` [m/s²], ``<location>_gyro_*``
         [rad/s]) for the ``orientation_leak`` detector; default ``run.axes`` if the run has them.
+    broad_first : bool
+        Accept road and calibration extensions before narrow ones (see the loop).
     intervals : bool
         95 % intervals of calibration findings (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`,
         by :mod:`freqscoot.identification`).
@@ -142,8 +144,17 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     err = err0
     findings, extensions, steps = [], [], []
     remaining = list(names)
+    # Broad causes (road, calibration) first, until none passes; then every cause. A narrow
+    # finding is then judged against the model as well calibrated as the data allow, not
+    # against calibration differences it could soak up (a real scooter differs from the model
+    # everywhere a little).
+    broad_phase = broad_first
     for _ in range(max_rounds):
-        accepted = best_candidate(ctx, state, remaining, split)
+        pool = [c for c in remaining if c not in NARROW_CAUSES] if broad_phase else remaining
+        accepted = best_candidate(ctx, state, pool, split)
+        if accepted is None and broad_phase:
+            broad_phase = False
+            accepted = best_candidate(ctx, state, remaining, split)
         if accepted is None:
             break
         score, d, cand, ho = accepted

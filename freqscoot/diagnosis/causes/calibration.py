@@ -51,7 +51,7 @@ PARAMETERS = {
          "assumption: axle-to-axle distance of one scooter class ±7 % (the ripple spacing v/p is sensitive to it)"),
     ],
 }
-_GRID = 33
+_GRID = 21
 _REFINE = 9
 
 

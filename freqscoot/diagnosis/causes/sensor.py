@@ -19,13 +19,12 @@ MIN_NOISE_DENSITY = 0.1e-6 * 9.80665
 #: with 9 significant digits: ~1e-18 of the signal power; float32: ~1e-14) and the
 #: estimator's own leakage, not sensor noise.
 MIN_NOISE_RELATIVE = 1e-12
-#: Highest floor [m/s²/√Hz] accepted as sensor noise: 5 mg/√Hz, about 25× a phone
-#: accelerometer's data-sheet density (BMI160: 180 µg/√Hz) and 200× a measurement MEMS
-#: (ADXL355: 22.5 µg/√Hz); it covers an 8-bit conversion at ±16 g (LSB 0.125 g, quantisation
-#: 0.125 g/√(12·fs/2) ≈ 1.6 mg/√Hz at 1 kHz) and EMI on a noisy channel (assumption). A
-#: flat floor above it is content the model lacks (road beyond the cut-off, nonlinearity),
-#: not noise.
-MAX_NOISE_DENSITY = 5e-3 * 9.80665
+#: Highest floor [m/s²/√Hz] accepted as sensor noise: 1 mg/√Hz, 3× the noisiest
+#: accelerometer class in use for ride recordings (ADXL335 data sheet: 300 µg/√Hz), 5× a
+#: phone's (BMI160: 180 µg/√Hz), 45× a measurement MEMS (ADXL355: 22.5 µg/√Hz). A flat
+#: floor above it is content the model lacks (road beyond the cut-off, nonlinearity,
+#: calibration misfit), not noise.
+MAX_NOISE_DENSITY = 1e-3 * 9.80665
 
 
 def noise_floor_minimum(S: np.ndarray) -> float:
