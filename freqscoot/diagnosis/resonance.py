@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .expected import mode_factor
-
 #: Damping ratios [-] of the templates: 1-5 %, the structural damping of bolted/welded
 #: frames and stems (assumption: structural joints, e.g. Beards 1996, *Structural
 #: Vibration*, sec. 5.1, 0.5-5 %); a wider peak is not a structural mode but a misfit.
@@ -46,10 +44,9 @@ def templates(ctx, zetas=ZETAS):
     out = []
     for z in zetas:
         f0s = np.exp(np.arange(np.log(lo * (1 + 3 * z) + 3 * df), np.log(hi / (1 + 3 * z) - 3 * df), z))
-        # The residual is a log spectrum: the template is the log of an added mode's factor
-        # (p = 1: the peak with its wide wings), Welch-smoothed, scaled to unit peak.
-        g = np.log(ctx.smooth(mode_factor(ctx.f_fine[None, :], f0s[:, None], z, 1.0)))
-        g /= np.max(np.abs(g), axis=1, keepdims=True)
+        rho = ctx.f_fine[None, :] / f0s[:, None]
+        g = ctx.smooth(1.0 / ((1 - rho ** 2) ** 2 + (2 * z * rho) ** 2))          # (n_templates, nb)
+        g /= g.max(axis=1, keepdims=True)
         for f0, gi in zip(f0s, g):
             h = max(5 * z * f0, 4 * df)
             idx = np.nonzero(np.abs(f - f0) <= h)[0]
@@ -142,8 +139,9 @@ def calibration_jacobian(ctx, state, paths, step: float = 0.05) -> np.ndarray:
 def dip(ctx, r, f0: float, zeta: float, tau_s: float | None = None) -> np.ndarray:
     """z per channel of a resonance template at (f0, ζ) (negative = the data lacks that peak)."""
     f, df = ctx.f, ctx.df
-    g = np.log(ctx.smooth(mode_factor(ctx.f_fine[None, :], f0, zeta, 1.0)))[0]
-    g /= np.max(np.abs(g))
+    rho = ctx.f_fine / f0
+    g = ctx.smooth((1.0 / ((1 - rho ** 2) ** 2 + (2 * zeta * rho) ** 2))[None, :])[0]
+    g /= g.max()
     h = max(5 * zeta * f0, 4 * df)
     idx = np.nonzero(np.abs(f - f0) <= h)[0]
     if idx.size < 12:

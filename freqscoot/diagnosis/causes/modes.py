@@ -36,9 +36,6 @@ CALIBRATION_PATHS = ("tires.stiffness_scale_front", "tires.stiffness_scale_rear"
 #: One-sided level of the dip test [-]: the model mode is "missing" from the data if its
 #: template's z is below the 5 % point (a lenient test: a wrong dip only costs a miss).
 DIP_ALPHA = 0.05
-#: The dip test is off: a real added mode with p < 1 has an anti-resonance above its peak,
-#: which the dip test takes for a missing model mode (measured on the own-model runs).
-USE_DIP = False
 #: Plausible damping ratio [-] of an added structural mode (resonance.ZETAS' source; the
 #: upper end doubles the widest template): outside it the peak is not accepted as a mode.
 ZETA_RANGE = (0.005, 0.08)
@@ -85,7 +82,7 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
         f0 = float(f0s[t])
         if any(abs(f0 / g[0] - 1) <= 0.05 for g in out):
             continue
-        if USE_DIP and any(abs(f0 / fm - 1) <= SHIFTED_COPY for fm in missing):
+        if any(abs(f0 / fm - 1) <= SHIFTED_COPY for fm in missing):
             continue
         if any(abs(f0 - fl) <= 2 * ctx.df + float(zetas[t]) * f0 for fl in line_hz):
             continue
