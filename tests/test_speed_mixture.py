@@ -106,3 +106,10 @@ def test_metrics_mix_mean_squares(tmp_path):
     assert main(["psd", "--config", CASE, "--fmax", "80", "--df", "0.5", "--speed-profile", str(trace),
                  "--csv", str(out)]) == 0
     assert main(["metrics", "--config", CASE, "--speed-profile", str(trace), "--json"]) == 0
+
+
+def test_speed_profile_errors_name_the_option(tmp_path, capsys):
+    # The reader is shared with `diagnose --speed`; from psd/metrics the error names --speed-profile.
+    assert main(["metrics", "--config", CASE, "--speed-profile", str(tmp_path / "missing.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("freqscoot: error: --speed-profile = ") and "\n" not in err

@@ -96,7 +96,13 @@ def read_speed_profile(path) -> tuple[np.ndarray, np.ndarray]:
     """
     from ..measured.speed import MIN_SPEED_KMH, read_speed_file, speed_bins
 
-    prof = read_speed_file(path, relative=True)
+    try:
+        prof = read_speed_file(path, relative=True)
+    except FreqscootError as exc:
+        # The reader names the diagnosis's option; here the file came with --speed-profile.
+        if exc.field != "--speed":
+            raise
+        raise FreqscootError("--speed-profile", exc.value, exc.allowed) from None
     t = np.arange(prof.time_s[0], prof.time_s[-1], 0.1)
     v = prof.at(t if t.size else prof.time_s)
     moving = v[v >= MIN_SPEED_KMH / 3.6]
