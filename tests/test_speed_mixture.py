@@ -109,6 +109,8 @@ def test_metrics_mix_mean_squares(tmp_path):
 
 
 def test_speed_profile_errors_name_the_option(tmp_path, capsys):
+    from freqscoot.cli import main
+
     # The reader is shared with `diagnose --speed`; from psd/metrics the error names --speed-profile.
     assert main(["metrics", "--config", CASE, "--speed-profile", str(tmp_path / "missing.csv")]) == 2
     err = capsys.readouterr().err.strip()
