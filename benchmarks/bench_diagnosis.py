@@ -1,11 +1,15 @@
-"""Benchmark of the diagnosis (issue #4): time of one diagnosis and the detection table.
+"""Benchmark of the diagnosis (issues #4, #8): time of one diagnosis and the detection tables.
 
-    python benchmarks/bench_diagnosis.py [--seeds N] [--skip-table]
+    python benchmarks/bench_diagnosis.py [--seeds N] [--clean-seeds M] [--skip-table] [--sizes]
 
-1. A 120 s, four-channel, 2 kHz synthetic run (with a hidden unmodelled mode), every
-   cause tried: wall time of ``diagnose`` on one core (BLAS threads pinned to 1).
-2. The detection table over N seeds per cause (60 s at 1 kHz, as in the tests):
-   hit rate, median frequency error, median gains. Printed as Markdown.
+1. Diagnosis time (CPU seconds of this process, BLAS threads pinned to 1, best of 3) of a
+   120 s, four-channel, 2 kHz run: a test-bench run (:mod:`freqscoot.testbench`, no named
+   effect and with lines) and the project's own hidden-effect run (an unmodelled mode).
+2. The detection table on the test bench: per named effect N seeds, plus M seeds with no
+   named effect (60 s at 1 kHz): hit rate, runs with a false narrow finding, median
+   frequency error, median gain (on the band the issue judges), gain criterion, median time.
+3. The same table on the project's own model (:mod:`freqscoot.diagnosis.generator`).
+4. ``--sizes``: detection and gain against effect size on the bench (size scale s = 0.1…1).
 """
 
 import os
@@ -16,28 +20,92 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import time  # noqa: E402
 
-from freqscoot.diagnosis import CAUSES, diagnose  # noqa: E402
+from freqscoot.diagnosis import diagnose  # noqa: E402
 from freqscoot.diagnosis.generator import hidden_effect_run  # noqa: E402
-from freqscoot.diagnosis.scoring import detection_table, markdown_table  # noqa: E402
+from freqscoot.diagnosis.scoring import markdown_summary, own_model_rows, run_bench, summary_rows  # noqa: E402
+from freqscoot.testbench import bench_run  # noqa: E402
+
+#: Named effects of the bench that the diagnosis has a cause for.
+BENCH_EFFECTS = ("periodic_excitation", "sensor_noise", "speed_mismatch", "unmodelled_mode", "rider_input",
+                 "orientation_leak", "road_cutoff")
+OWN_EFFECTS = ("sensor_noise", "road_cutoff", "periodic_excitation", "unmodelled_mode", "stiffness_mismatch",
+               "damping_mismatch", "speed_mismatch", "road_waviness", "tire_enveloping")
+
+
+def _cpu(fn, repeat=3):
+    best = None
+    for _ in range(repeat):
+        t = time.process_time()
+        out = fn()
+        dt = time.process_time() - t
+        best = dt if best is None else min(best, dt)
+    return best, out
+
+
+def timing():
+    print("| run (120 s, 4 channels, 2 kHz) | findings | diagnosis CPU time, best of 3 [s] |\n|---|---|---|")
+    for name, (run, cfg, axes) in {
+        "test bench, no named effect": (lambda b: (b.run, None, b.axes))(bench_run(3, (), duration_s=120.0, fs=2000.0)),
+        "test bench, wheel lines": (lambda b: (b.run, None, b.axes))(
+            bench_run(4, ("periodic_excitation",), duration_s=120.0, fs=2000.0)),
+        "own model, unmodelled mode": (lambda s: (s.run, s.config, None))(
+            hidden_effect_run(1, "unmodelled_mode", duration_s=120.0, fs=2000.0)),
+    }.items():
+        t, d = _cpu(lambda: diagnose(run, cfg, axes=axes))
+        print(f"| {name} | {', '.join(d.causes) or '–'} | {t:.2f} |")
+    print()
+
+
+def bench_table(seeds, clean_seeds):
+    table = []
+    for cause in BENCH_EFFECTS:
+        graded, times = [], []
+        for s in seeds:
+            g, _, t = run_bench(s, (cause,))
+            graded.append(g)
+            times.append(t)
+        table.append(summary_rows(cause, graded, times))
+    graded, times = [], []
+    for s in clean_seeds:
+        g, _, t = run_bench(s, ())
+        graded.append(g)
+        times.append(t)
+    table.append(summary_rows("none", graded, times))
+    return table
+
+
+def size_table(seeds, scales=(0.1, 0.25, 0.5, 0.75, 1.0)):
+    print("| cause | size scale s | hit rate | median gain [dB] | gain criterion met |\n|---|---|---|---|---|")
+    for cause in BENCH_EFFECTS:
+        for s_ in scales:
+            rows = [run_bench(s, (cause,), sizes=s_)[0]["named"][0] for s in seeds]
+            gains = sorted(r["judged_gain_db"] for r in rows if r["judged_gain_db"] is not None)
+            med = gains[len(gains) // 2] if gains else None
+            print(f"| {cause} | {s_:g} | {sum(r['hit'] for r in rows)}/{len(rows)} | "
+                  f"{'–' if med is None else format(med, '.2f')} | {sum(r['criterion_met'] for r in rows)}/{len(rows)} |")
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--clean-seeds", type=int, default=20)
     ap.add_argument("--skip-table", action="store_true")
+    ap.add_argument("--skip-own", action="store_true")
+    ap.add_argument("--sizes", action="store_true")
     args = ap.parse_args()
-    sr = hidden_effect_run(1, "unmodelled_mode", duration_s=120.0, fs=2000.0)
-    times = []
-    for _ in range(3):
-        t = time.perf_counter()
-        d = diagnose(sr.run, sr.config)
-        times.append(time.perf_counter() - t)
-    print("| run | causes tried | findings | diagnosis time, best of 3 [s] |\n|---|---|---|---|")
-    print(f"| 120 s, 4 channels, 2 kHz | {len(CAUSES)} | {', '.join(d.causes) or '–'} | {min(times):.2f} |\n")
+    timing()
     if not args.skip_table:
         t = time.perf_counter()
-        print(markdown_table(detection_table(list(CAUSES), range(args.seeds))))
-        print(f"\n({args.seeds} seeds per cause, 60 s at 1 kHz; {time.perf_counter() - t:.0f} s)")
+        print("Test bench (60 s, 1 kHz):\n")
+        print(markdown_summary(bench_table(range(args.seeds), range(100, 100 + args.clean_seeds))))
+        print(f"\n({args.seeds} seeds per effect, {args.clean_seeds} without; {time.perf_counter() - t:.0f} s)\n")
+        if not args.skip_own:
+            t = time.perf_counter()
+            print("Own model (hidden-effect generator, 60 s, 1 kHz):\n")
+            print(markdown_summary(own_model_rows(OWN_EFFECTS, range(args.seeds))))
+            print(f"\n({args.seeds} seeds per cause; {time.perf_counter() - t:.0f} s)\n")
+    if args.sizes:
+        size_table(range(args.seeds))
 
 
 if __name__ == "__main__":

@@ -11,62 +11,54 @@ import pytest
 from freqscoot.diagnosis import CAUSES, diagnose
 from freqscoot.diagnosis.generator import hidden_effect_run, paper_case_run
 from freqscoot.diagnosis.scoring import grade, issue_band_errors, run_seed
+from freqscoot.diagnosis.significance import NARROW_CAUSES
 
 SEEDS = range(10)
-#: Error after an extension [dB] up to which its fit counts as converged: what is left is the
-#: Welch estimate's scatter, 0.16-0.31 dB on clean runs (test_diagnosis_noisefree) and up to
-#: 0.54 dB over bins a fitted noise floor dominates (measured over these seeds).
-CONVERGED_DB = 0.6
+#: The generator's effects (the earlier vocabulary; rider_input/orientation_leak/frame_mismatch are
+#: the test bench's, tests/test_diagnosis_bench.py).
+EFFECTS = [c for c in CAUSES if c not in ("rider_input", "orientation_leak", "frame_mismatch")]
+
 
 @pytest.fixture(scope="module")
 def results():
     out = {}
-    for cause in CAUSES:
+    for cause in EFFECTS:
         out[cause] = [run_seed(s, cause)[0][0] for s in SEEDS]
     out[None] = [run_seed(s, None)[1] for s in SEEDS]
     return out
 
 
-@pytest.mark.parametrize("cause", list(CAUSES))
+@pytest.mark.parametrize("cause", EFFECTS)
 def test_cause_named(results, cause):
     hits = sum(r["hit"] for r in results[cause])
     assert hits >= 9, f"{cause}: named in {hits}/10"
 
 
-@pytest.mark.parametrize("cause", [c for c in CAUSES if c not in ("road_waviness", "tire_enveloping", "sensor_noise")])
+@pytest.mark.parametrize("cause", [c for c in EFFECTS if c not in ("road_waviness", "tire_enveloping", "sensor_noise")])
 def test_frequency_within_5_percent(results, cause):
     ok = sum(r["frequency_error"] is not None and r["frequency_error"] <= 0.05 for r in results[cause])
     assert ok >= 9, f"{cause}: frequency within 5 % in {ok}/10"
 
 
-@pytest.mark.parametrize("cause", list(CAUSES))
-def test_gain_3db(results, cause):
-    """Issue #4: gain >= 3 dB in >= 9/10 seeds; the gain judged on is fixed per cause in advance
-    (:data:`~freqscoot.diagnosis.scoring.ROAD_CAUSES`: full band for road-spectrum causes, the
-    finding band for the rest).
-
-    Where fewer than 9 seeds reach 3 dB the test still fails unless *both* hold on every
-    seed: the fit is converged (error after at the estimator floor) and the seeds short of
-    3 dB are short because the error *before* — the ceiling of any gain — is itself below
-    3 dB + the floor. Only then is it an expected failure: the effect at that size is
-    smaller than the criterion, which no model extension can change (README, issue #4 note).
-    """
+@pytest.mark.parametrize("cause", EFFECTS)
+def test_gain_criterion(results, cause):
+    """Issue #8 item 5 in >= 9/10 seeds: gain >= 3 dB, or, where the error before is itself below
+    3 dB + the estimator floor (E|10·log10(χ²_ν/ν)|), the error after at the floor (its 95 % upper
+    bound over the band's independent bins). The band is fixed per cause in advance
+    (:data:`~freqscoot.diagnosis.scoring.ROAD_CAUSES`); nothing here is read off the seeds."""
     judged = [issue_band_errors(cause, r) for r in results[cause]]
-    gains = [j["gain_db"] for j in judged]
-    ok = sum(g is not None and g >= 3.0 for g in gains)
-    if ok < 9:
-        after = [j["error_after_db"] for j in judged]
-        ceiling = [j["error_before_db"] for j in judged]
-        converged = all(a is not None and a <= CONVERGED_DB for a in after)
-        short_by_size = all(c is not None and c < 3.0 + CONVERGED_DB
-                            for g, c in zip(gains, ceiling) if g is None or g < 3.0)
-        if converged and short_by_size:
-            pytest.xfail(f"{cause}: gain >= 3 dB in {ok}/10; error before (the ceiling) >= 3 dB in "
-                         f"{sum(c >= 3.0 for c in ceiling)}/10, fits converged (after <= {max(after):.2f} dB)")
-    assert ok >= 9, f"{cause}: gain >= 3 dB in {ok}/10: {gains}"
+    ok = sum(j["criterion_met"] for j in judged)
+    assert ok >= 9, f"{cause}: criterion met in {ok}/10: {judged}"
 
 
-@pytest.mark.parametrize("cause", list(CAUSES))
+@pytest.mark.parametrize("cause", [c for c in EFFECTS if c in NARROW_CAUSES])
+def test_no_other_narrow_finding(results, cause):
+    """extra_findings asserted: an effect present brings no other narrow finding in >= 9/10."""
+    clean = sum(not r["extra_narrow_findings"] for r in results[cause])
+    assert clean >= 9, [r["extra_narrow_findings"] for r in results[cause]]
+
+
+@pytest.mark.parametrize("cause", EFFECTS)
 def test_gain_full_band(results, cause):
     """Every accepted extension improves the overall error."""
     gains = [r["gain_db"] for r in results[cause] if r["gain_db"] is not None]

@@ -13,6 +13,8 @@ no finding, and no threshold depends on the run.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from ..errors import FreqscootError
@@ -22,21 +24,40 @@ from .road_level import Context, speed_ratios
 from .spectra import measured_spectra
 
 
-def halves(run, band, resolution_hz, cache):
+@dataclass(frozen=True)
+class Record:
+    """A run's time record: ``channels`` {location: (n,)} [m/s²], ``sample_rate_hz`` [Hz] and
+    the other axes ``axes`` {name: (n,)} (triaxial ``<location>_x/_y/_z`` [m/s²], gyro
+    ``<location>_gyro_*`` [rad/s]) where the run has them, and ``segments``, the
+    ``[start, stop)`` ranges of its gap-free pieces (empty: one piece)."""
+
+    channels: dict
+    sample_rate_hz: float
+    axes: dict = field(default_factory=dict)
+    segments: tuple = ()
+
+    @property
+    def segment_ranges(self) -> tuple:
+        """``[start, stop)`` ranges of the gap-free pieces (the whole record if none given)."""
+        return tuple(self.segments) or ((0, len(next(iter(self.channels.values())))),)
+
+
+def halves(run, band, resolution_hz, cache, speed_bins=None):
     """Contexts of the first and second half of the record, or None if a half is too short."""
-    n = run.n_samples if hasattr(run, "n_samples") else len(run.time_s)
-    ranges = getattr(run, "segment_ranges", ((0, n),))
+    n = len(next(iter(run.channels.values())))
+    ranges = getattr(run, "segment_ranges", None) or ((0, n),)
+    axes = getattr(run, "axes", None) or {}
+    ratios = speed_ratios(run) if speed_bins is None else speed_bins
     # Each half keeps the gap-free segments (cut at the middle sample), for the pooled Welch.
-    first = [(a, min(b, n // 2)) for a, b in ranges if a < n // 2]
-    second = [(max(a, n // 2) - n // 2, b - n // 2) for a, b in ranges if b > n // 2]
+    cuts = [(slice(0, n // 2), [(a, min(b, n // 2)) for a, b in ranges if a < n // 2]),
+            (slice(n // 2, n), [(max(a, n // 2) - n // 2, b - n // 2) for a, b in ranges if b > n // 2])]
+    parts = [Record({c: x[sl] for c, x in run.channels.items()}, run.sample_rate_hz,
+                    {c: x[sl] for c, x in axes.items()}, tuple(seg)) for sl, seg in cuts]
     try:
-        a = measured_spectra({c: x[: n // 2] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz, segments=first)
-        b = measured_spectra({c: x[n // 2:] for c, x in run.channels.items()}, run.sample_rate_hz,
-                             band=band, resolution_hz=resolution_hz, segments=second)
+        return tuple(Context(measured_spectra(p.channels, p.sample_rate_hz, band=band, resolution_hz=resolution_hz,
+                                              segments=p.segments), cache, p, ratios) for p in parts)
     except FreqscootError:
         return None
-    return Context(a, cache, speed_ratios(run)), Context(b, cache, speed_ratios(run))
 
 
 def holdout_gain(cause: str, halves, state: ModelState):

@@ -30,10 +30,12 @@ import numpy as np
 
 from ..errors import FreqscootError
 from ..measured.notes import as_records
-from .acceptance import best_candidate, halves
+from .acceptance import Record, best_candidate, halves
 from .causes import CAUSES, DESCRIPTIONS
+from .causes.calibration import CALIBRATION_CAUSES, calibration_interval
 from .expected import ModelState
-from .gain import affected_band_gain_db, finding_band_gain
+from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
+from .significance import NARROW_CAUSES, estimator_floor_db
 from .road_level import Context, operating_config, road_summary, speed_ratios
 from .spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
 
@@ -66,6 +68,9 @@ class Diagnosis:
                          "per_channel": {c: {"before": self.error_before[c], "after": self.error_after[c]}
                                          for c in self.context.channels}},
             "gain_db": before - after,
+            "estimator_floor_db": estimator_floor_db(self.context.spectra.dof),
+            "independent_bins": full_band_independent_bins(self.context),
+            "welch_dof": self.context.spectra.dof,
             "findings": self.findings,
             "extensions": self.extensions,
             "band_hz": list(self.context.spectra.band),
@@ -97,7 +102,8 @@ def _jsonable(x):
 
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
-             max_rounds: int = 4, holdout: bool = True) -> Diagnosis:
+             max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
+             intervals: bool = True, broad_first: bool = True) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters
@@ -117,24 +123,45 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         Most extensions accepted.
     holdout : bool
         Require the split-half check as well as the information criterion.
+    axes : dict, optional
+        The run's other axes {name: (n,)} (``<location>_x/_y/_z`` [m/s²], ``<location>_gyro_*``
+        [rad/s]) for the ``orientation_leak`` detector; default ``run.axes`` if the run has them.
+    broad_first : bool
+        Accept road and calibration extensions before narrow ones (see the loop).
+    intervals : bool
+        95 % intervals of calibration findings (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`,
+        by :mod:`freqscoot.identification`).
     """
     names = list(CAUSES) if causes is None else list(causes)
     for c in names:
         if c not in CAUSES:
             raise FreqscootError("causes", c, f"must be among {', '.join(CAUSES)}")
     cfg = operating_config(config, run)
+    axes = dict(getattr(run, "axes", None) or {}) if axes is None else dict(axes)
+    notes = tuple(getattr(run, "notes", ()))
+    source = run
+    rec = Record(run.channels, float(run.sample_rate_hz), axes, tuple(getattr(run, "segment_ranges", ())))
     cache: dict = {}
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz,
-                                   segments=getattr(run, "segment_ranges", None)), cache, speed_ratios(run))
-    split = halves(run, band, resolution_hz, cache) if holdout else None
+    ctx = Context(measured_spectra(rec.channels, rec.sample_rate_hz, band=band, resolution_hz=resolution_hz,
+                                   segments=rec.segment_ranges), cache, rec, speed_ratios(source))
+    split = halves(rec, band, resolution_hz, cache, speed_ratios(source)) if holdout else None
     state0 = ctx.initial_state(cfg)
     state = state0
     err0 = ctx.error_db(state0)
     err = err0
     findings, extensions, steps = [], [], []
     remaining = list(names)
+    # Broad causes (road, calibration) first, until none passes; then every cause. A narrow
+    # finding is then judged against the model as well calibrated as the data allow, not
+    # against calibration differences it could soak up (a real scooter differs from the model
+    # everywhere a little).
+    broad_phase = broad_first
     for _ in range(max_rounds):
-        accepted = best_candidate(ctx, state, remaining, split)
+        pool = [c for c in remaining if c not in NARROW_CAUSES] if broad_phase else remaining
+        accepted = best_candidate(ctx, state, pool, split)
+        if accepted is None and broad_phase:
+            broad_phase = False
+            accepted = best_candidate(ctx, state, remaining, split)
         if accepted is None:
             break
         score, d, cand, ho = accepted
@@ -143,12 +170,17 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         local = affected_band_gain_db(ctx, state, cand.state, cand.channels)
         fb = finding_band_gain(ctx, state, cand.state, cand.channels)
         ev = dict(cand.evidence)
+        if intervals and cand.cause in CALIBRATION_CAUSES:
+            ev.update(calibration_interval(ctx, state, cand))
         ev.update({"delta_chi2": d, "bic_gain": score, "n_params": cand.n_params,
                    "holdout_delta_chi2": ho, "gain_db_per_channel": gains, "gain_db_affected_band": local,
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],
                    "finding_band_error_before_db": fb["error_before_db"],
                    "finding_band_error_after_db": fb["error_after_db"],
-                   "finding_band_threshold_db": fb["threshold_db"], "road_level_shift_db": fb["road_level_shift_db"]})
+                   "finding_band_threshold_db": fb["threshold_db"], "road_level_shift_db": fb["road_level_shift_db"],
+                   "finding_band_independent_bins": fb["independent_bins"],
+                   "estimator_floor_db": fb["estimator_floor_db"], "floor_upper_db": fb["floor_upper_db"],
+                   "gain_criterion_met": fb["criterion_met"]})
         findings.append({"cause": cand.cause, "channels": list(cand.channels), "frequency_hz": cand.frequency_hz,
                          "evidence": ev, "description": DESCRIPTIONS[cand.cause]})
         extensions.append({"name": cand.extension, "cause": cand.cause, "parameters": cand.parameters,
@@ -156,5 +188,5 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         steps.append((cand, new_err))
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
-    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, tuple(getattr(run, "notes", ())),
-                     getattr(run, "speed_distribution", None))
+    return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
+                     getattr(source, "speed_distribution", None))

@@ -26,6 +26,9 @@ At channel c and frequency f [Hz] the model acceleration PSD [(m/s²)²/Hz] is
   ``f_w = v/(π D)`` the wheel rotation frequency [Hz] (``periodic_excitation``), as the
   Welch estimator sees it: the Hann window's spectral kernel (:func:`line_kernel`).
 * ``N_c`` — a white sensor-noise floor [(m/s²)²/Hz] (``sensor_noise``).
+* ``L_c = P_c / (1 + (f/f_c)⁴)`` [(m/s²)²/Hz] — band-limited low-frequency content with a
+  fourth-order roll-off above ``f_c`` [Hz]: the rider's own motion (``rider_input``) or
+  gravity leaking into a rotating sensor's projected vertical (``orientation_leak``).
 
 The broadband part is evaluated on a fine grid (quarter-bin cells from 0 Hz to 32 bins
 above the band) and convolved with the Welch estimator's full Hann kernel, main lobe and
@@ -78,6 +81,9 @@ class ModelState:
     modes: tuple = ()
     lines: Lines | None = None
     noise: dict = field(default_factory=dict)
+    #: channel -> (P [(m/s²)²/Hz], f_c [Hz]): low-frequency content the road does not make
+    #: (``rider_input``, ``orientation_leak``), ``P / (1 + (f/f_c)⁴)``.
+    low: dict = field(default_factory=dict)
 
     def with_(self, **kw) -> "ModelState":
         return replace(self, **kw)
@@ -89,6 +95,11 @@ class ModelState:
     @property
     def gd_n0(self) -> float:
         return float(np.exp(self.log_gd))
+
+
+def low_shape(f, fc_hz: float):
+    """``1 / (1 + (f/f_c)⁴)`` [-], the low-frequency term's spectral shape."""
+    return 1.0 / (1.0 + (np.asarray(f) / fc_hz) ** 4)
 
 
 def envelope_factor(n, a_m: float):

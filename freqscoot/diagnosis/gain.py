@@ -16,6 +16,11 @@ The error figure is ``e = mean |10·log10(Ŝ/S_model)|`` [dB], df/f weighted, cl
   level (``evidence.road_level_shift_db``) that any extension's re-fit makes. The
   threshold depends on ν only, never on the run or the answer. ``finding_band_fraction``
   is the share of the finding's channel-bins in the band.
+* The issue-#8 criterion (``evidence.gain_criterion_met``): gain ≥ 3 dB, or, where the
+  error before is below 3 dB plus the estimator floor, the error after at the floor
+  (:func:`~freqscoot.diagnosis.significance.gain_criterion`; the floor from the Welch ν
+  and the band's independent bins, ``evidence.estimator_floor_db``,
+  ``finding_band_independent_bins``).
 * ``evidence.gain_db_affected_band`` (kept for continuity): as above but the road-level
   shift is not removed, so a level shift > 1.08 dB puts the whole band in.
 """
@@ -26,7 +31,8 @@ import numpy as np
 
 from .expected import ModelState
 from .road_level import Context
-from .spectra import CLIP_DB
+from .significance import effective_bins, estimator_floor_db, floor_upper_db, gain_criterion
+from .spectra import BIN_CORRELATION, CLIP_DB
 
 
 def affected_band_gain_db(ctx: Context, before: ModelState, after: ModelState, channels) -> float:
@@ -69,6 +75,17 @@ def _weighted_median(x: np.ndarray, w: np.ndarray) -> float:
     return float(x[o][min(int(np.searchsorted(c, 0.5 * c[-1])), x.size - 1)])
 
 
+def finding_band_mask(ctx: Context, before: ModelState, after: ModelState) -> tuple:
+    """``(mask (n_channels, nb) bool, road_level_shift_db)``: the channel-bins where the
+    extension itself changes the model by more than :func:`finding_band_threshold_db`
+    (:func:`finding_band_gain`)."""
+    Mb, Ma = ctx.evaluate(before), ctx.evaluate(after)
+    d = np.clip(10 * np.log10(np.maximum(Ma, 1e-300) / np.maximum(Mb, 1e-300)), -CLIP_DB, CLIP_DB)
+    w = np.gradient(ctx.f) / ctx.f
+    shift = _weighted_median(d.ravel(), np.broadcast_to(w, d.shape).ravel())
+    return np.abs(d - shift) > finding_band_threshold_db(ctx.spectra.dof), shift
+
+
 def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, channels) -> dict:
     """The finding's gain [dB]: error before − error after over the finding band (module docstring).
 
@@ -92,17 +109,30 @@ def finding_band_gain(ctx: Context, before: ModelState, after: ModelState, chann
         return np.abs(10 * np.log10(S / np.clip(M, S / k, S * k)))
 
     eb, ea = err(Mb), err(Ma)
-    d = np.clip(10 * np.log10(np.maximum(Ma, 1e-300) / np.maximum(Mb, 1e-300)), -CLIP_DB, CLIP_DB)
+    mask, shift = finding_band_mask(ctx, before, after)
     w = np.gradient(ctx.f) / ctx.f
-    shift = _weighted_median(d.ravel(), np.broadcast_to(w, d.shape).ravel())
     nb = na = den = tot = 0.0
+    ws = []
     for c in channels:
         i = ctx.channels.index(c)
-        sel = np.abs(d[i] - shift) > thr
+        sel = mask[i]
         nb += np.sum(w[sel] * eb[i, sel])
         na += np.sum(w[sel] * ea[i, sel])
         den += np.sum(w[sel])
         tot += np.sum(w)
+        ws.append(w[sel])
     mean = (lambda x: float(x / den)) if den > 0 else (lambda x: None)
-    return {"gain_db": mean(nb - na), "error_before_db": mean(nb), "error_after_db": mean(na),
-            "fraction": float(den / tot) if tot > 0 else 0.0, "threshold_db": thr, "road_level_shift_db": shift}
+    n_ind = effective_bins(np.concatenate(ws), BIN_CORRELATION) if ws else 0.0
+    dof = ctx.spectra.dof
+    g, b_, a_ = mean(nb - na), mean(nb), mean(na)
+    return {"gain_db": g, "error_before_db": b_, "error_after_db": a_,
+            "fraction": float(den / tot) if tot > 0 else 0.0, "threshold_db": thr, "road_level_shift_db": shift,
+            "independent_bins": n_ind, "estimator_floor_db": estimator_floor_db(dof),
+            "floor_upper_db": floor_upper_db(dof, n_ind) if n_ind > 0 else None,
+            "criterion_met": gain_criterion(g, b_, a_, dof, n_ind)}
+
+
+def full_band_independent_bins(ctx: Context) -> float:
+    """Independent bins [-] of the full-band, all-channel error figure (df/f weights)."""
+    w = np.gradient(ctx.f) / ctx.f
+    return effective_bins(np.tile(w, len(ctx.channels)), BIN_CORRELATION)

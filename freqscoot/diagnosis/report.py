@@ -1,7 +1,9 @@
 """PDF report of a diagnosis: measured vs model before/after, residuals, findings in words.
 
-One A4 page per channel (PSD measured / model before / model after on log axes, and the
-residual 10·log10(Ŝ/S) before and after), then a findings table. Written atomically
+A findings table, one A4 page per channel (PSD measured / model before / model after on
+log axes, and the residual 10·log10(Ŝ/S) before and after), then one page of evidence per
+finding (:func:`finding_figure`: residual with the finding band shaded; the line
+statistic against its threshold; the calibrated parameter with its 95 % interval). Written atomically
 (:func:`freqscoot.files.atomic_open`), never over an input.
 """
 
@@ -91,3 +93,79 @@ def write_report(diagnosis, path) -> None:
                 fig = channel_figure(diagnosis, c)
                 pdf.savefig(fig)
                 plt.close(fig)
+            for k in range(len(diagnosis.steps)):
+                fig = finding_figure(diagnosis, k)
+                pdf.savefig(fig)
+                plt.close(fig)
+
+
+def finding_figure(diagnosis, k: int):
+    """Evidence of finding ``k`` (0-based): the residual before/after on its channels with the
+    finding band shaded; for lines the harmonic F-statistic against its threshold; for a
+    calibration the fitted parameter with its 95 % interval and plausible range."""
+    from .gain import finding_band_mask
+
+    ctx = diagnosis.context
+    states = [diagnosis.state_before] + [c.state for c, _ in diagnosis.steps]
+    cand = diagnosis.steps[k][0]
+    before, after = states[k], states[k + 1]
+    fd = diagnosis.findings[k]
+    ev = fd["evidence"]
+    mask, _ = finding_band_mask(ctx, before, after)
+    extra = "line_statistic" in ev or ev.get("interval_method") is not None or "plausible_range" in ev
+    fig, axes = plt.subplots(2 if extra else 1, 1, figsize=_A4, squeeze=False,
+                             gridspec_kw={"height_ratios": [2, 1] if extra else [1]})
+    ax = axes[0, 0]
+    rb = _DB * ctx.residual(before)
+    ra = _DB * ctx.residual(after)
+    for j, c in enumerate(cand.channels):
+        i = ctx.channels.index(c)
+        col = f"C{j}"
+        ax.semilogx(ctx.f, rb[i], color=col, lw=0.6, alpha=0.5, label=f"{c}: before")
+        ax.semilogx(ctx.f, ra[i], color=col, lw=1.0, label=f"{c}: after")
+        ax.fill_between(ctx.f, -30, 30, where=mask[i], color=col, alpha=0.08, step="mid", lw=0)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylim(max(-30, np.nanmin(ra) - 3), min(30, np.nanmax(rb) + 3))
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("residual 10·log10(Ŝ/S) [dB]")
+    fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
+    ax.set_title(f"{k + 1}. {fd['cause']}{fr}: residual, finding band shaded", fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(True, which="both", alpha=0.3)
+    if extra:
+        ax2 = axes[1, 0]
+        if "line_statistic" in ev:
+            wm = ev["window_max_statistic"]
+            orders = sorted(int(o) for o in wm)
+            for j, c in enumerate(ctx.channels):
+                ax2.plot(orders, [wm[str(o)][j] for o in orders], "o-", ms=3, lw=0.7, label=c)
+            ax2.axhline(ev["line_threshold"], color="k", ls="--", lw=1,
+                        label=f"threshold (α = {ev['line_test_alpha']:.1e} per test)")
+            ax2.set_yscale("log")
+            ax2.set_xlabel("harmonic order k of v/(πD)")
+            ax2.set_ylabel("Fisher-combined F statistic, max in window")
+            ax2.legend(fontsize=7)
+        else:
+            p = ev["parameter"]
+            lo, hi = ev["plausible_range"]
+            v = cand.parameters[p]
+            ax2.axvspan(lo, hi, color="0.9", label="plausible range")
+            ax2.axvline(cand.parameters["model_value"], color="C0", ls="--", label="model value")
+            iv = ev.get("interval_95")
+            ax2.plot([v], [0.6], "o", color="C3", label="fitted by the diagnosis")
+            if iv is not None:
+                ax2.plot(iv, [0.4, 0.4], "-|", color="C2", lw=2, ms=12, label="95 % interval (identification)")
+                if ev.get("identified_estimate") is not None:
+                    ax2.plot([ev["identified_estimate"]], [0.4], "s", color="C2", label="identified estimate")
+            else:
+                ax2.text(0.02, 0.2, "no interval: " + ("unidentifiable" if ev.get("identifiable") is False
+                                                       else "not computed"), transform=ax2.transAxes, fontsize=8)
+            ax2.set_ylim(0, 1)
+            ax2.set_xscale("log")
+            ax2.set_yticks([])
+            ax2.set_xlabel(p)
+            ax2.set_title(ev.get("statement", ""), fontsize=8)
+            ax2.legend(fontsize=7)
+        ax2.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig

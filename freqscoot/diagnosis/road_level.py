@@ -21,12 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import polygamma, psi
 
-from ..analysis import psd
+from ..analysis import check_stable
+from ..model.assembly import OUTPUTS, assemble
+from ..model.response import road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
-from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, mode_factor,
-                       welch_kernel_matrix)
+from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, low_shape,
+                       mode_factor, welch_kernel_matrix)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
                       resolved_weight)
 
@@ -64,11 +66,16 @@ class Context:
     the road, modes, lines or noise cost array arithmetic only.
     """
 
-    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None, speed_bins=None):
+    def __init__(self, spectra: MeasuredSpectra, cache: dict | None = None, record=None, speed_bins=None):
         self.spectra = spectra
         # Varying speed (issue #9): (v_k / v_mean, w_k) of the ride; the road input is the
         # time-weighted mixture over them at the state's speed (None: one steady speed).
         self.speed_bins = speed_bins
+        #: The time record (``channels`` {location: (n,)} [m/s²], ``sample_rate_hz``) for
+        #: detectors that need more than the Welch spectrum (the harmonic F-test); or None.
+        self.record = record
+        #: Per-context results of state-independent detectors.
+        self.memo: dict = {}
         self.channels = spectra.channels
         self.f = spectra.frequency_hz
         self.df = spectra.df_hz
@@ -86,51 +93,122 @@ class Context:
         self.n_eff = float(np.sum(self.weight)) / BIN_CORRELATION
         # Shareable between contexts with the same bins (e.g. the two halves of a record).
         self._cache: dict = {} if cache is None else cache
+        self._flat: dict = {}
 
     # -- model evaluation
+    def flat(self, cfg) -> dict:
+        """``cfg.flat()``, memoised per configuration object (it is immutable)."""
+        hit = self._flat.get(id(cfg))
+        if hit is None or hit[0] is not cfg:
+            if len(self._flat) > 512:
+                self._flat.clear()
+            hit = self._flat[id(cfg)] = (cfg, cfg.flat())
+        return hit[1]
+
     def transfer(self, cfg) -> np.ndarray:
         """``|h_c(f)|²`` [(m/s²)²/m²·Hz/Hz] on the fine grid, (n_channels, n_fine)."""
-        key = (self.f_fine.size, float(self.f_fine[0]), float(self.df), self.channels, tuple(sorted(cfg.flat().items())))
+        flat = self.flat(cfg)
+        key = (self.f_fine.size, float(self.f_fine[0]), float(self.df), self.channels, tuple(sorted(flat.items())))
         T = self._cache.get(key)
         if T is None:
-            r = psd(cfg, self.f_fine, outputs=self.channels, road_psd=np.ones_like(self.f_fine))
-            T = np.stack([r.psd[c] for c in self.channels])
+            check_stable(assemble(flat))
+            T = self.transfer_batch(cfg, {})[0]
             if len(self._cache) > 256:
                 self._cache.clear()
             self._cache[key] = T
         return T
 
-    def transfer_speeds(self, cfg, speeds_m_s) -> np.ndarray:
-        """``|h_c(f; v_k)|²`` on the fine grid for several speeds, (K, n_channels, n_fine).
+    def transfer_batch(self, cfg, overrides: dict) -> np.ndarray:
+        """``|h_c(f)|²`` on the fine grid for a batch of configurations, (B, n_channels, n_fine).
 
-        Speed enters the model only through the wheelbase delay ``τ = p/v``, so the modal
-        form is built once and the delays are batched (:func:`~freqscoot.model.response.road_power`).
+        ``overrides`` {config path: (B,) values} replaces parameters of ``cfg``; the batch
+        is one :func:`~freqscoot.model.assembly.assemble` call and one batched modal
+        response (:func:`~freqscoot.model.response.road_power`, double precision), as
+        :mod:`freqscoot.metrics` evaluates sweeps: ``|H_f + H_r·e^{−j2πfτ}|²``
+        (:func:`freqscoot.psd`'s form).
         """
-        from ..analysis import linear_model
-        from ..model.response import modal_form, road_power
+        par = dict(self.flat(cfg))
+        par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items()})
+        model = assemble(par)
+        idx = [OUTPUTS.index(c) for c in self.channels]
+        T = road_power(model, self.f_fine, np.atleast_1d(model.delay_s), idx, np.float64)
+        return T.reshape((-1,) + T.shape[-2:])
 
-        key = ("speeds", self.f_fine.size, float(self.df), self.channels, tuple(np.round(speeds_m_s, 12)),
-               tuple(sorted((k, v) for k, v in cfg.flat().items() if k != "speed_kmh")))
-        T = self._cache.get(key)
-        if T is None:
-            model = linear_model(cfg)
-            idx = [model.outputs.index(c) for c in self.channels]
-            tau = float(model.wheelbase_m) / np.asarray(speeds_m_s, dtype=float)
-            T = road_power(modal_form(model), self.f_fine, tau, idx, dtype=np.float64)
-            if len(self._cache) > 256:
-                self._cache.clear()
-            self._cache[key] = T
-        return T
+    def unit_batch(self, state: ModelState, overrides: dict | None = None, speed_scale=None) -> np.ndarray:
+        """Broadband model at unit road level on the fine grid for a batch, (B, n_channels, n_fine).
+
+        ``overrides`` {config path: (B,) values} as for :meth:`transfer_batch`; ``speed_scale``
+        (B,) [-] scales the speed of each member with the road's cut-off ``λ_min`` and the
+        contact-patch length (so those stay where they are in frequency and only the
+        wheelbase delay ``p/v`` moves: the speed scan). A ride with a speed trace is the
+        time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`).
+        The state's added modes multiply the result.
+        """
+        from ..spectra.speed_mixture import mix_over_speeds
+
+        overrides = dict(overrides or {})
+        ratios, weights = self.speed_bins if self.speed_bins is not None else (np.ones(1), np.ones(1))
+        sizes = [np.size(v) for v in overrides.values()] + ([np.size(speed_scale)] if speed_scale is not None else [])
+        B = max(sizes, default=1)
+        x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))
+        v0 = state.speed_m_s
+
+        def member(ratio):
+            if speed_scale is None and "speed_kmh" not in overrides:
+                v = v0 * ratio
+                if overrides:
+                    T = self.transfer_batch(state.config, {**overrides, "speed_kmh": np.full(B, v * 3.6)})
+                else:   # one configuration: cached per speed (fits that move only road, modes, lines)
+                    cfg = state.config if ratio == 1.0 else state.config.replace(speed_kmh=v * 3.6)
+                    T = self.transfer(cfg)[None]
+                return T * self.road(state, speed_m_s=v)[None, None, :]
+            over = dict(overrides)
+            over["speed_kmh"] = np.broadcast_to(np.asarray(overrides.get("speed_kmh", v0 * 3.6), dtype=float), (B,)) * ratio * x
+            T = self.transfer_batch(state.config, over)
+            G = np.stack([self.road(state.with_(lambda_min_m=state.lambda_min_m * xi, envelope_m=state.envelope_m * xi),
+                                    speed_m_s=vi / 3.6) for xi, vi in zip(x, over["speed_kmh"])])
+            return T * G[:, None, :]
+
+        M = mix_over_speeds(member, ratios, weights) if self.speed_bins is not None else member(1.0)
+        for m in state.modes:
+            p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
+            M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)[None]
+        return M
+
+    def chi2_level_batch(self, state: ModelState, M: np.ndarray, iterations: int = 6) -> tuple:
+        """Road level fitted and chi-square for each member of a batch ``M`` (B, nch, n_fine),
+        the broadband model at unit road level on the fine grid (:meth:`unit_batch`).
+
+        The state's additive terms are kept. Returns ``(log_gd (B,), chi2 (B,))``, the batch
+        form of :meth:`fit_level` followed by :meth:`chi2`.
+        """
+        Bu = np.maximum(M @ self.kernel.T, 0.0)                                  # (B, nch, nb)
+        A = self.additive(state)[None]
+        lg = np.full(M.shape[0], state.log_gd if np.isfinite(state.log_gd) else 0.0)
+        for _ in range(iterations):
+            g = np.exp(lg)[:, None, None]
+            Mt = g * Bu + A
+            r = self.lnS[None] - np.log(np.maximum(Mt, 1e-300))
+            sgn = np.where(np.abs(r) < _CLIP, g * Bu / np.maximum(Mt, 1e-300), 0.0)
+            den = np.sum(self.weight * sgn * sgn, axis=(1, 2))
+            step = np.where(den > 0, np.sum(self.weight * sgn * r, axis=(1, 2)) / np.where(den > 0, den, 1.0), 0.0)
+            lg = lg + np.clip(step, -10.0, 10.0)
+            if np.all(np.abs(step) < 1e-6):
+                break
+        Mt = np.exp(lg)[:, None, None] * Bu + A
+        r = np.clip(self.lnS[None] - np.log(np.maximum(Mt, 1e-300)), -_CLIP, _CLIP)
+        return lg, np.sum(self.weight * r * r, axis=(1, 2)) / self.var / BIN_CORRELATION
 
     def road(self, state: ModelState, f=None, speed_m_s: float | None = None) -> np.ndarray:
-        """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter.
+        """Temporal road PSD at unit ``G_d(n0)`` [m²/Hz per m³] with the enveloping filter
+        (at the state's speed, or at ``speed_m_s`` [m/s]).
 
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
-        and the speed. ``speed_m_s`` overrides the state's speed (one bin of a mixture).
+        and the speed.
         """
-        v = state.speed_m_s if speed_m_s is None else speed_m_s
+        v = state.speed_m_s if speed_m_s is None else float(speed_m_s)
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
         if f is None:
             f, h = self.f_fine, self.cell
@@ -144,28 +222,20 @@ class Context:
 
     def broadband_unit(self, state: ModelState) -> np.ndarray:
         """Broadband model at unit road level, Welch-smoothed, on the bins (n_channels, nb)."""
-        if self.speed_bins is None:
-            M = self.transfer(state.config) * self.road(state)[None, :]
-        else:
-            from ..spectra.speed_mixture import mix_over_speeds
-            ratios, weights = self.speed_bins
-            speeds = state.speed_m_s * ratios
-            T = dict(zip(speeds, self.transfer_speeds(state.config, speeds)))
-            M = mix_over_speeds(lambda v: T[v] * self.road(state, speed_m_s=v)[None, :], speeds, weights)
-        for m in state.modes:
-            p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
-            M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)
-        return self.smooth(M)
+        return self.smooth(self.unit_batch(state)[0])
 
     def smooth(self, M_fine: np.ndarray) -> np.ndarray:
         """Expected Welch estimate at the bins of a fine-grid PSD: the full Hann kernel."""
         return M_fine @ self.kernel.T
 
     def additive(self, state: ModelState) -> np.ndarray:
-        """Lines and noise floor on the bins (n_channels, nb) [(m/s²)²/Hz]."""
+        """Lines, noise floor and low-frequency content on the bins (n_channels, nb) [(m/s²)²/Hz]."""
         A = np.zeros((len(self.channels), self.f.size))
         for i, c in enumerate(self.channels):
             A[i] += state.noise.get(c, 0.0)
+            if c in state.low:
+                P, fc = state.low[c]
+                A[i] += P * low_shape(self.f, fc)
         if state.lines is not None:
             K = self.line_shapes(state.lines.fundamental_hz, state.lines.orders)   # (n_orders, nb)
             for i, c in enumerate(self.channels):
@@ -289,8 +359,7 @@ def compare(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ) -> C
     resolution_hz : float
         Welch bin spacing [Hz].
     """
-    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz,
-                                   segments=getattr(run, "segment_ranges", None)), None, speed_ratios(run))
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=band, resolution_hz=resolution_hz))
     st = ctx.initial_state(operating_config(config, run))
     M = ctx.evaluate(st)
     err = ctx.error_db(st, M)

@@ -16,20 +16,24 @@ cause                         extension (parameters)
 ``road_cutoff``               smaller λ_min [m]: the road content above v/λ_min
 ``tire_enveloping``           Gaussian contact-patch filter ``exp(−(2π n a)²)``, a [m]
 ``unmodelled_mode``           added modal DOF: f_n [Hz], ζ [-], participation per channel [-]
-``stiffness_mismatch``        ``tires.stiffness_scale_front`` or ``_rear`` [-]
-``damping_mismatch``          ``tires.damping_front_Ns_m`` or ``_rear`` [N·s/m]
+``stiffness_mismatch``        ``tires.stiffness_scale_front``/``_rear`` [-], ``rider.ankle_stiffness_Nm_rad``
+``damping_mismatch``          ``tires.damping_front_Ns_m``/``_rear`` [N·s/m], ``rider.ankle_damping_Nms_rad``
+``frame_mismatch``            ``frame.mass_kg`` [kg], ``frame.pitch_inertia_kgm2`` [kg·m²], ``frame.cg_x_m``, ``wheelbase_m`` [m]
 ``periodic_excitation``       lines at k·f_w, f_w ≈ v/(πD) [Hz], variance per line [(m/s²)²]
 ``speed_mismatch``            speed [km/h] (moves the wheelbase ripple v/p, cut-off, level)
 ``sensor_noise``              white floor per channel [(m/s²)²/Hz]
+``rider_input``               low-frequency term P/(1 + (f/f_c)⁴) per channel, P [(m/s²)²/Hz], f_c [Hz]
+``orientation_leak``          the same term on a rotating sensor (coherent with its other axes)
 ============================  ==============================================================
 """
 
 from __future__ import annotations
 
 from .base import Candidate
-from .calibration import fit_damping_mismatch, fit_speed_mismatch, fit_stiffness_mismatch
+from .calibration import fit_damping_mismatch, fit_frame_mismatch, fit_speed_mismatch, fit_stiffness_mismatch
 from .lines import fit_periodic_excitation
 from .modes import fit_unmodelled_mode
+from .rider import fit_orientation_leak, fit_rider_input
 from .road import fit_road_cutoff, fit_road_waviness, fit_tire_enveloping
 from .sensor import MIN_NOISE_DENSITY, MIN_NOISE_RELATIVE, fit_sensor_noise, noise_floor_minimum
 
@@ -41,9 +45,12 @@ CAUSES = {
     "unmodelled_mode": fit_unmodelled_mode,
     "stiffness_mismatch": fit_stiffness_mismatch,
     "damping_mismatch": fit_damping_mismatch,
+    "frame_mismatch": fit_frame_mismatch,
     "speed_mismatch": fit_speed_mismatch,
     "road_waviness": fit_road_waviness,
     "tire_enveloping": fit_tire_enveloping,
+    "rider_input": fit_rider_input,
+    "orientation_leak": fit_orientation_leak,
 }
 
 #: Each cause in words, for the report's findings table.
@@ -52,11 +59,14 @@ DESCRIPTIONS = {
     "road_cutoff": "the data has road content above v/λ_min that the model leaves out (paper Section 4)",
     "tire_enveloping": "the data falls off faster than the model at short wavelengths: the tire's contact patch filters the road",
     "unmodelled_mode": "a resonance in the data that the model lacks (e.g. stem or frame bending)",
-    "stiffness_mismatch": "a model wheel-hop peak at the wrong frequency: the tire stiffness differs",
-    "damping_mismatch": "a model wheel-hop peak of the wrong height or width: the tire damping differs",
+    "stiffness_mismatch": "a model peak at the wrong frequency: a tire's (or the ankle's) stiffness differs",
+    "damping_mismatch": "a model peak of the wrong height or width: a tire's (or the ankle's) damping differs",
+    "frame_mismatch": "the wheel-hop peaks or the wheelbase ripple move together: the frame's mass, pitch inertia, CoG or wheelbase differs",
     "periodic_excitation": "narrow lines at the wheel rotation frequency v/(πD) and its harmonics (out-of-round wheel, motor cogging)",
     "speed_mismatch": "the wheelbase-filter ripple spacing does not match v/p at the logged speed",
     "sensor_noise": "a flat floor where the model keeps falling: sensor or acquisition noise",
+    "rider_input": "low-frequency content on the deck below the pitch mode that the road does not make: the rider's own motion (kicks, sway, weight shifts)",
+    "orientation_leak": "low-frequency content on a sensor that rotates (handlebar): gravity leaking into its projected vertical",
 }
 
 __all__ = ["CAUSES", "DESCRIPTIONS", "Candidate", "MIN_NOISE_DENSITY", "MIN_NOISE_RELATIVE", "noise_floor_minimum"]

@@ -7,8 +7,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ...model.assembly import assemble
-from ...model.modes import mode_list
 from ..expected import ModelState
 from ..road_level import Context
 from ..spectra import BIN_CORRELATION
@@ -56,8 +54,3 @@ def _scan(objective, grid):
         if res.fun < vals[i]:
             return float(res.x), float(res.fun)
     return float(grid[i]), float(vals[i])
-
-
-def _wheel_mode_hz(cfg, wheel: str) -> float | None:
-    """The wheel-hop mode's frequency [Hz], or None if the configuration has no such (underdamped) mode."""
-    return next((m.frequency_hz for m in mode_list(assemble(cfg.flat())) if m.label == f"{wheel}_wheel"), None)

@@ -1,66 +1,114 @@
-"""Narrow lines at the wheel rotation frequency and its harmonics (``periodic_excitation``)."""
+"""Narrow lines at the wheel rotation frequency and its harmonics (``periodic_excitation``).
+
+Detector: Thomson's harmonic F-test (:mod:`freqscoot.diagnosis.linetest`) on the time
+record, in a window ``k·f_w0·(1 ± WHEEL_UNCERTAINTY)`` around every harmonic of the
+logged wheel frequency ``f_w0 = v/(πD)``. A line is *detected* where the combined
+statistic exceeds the χ²_{2M} point of its Bonferroni share of the cause's false-alarm
+rate (:mod:`freqscoot.diagnosis.significance`), the tests being channels × harmonics ×
+independent frequency cells (width ``1/T_s``) in the windows. A broad excess near a
+harmonic is continuum to the F-test and is never a line.
+
+The fundamental is then estimated from the detected line frequencies (least squares
+``f_k = k·f_w``), not taken from v/(πD); the extension puts a line of fitted variance at
+each detected (channel, order) on the Welch spectrum.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..expected import Lines, ModelState
+from ..linetest import fisher_statistic
 from ..road_level import Context
-from ..spectra import _CLIP, BIN_CORRELATION
+from ..significance import chi2_threshold, per_test_alpha
+from ..spectra import _CLIP
 from .base import _DB, Candidate
 
+#: Relative uncertainty of the true wheel rotation frequency about v/(πD) [-]: logged speed
+#: ±3 % (GNSS or a calibrated speedometer), the rolling radius under load up to 3 % below
+#: the nominal radius (R − δ₀/3 with δ₀ ≈ 5-10 mm static deflection on R ≈ 0.11 m,
+#: Pacejka 2012, *Tire and Vehicle Dynamics*, sec. 7.2). A larger speed error is
+#: ``speed_mismatch``'s, and lines that far off are missed rather than guessed.
+WHEEL_UNCERTAINTY = 0.06
 
-def fit_periodic_excitation(ctx: Context, state: ModelState, *, search: float = 0.03) -> Candidate | None:
-    """Lines at k·f_w, f_w = v/(πD): out-of-round or non-uniform wheel, hub-motor cogging.
 
-    The fundamental is scanned within ±``search`` of v/(πD) (wheel diameter and speed are
-    known to a few per cent); per channel and order the line variance is fitted on a log
-    grid, and a line is kept only if it pays its BIC cost on its own.
+def line_search(ctx: Context, state: ModelState, run) -> dict | None:
+    """Harmonic F-test in the windows around k·v/(πD): detected lines and the test's numbers.
+
+    Returns None if no harmonic window lies in the band; else a dict with ``detected``
+    [(channel index, order, frequency [Hz], statistic)], ``threshold``, ``alpha``,
+    ``n_tests``, the per-window maxima ``window_max`` {order: [stat per channel]} and the
+    logged ``f_w0`` [Hz].
     """
     f_w0 = state.speed_m_s / (np.pi * float(state.config["wheel_diameter_m"]))
-    base = ctx.evaluate(state)                       # (nch, nb)
-    lnS = ctx.lnS
-    df = ctx.df
-    cost = np.log(ctx.n_eff)
-    orders = np.arange(1, int(ctx.f[-1] / (f_w0 * (1 + search))) + 1)
-    if orders.size == 0:
+    lo_b, hi_b = ctx.spectra.band
+    x = np.stack([np.asarray(run.channels[c], dtype=float) for c in ctx.channels])
+    fgrid, stat, dof, res, amp = fisher_statistic(x, run.sample_rate_hz, hi_b * (1 + WHEEL_UNCERTAINTY),
+                                                  getattr(run, "segment_ranges", None))
+    orders = [k for k in range(1, int(hi_b / (f_w0 * (1 - WHEEL_UNCERTAINTY))) + 1)
+              if k * f_w0 * (1 + WHEEL_UNCERTAINTY) >= lo_b and k * f_w0 * (1 - WHEEL_UNCERTAINTY) <= hi_b]
+    if not orders:
         return None
-    half = 3
-    levels = np.arange(-2.0, 12.01, 0.25)            # ln(P / (S_model·Δf))
-    best = None
-    for fw in f_w0 * np.linspace(1 - search, 1 + search, 121):
-        fk = orders * fw
-        idx0 = np.rint((fk - ctx.f[0]) / df).astype(int)
-        ok = (idx0 - half >= 0) & (idx0 + half < ctx.f.size)
-        if not ok.any():
+    cells = sum(max(1.0, 2 * WHEEL_UNCERTAINTY * k * f_w0 / res) for k in orders)
+    n_tests = cells * len(ctx.channels)
+    alpha = per_test_alpha("periodic_excitation", n_tests)
+    thr = chi2_threshold(dof, alpha)
+    detected, window_max = [], {}
+    for k in orders:
+        sel = np.nonzero((fgrid >= k * f_w0 * (1 - WHEEL_UNCERTAINTY)) & (fgrid <= k * f_w0 * (1 + WHEEL_UNCERTAINTY))
+                         & (fgrid >= lo_b) & (fgrid <= hi_b))[0]
+        if sel.size == 0:
             continue
-        idx = idx0[ok][:, None] + np.arange(-half, half + 1)[None, :]          # (K, 7)
-        kern = ctx.line_shapes(1.0, fk[ok])[np.arange(ok.sum())[:, None], idx]  # κ at those bins (K, 7)
-        Mb = np.maximum(base[:, idx], 1e-300)                                    # (nch, K, 7)
-        Pref = np.maximum(base[:, idx0[ok]], np.exp(lnS[:, idx0[ok]]) * 1e-3) * df   # (nch, K)
-        P = Pref[..., None] * np.exp(levels)                                     # (nch, K, L)
-        M = Mb[:, :, None, :] + P[..., None] * kern[None, :, None, :]            # (nch, K, L, 7)
-        r0 = np.clip(lnS[:, idx] - np.log(Mb), -_CLIP, _CLIP)
-        r = np.clip(lnS[:, idx][:, :, None, :] - np.log(M), -_CLIP, _CLIP)
-        wt = ctx.weight[:, idx]                                                  # (nch, K, 7)
-        gain = (np.sum(wt * r0 ** 2, axis=-1)[..., None] - np.sum(wt[:, :, None, :] * r ** 2, axis=-1)) / ctx.var / BIN_CORRELATION
-        j = np.argmax(gain, axis=-1)                                             # (nch, K)
-        g = np.take_along_axis(gain, j[..., None], -1)[..., 0]
-        keep = g > cost
-        total = float(np.sum(np.where(keep, g - cost, 0.0)))
-        if best is None or total > best[0]:
-            Pfit = np.where(keep, np.take_along_axis(P, j[..., None], -1)[..., 0], 0.0)
-            best = (total, fw, orders[ok], Pfit, keep)
-    if best is None or best[0] <= 0:
+        j = sel[np.argmax(stat[:, sel], axis=1)]                    # best cell per channel
+        window_max[k] = [float(stat[i, jj]) for i, jj in enumerate(j)]
+        for i, jj in enumerate(j):
+            if stat[i, jj] > thr:
+                detected.append((i, k, float(fgrid[jj]), float(stat[i, jj]), float(amp[i, jj])))
+    return {"detected": detected, "threshold": thr, "alpha": alpha, "n_tests": n_tests, "dof": dof,
+            "window_max": window_max, "f_w0": f_w0, "resolution_hz": res}
+
+
+def fit_periodic_excitation(ctx: Context, state: ModelState) -> Candidate | None:
+    """Lines at k·f_w, f_w from the data: out-of-round or non-uniform wheel, hub-motor cogging."""
+    if ctx.record is None:
         return None
-    total, fw, ords, Pfit, keep = best
-    chans = tuple(c for i, c in enumerate(ctx.channels) if keep[i].any())
-    power = {c: Pfit[i] for i, c in enumerate(ctx.channels) if keep[i].any()}
-    new = ctx.fit_level(state.with_(lines=Lines(float(fw), tuple(int(k) for k in ords), power)))
-    line_db = {c: float(_DB * np.log(np.sum(power[c]))) for c in chans}
+    key = ("line_search", state.speed_m_s, float(state.config["wheel_diameter_m"]))
+    s = ctx.memo.get(key)
+    if s is None:
+        s = ctx.memo[key] = line_search(ctx, state, ctx.record)
+    if s is None or not s["detected"]:
+        return None
+    det = s["detected"]
+    ks = np.array([d[1] for d in det], dtype=float)
+    fs_ = np.array([d[2] for d in det])
+    fw = float(np.sum(ks * fs_) / np.sum(ks * ks))                  # least squares f_k = k·f_w
+    ords = tuple(sorted({d[1] for d in det}))
+    # Line variance per detected (channel, order): A²/2 from the F-test amplitude as the
+    # start, refined on the Welch spectrum over a ±1 decade log grid (the tapers' amplitude
+    # is biased low when the line falls between grid cells).
+    base = ctx.evaluate(state)
+    K = ctx.line_shapes(fw, ords)                                   # (n_orders, nb)
+    power = {c: np.zeros(len(ords)) for c in ctx.channels}
+    levels = np.linspace(-2.3, 2.3, 47)
+    for i, k, f, st, a in det:
+        c = ctx.channels[i]
+        o = ords.index(k)
+        band = K[o] > 1e-3 * K[o].max()
+        P = 0.5 * a * a * np.exp(levels)[:, None]
+        M = base[i][None, band] + P * K[o][None, band]
+        r = np.clip(ctx.lnS[i][None, band] - np.log(M), -_CLIP, _CLIP)
+        power[c][o] = float(P[int(np.argmin(np.sum(ctx.weight[i][None, band] * r * r, axis=1))), 0])
+    chans = tuple(c for c in ctx.channels if power[c].any())
+    power = {c: power[c] for c in chans}
+    new = ctx.fit_level(state.with_(lines=Lines(fw, ords, power)))
     return Candidate("periodic_excitation", "wheel_lines", new,
-                     {"fundamental_hz": float(fw), "orders": [int(k) for k, kp in zip(ords, keep.any(axis=0)) if kp],
+                     {"fundamental_hz": fw, "orders": list(ords),
                       "line_variance_m2_s4": {c: [float(x) for x in power[c]] for c in chans}},
-                     chans, float(fw), int(keep.sum()) + 1,
-                     {"wheel_frequency_logged_hz": float(f_w0), "lines_kept": int(keep.sum()),
-                      "total_line_power_db_re_1_m2_s4": line_db})
+                     chans, fw, len(det) + 1,
+                     {"wheel_frequency_logged_hz": float(s["f_w0"]), "lines_kept": len(det),
+                      "total_line_power_db_re_1_m2_s4": {c: float(_DB * np.log(np.sum(power[c]))) for c in chans},
+                      "line_test": "Thomson harmonic F-test, Fisher-combined over segments",
+                      "line_statistic": [{"channel": ctx.channels[i], "order": k, "frequency_hz": f, "statistic": st}
+                                         for i, k, f, st, a in det],
+                      "line_threshold": s["threshold"], "line_test_alpha": s["alpha"], "line_tests": s["n_tests"],
+                      "line_test_dof": s["dof"], "window_max_statistic": {str(k): v for k, v in s["window_max"].items()}})

@@ -1,32 +1,96 @@
-"""A resonance the model lacks (``unmodelled_mode``): an added base-excited modal DOF."""
+"""A resonance the model lacks (``unmodelled_mode``): an added base-excited modal DOF.
+
+Detector: a resonance-shaped peak in the residual, narrow against its local continuum
+(matched filter, :mod:`freqscoot.diagnosis.resonance`), significant at the cause's
+Bonferroni share of the family-wise false-alarm rate over channels × templates
+(:mod:`freqscoot.diagnosis.significance`), and not a shifted copy of a model mode: a
+peak within ±30 % of a model mode that the data lacks (significant dip at the model
+mode's own frequency and damping) is that mode's stiffness/damping mismatch. The
+extension is fitted only on the channels where the peak is significant.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.signal import find_peaks
 
+from ...model.assembly import assemble
+from ...model.modes import mode_list
+from .. import resonance
 from ..expected import AddedMode, ModelState
 from ..road_level import Context
-from ..spectra import BIN_CORRELATION
-from .base import _DB, Candidate, _helped
+from ..significance import normal_threshold, per_test_alpha
+from .base import _DB, Candidate
 
 
-def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[float]:
-    """Frequencies [Hz] where the 3-bin-smoothed residual rises 5 σ above the model."""
+#: Relative distance [-] within which a peak next to a model mode that the data lacks (a
+#: significant dip at the model mode) is that mode shifted — a calibration difference —
+#: and not an added mode: a stiffness factor 0.5-2 moves a mode by up to ~30 %
+#: (f ∝ √k with a partial strain-energy share).
+SHIFTED_COPY = 0.30
+#: Model parameters whose local effect on the spectrum is continuum to the peak test (a
+#: peak that a small change of a model mode explains is that mode's mismatch): both
+#: tires' stiffness and damping.
+CALIBRATION_PATHS = ("tires.stiffness_scale_front", "tires.stiffness_scale_rear", "tires.damping_front_Ns_m",
+                     "tires.damping_rear_Ns_m")
+#: One-sided level of the dip test [-]: the model mode is "missing" from the data if its
+#: template's z is below the 5 % point (a lenient test: a wrong dip only costs a miss).
+DIP_ALPHA = 0.05
+#: Plausible damping ratio [-] of an added structural mode (resonance.ZETAS' source; the
+#: upper end doubles the widest template): outside it the peak is not accepted as a mode.
+ZETA_RANGE = (0.005, 0.08)
+
+
+def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tuple]:
+    """Significant resonance peaks in the residual (:mod:`freqscoot.diagnosis.resonance`).
+
+    Returns up to ``n_max`` ``(f0 [Hz], ζ, channels, z per channel, threshold)``, strongest
+    first, none within ±5 % of a stronger one and none a shifted copy of a model mode.
+    """
     r = ctx.residual(state)
-    k = np.ones(3) / 3
-    rs = np.array([np.convolve(x, k, mode="same") for x in r])
-    sigma = np.sqrt(ctx.var * BIN_CORRELATION / 3)
-    found = []
-    for x in rs:
-        idx, props = find_peaks(x, height=5 * sigma, prominence=5 * sigma)
-        found += [(float(props["prominences"][n]), float(ctx.f[i])) for n, i in enumerate(idx)]
-    found.sort(reverse=True)
-    out: list[float] = []
-    for _, f0 in found:
-        if all(abs(f0 / g - 1) > 0.05 for g in out):
-            out.append(f0)
+    if len(ctx.channels) >= 3:
+        # The road's spectrum multiplies every channel's PSD alike, so a misfit of its shape
+        # (contact-patch filter, cut-off, slope) is common to all channels in the log
+        # residual; a mode moves channels by different amounts. Only the channel-specific
+        # part (residual less its median over channels) is evidence of a mode.
+        r = r - np.median(r, axis=0, keepdims=True)
+    tau0 = float(state.config["wheelbase_m"]) / state.speed_m_s
+    tau = (tau0, resonance.ripple_delay(ctx, r, tau0))
+    J = resonance.calibration_jacobian(ctx, state, CALIBRATION_PATHS)
+    if len(ctx.channels) >= 3:
+        J = J - np.median(J, axis=1, keepdims=True)
+    f0s, zetas, z = resonance.scan(ctx, r, tau, J)
+    if f0s.size == 0:
+        return []
+    thr = normal_threshold(per_test_alpha("unmodelled_mode", z.size))
+    model_modes = [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(state.config.flat()))
+                   if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
+    crit = -normal_threshold(DIP_ALPHA)
+    missing = [fm for fm, zm in model_modes if np.any(resonance.dip(ctx, r, fm, float(np.clip(zm, 0.01, 0.3)), tau) < crit)]
+    # Narrow content that is phase-coherent is a line, not a mode: no peak within the
+    # line kernel's main lobe (±2 bins) of a line the harmonic F-test detected or the
+    # model already carries.
+    line_hz = [d[2] for v in ctx.memo.values() if isinstance(v, dict) and "detected" in v for d in v["detected"]]
+    if state.lines is not None:
+        line_hz += [k * state.lines.fundamental_hz for k in state.lines.orders]
+    best = np.max(z, axis=1)
+    order = np.argsort(-best)
+    out: list[tuple] = []
+    for t in order:
+        if best[t] <= thr:
+            break
+        f0 = float(f0s[t])
+        if any(abs(f0 / g[0] - 1) <= 0.05 for g in out):
+            continue
+        if any(abs(f0 / fm - 1) <= SHIFTED_COPY for fm in missing):
+            continue
+        if any(abs(f0 - fl) <= 2 * ctx.df + float(zetas[t]) * f0 for fl in line_hz):
+            continue
+        # Channels: significant at any template within ±5 % of f0.
+        near = np.abs(f0s / f0 - 1) <= 0.05
+        zc = np.max(z[near], axis=0)
+        chans = tuple(c for c, x in zip(ctx.channels, zc) if x > thr)
+        out.append((f0, float(zetas[t]), chans, {c: float(x) for c, x in zip(ctx.channels, zc)}, thr))
         if len(out) == n_max:
             break
     return out
@@ -37,47 +101,44 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
     peaks = _residual_peaks(ctx, state)
     if not peaks:
         return None
-    nch = len(ctx.channels)
     sqrt_w = np.sqrt(ctx.weight)
+    r0 = ctx.residual(state)
     best = None
-    for f0 in peaks:
+    for f0, z_t, chans, zc, thr in peaks:
         i0 = int(np.argmin(np.abs(ctx.f - f0)))
-        h = np.exp(np.clip(ctx.residual(state)[:, i0], 0, None))
+        h = np.exp(np.clip(r0[[ctx.channels.index(c) for c in chans], i0], 0, None))
+        nch = len(chans)
 
-        def unpack(x):
-            return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(ctx.channels)})
+        def unpack(x, chans=chans):
+            return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
 
-        def resid(x):
+        def resid(x, unpack=unpack):
             st = ctx.fit_level(state.with_(modes=state.modes + (unpack(x),)), iterations=2)
             return (sqrt_w * ctx.residual(st)).ravel()
 
-        lo = np.r_[np.log(f0 / 1.15), np.log(0.005), np.full(nch, -0.5)]
-        hi = np.r_[np.log(f0 * 1.15), np.log(0.3), np.full(nch, 2.0)]
+        lo = np.r_[np.log(f0 / 1.05), np.log(ZETA_RANGE[0]), np.full(nch, 0.0)]
+        hi = np.r_[np.log(f0 * 1.05), np.log(ZETA_RANGE[1]), np.full(nch, 2.0)]
         # Two starts in ζ (light / moderate damping): from one start the trust region can
         # stall in the valley where a wider, detuned mode trades f_n against ζ.
         sol = None
         for z0 in (0.02, 0.05):
-            p_start = np.clip(2 * z0 * np.sqrt(h) * (h > 1.5), 0.0, 1.5)
+            p_start = np.clip(2 * z0 * np.sqrt(h), 0.05, 1.5)
             x0 = np.r_[np.log(f0), np.log(z0), p_start]
-            s = least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale="jac", max_nfev=80)
+            s = least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale="jac", max_nfev=60)
             if sol is None or s.cost < sol.cost:
                 sol = s
         mode = unpack(sol.x)
         new = ctx.fit_level(state.with_(modes=state.modes + (mode,)))
-        chans = _helped(ctx, state, new)
-        if not chans:
-            continue
-        # Channels that do not pay for their participation get none.
-        mode = AddedMode(mode.frequency_hz, mode.damping_ratio, {c: p for c, p in mode.participation.items() if c in chans})
-        new = ctx.fit_level(state.with_(modes=state.modes + (mode,)))
         chi = ctx.chi2(new)
         if best is None or chi < best[0]:
-            best = (chi, new, mode, chans, f0)
+            best = (chi, new, mode, chans, f0, zc, thr)
     if best is None:
         return None
-    _, new, mode, chans, f0 = best
+    _, new, mode, chans, f0, zc, thr = best
     return Candidate("unmodelled_mode", "added_mode", new,
                      {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio,
                       "participation": dict(mode.participation)},
                      chans, mode.frequency_hz, 2 + len(chans),
-                     {"residual_peak_hz": f0, "peak_residual_db": float(_DB * np.max(ctx.residual(state)[:, int(np.argmin(np.abs(ctx.f - f0)))]))})
+                     {"residual_peak_hz": f0, "peak_residual_db": float(_DB * np.max(r0[:, int(np.argmin(np.abs(ctx.f - f0)))])),
+                      "peak_test": "resonance matched filter against a local quadratic continuum",
+                      "peak_statistic": zc, "peak_threshold": thr})

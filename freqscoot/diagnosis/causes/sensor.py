@@ -7,7 +7,8 @@ import numpy as np
 from ..expected import ModelState
 from ..road_level import Context
 from ..spectra import _CLIP
-from .base import _DB, Candidate, _helped
+from ..significance import chi2_threshold, per_test_alpha
+from .base import _DB, Candidate, _chi2_per_channel
 
 #: Lowest floor [m/s²/√Hz] that can be an accelerometer's (or its acquisition's) noise:
 #: 0.1 µg/√Hz. MEMS sensors are 20-300 µg/√Hz (ADXL355: 22.5), general-purpose IEPE
@@ -18,6 +19,12 @@ MIN_NOISE_DENSITY = 0.1e-6 * 9.80665
 #: with 9 significant digits: ~1e-18 of the signal power; float32: ~1e-14) and the
 #: estimator's own leakage, not sensor noise.
 MIN_NOISE_RELATIVE = 1e-12
+#: Highest floor [m/s²/√Hz] accepted as sensor noise: 1 mg/√Hz, 3× the noisiest
+#: accelerometer class in use for ride recordings (ADXL335 data sheet: 300 µg/√Hz), 5× a
+#: phone's (BMI160: 180 µg/√Hz), 45× a measurement MEMS (ADXL355: 22.5 µg/√Hz). A flat
+#: floor above it is content the model lacks (road beyond the cut-off, nonlinearity,
+#: calibration misfit), not noise.
+MAX_NOISE_DENSITY = 1e-3 * 9.80665
 
 
 def noise_floor_minimum(S: np.ndarray) -> float:
@@ -43,7 +50,8 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
         A0 = ctx.additive(st.with_(noise={}))
         for i, c in enumerate(ctx.channels):
             S = ctx.spectra.psd[i]
-            lo, hi = np.log(max(np.min(S) * 0.01, noise_floor_minimum(S))), np.log(np.median(S))
+            lo = np.log(max(np.min(S) * 0.01, noise_floor_minimum(S)))
+            hi = np.log(min(np.median(S), MAX_NOISE_DENSITY ** 2))
             if lo >= hi:
                 continue
             grid = lo + np.linspace(0, 1, 60) * (hi - lo)
@@ -52,8 +60,19 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
             j = int(np.argmin(np.sum(ctx.weight[i] * r ** 2, axis=1)))
             noise[c] = float(np.exp(grid[j]))
         st = ctx.fit_level(st.with_(noise=dict(noise)))
-    # Keep the floor only where it pays for its parameter on its own channel.
-    keep = {c: noise[c] for c in _helped(ctx, state.with_(log_gd=st.log_gd), st)}
+    # Keep a floor only where it is (a) inside the plausible range, not at its top, and
+    # (b) significant on its own channel: likelihood ratio over the residual dispersion
+    # (quasi-likelihood) above the χ²₁ point of the cause's false-alarm share per channel.
+    thr = chi2_threshold(1, per_test_alpha("sensor_noise", len(ctx.channels)))
+    before = _chi2_per_channel(ctx, state.with_(log_gd=st.log_gd))
+    after = _chi2_per_channel(ctx, st)
+    n_ch = ctx.n_eff / len(ctx.channels)
+    lr = {}
+    for i, c in enumerate(ctx.channels):
+        if c not in noise or c in state.noise or noise[c] >= 0.99 * MAX_NOISE_DENSITY ** 2:
+            continue
+        lr[c] = float((before[i] - after[i]) / max(1.0, after[i] / max(n_ch - 1.0, 1.0)))
+    keep = {c: noise[c] for c, x in lr.items() if x > thr}
     if not keep:
         return None
     new = ctx.fit_level(state.with_(noise={**state.noise, **keep}))
@@ -62,4 +81,6 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
     return Candidate("sensor_noise", "noise_floor", new, {"floor_m2_s4_per_hz": keep}, tuple(keep), None, len(keep),
                      {"floor_db_re_1_m2_s4_per_hz": {c: float(_DB * np.log(v)) for c, v in keep.items()},
                       "band_fraction_floor_dominated": share,
+                      "likelihood_ratio": {c: lr[c] for c in keep}, "likelihood_ratio_threshold": thr,
+                      "density_ug_per_rthz": {c: float(np.sqrt(v) / 9.80665e-6) for c, v in keep.items()},
                       "model_min_db": {c: float(_DB * np.log(M[i].min() + 1e-300)) for i, c in enumerate(ctx.channels) if c in keep}})

@@ -1,0 +1,145 @@
+"""Low-frequency content the road does not make: the rider's own motion (``rider_input``) and
+gravity leaking into the projected vertical of a sensor that rotates (``orientation_leak``).
+
+Both show as an excess in the band below the model's pitch mode that the road input
+cannot produce, and both are fitted with the same extension, ``P_c/(1 + (f/f_c)⁴)`` per
+channel (:mod:`freqscoot.diagnosis.expected`), ``f_c`` within ``CUTOFF_RANGE``. They
+differ in *where* the content is and what it is coherent with:
+
+* ``rider_input``: a force on the vehicle (kicks, weight shifts, sway) moves the deck:
+  the excess is significant on the deck channel (and at least one other); where the
+  deck is not measured, on at least two channels.
+* ``orientation_leak``: a sensor that turns with the handlebar (or tilts with the frame)
+  sees ``g·sin θ(t)`` of gravity in its projected vertical. With the run's other axes
+  (``<location>_x/_y/_z``, ``<location>_gyro_*``; :attr:`MeasuredRun.axes` where the reader
+  keeps them) the excess must be coherent with them in the low band (Welch coherence,
+  H0 ``P(γ̂² > x) = (1 − x)^{n_d − 1}``, n_d independent segments; Bendat & Piersol 2010,
+  sec. 9.2.3); without them, it is an excess on a channel while the deck — which does
+  not steer — shows none.
+
+Significance: per channel, the likelihood ratio of the fitted term (2 parameters) over
+the residual dispersion (quasi-likelihood) must exceed the χ²₂ point of the cause's
+share of the family-wise false-alarm rate per channel (:mod:`freqscoot.diagnosis.significance`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...model.assembly import assemble
+from ...model.modes import mode_list
+from ..expected import ModelState, low_shape
+from ..road_level import Context
+from ..significance import chi2_threshold, per_test_alpha
+from ..spectra import _CLIP, BIN_CORRELATION
+from .base import Candidate
+
+#: Corner frequency range [Hz] of the rider's voluntary motion and steering corrections:
+#: postural sway and corrections lie below ~2-3 Hz (Winter 1995, Gait & Posture 3:193-214),
+#: kicks and weight shifts last 0.3-1 s. A fitted corner at the top of the range is not
+#: accepted (the excess extends higher: not rider motion); the bottom lies below the
+#: trusted band and cannot be resolved, so it is allowed.
+CUTOFF_RANGE = (0.3, 4.0)
+_FC = np.geomspace(CUTOFF_RANGE[0], CUTOFF_RANGE[1], 10)
+_LEVELS = np.linspace(-6.0, 8.0, 57)       # ln(P / Ŝ at the lowest bin)
+
+
+def _pitch_hz(cfg) -> float:
+    return next((m.frequency_hz for m in mode_list(assemble(cfg.flat())) if m.label == "pitch"), 4.5)
+
+
+def low_band_fit(ctx: Context, state: ModelState, cause: str) -> dict:
+    """Per channel: best (P, f_c), likelihood ratio over dispersion, and threshold."""
+    M = ctx.evaluate(state)
+    L = low_shape(ctx.f[None, :], _FC[:, None])                        # (nfc, nb)
+    thr = chi2_threshold(2, per_test_alpha(cause, len(ctx.channels)))
+    out = {}
+    for i, c in enumerate(ctx.channels):
+        if c in state.low:
+            continue
+        w = ctx.weight[i]
+        r0 = np.clip(ctx.lnS[i] - np.log(np.maximum(M[i], 1e-300)), -_CLIP, _CLIP)
+        chi0 = np.sum(w * r0 * r0) / ctx.var / BIN_CORRELATION
+        P = ctx.spectra.psd[i, 0] * np.exp(_LEVELS)                     # (nl,)
+        Mt = M[i][None, None, :] + P[None, :, None] * L[:, None, :]     # (nfc, nl, nb)
+        r = np.clip(ctx.lnS[i][None, None, :] - np.log(Mt), -_CLIP, _CLIP)
+        chi = np.sum(w * r * r, axis=-1) / ctx.var / BIN_CORRELATION
+        a, b = np.unravel_index(int(np.argmin(chi)), chi.shape)
+        n_c = float(np.sum(w)) / BIN_CORRELATION
+        disp = max(1.0, float(chi[a, b]) / max(n_c - 2.0, 1.0))
+        out[c] = {"P": float(P[b]), "fc": float(_FC[a]), "lr": float((chi0 - chi[a, b]) / disp), "threshold": thr,
+                  "at_upper_edge": a == _FC.size - 1 or b in (0, _LEVELS.size - 1)}
+    return out
+
+
+def _significant(fits: dict) -> list:
+    return [c for c, v in fits.items() if v["lr"] > v["threshold"] and not v["at_upper_edge"]]
+
+
+def _candidate(ctx, state, cause, extension, chans, fits, evidence):
+    low = {**state.low, **{c: (fits[c]["P"], fits[c]["fc"]) for c in chans}}
+    new = ctx.fit_level(state.with_(low=low))
+    f_pitch = _pitch_hz(state.config)
+    return Candidate(cause, extension, new,
+                     {"level_m2_s4_per_hz": {c: fits[c]["P"] for c in chans},
+                      "corner_hz": {c: fits[c]["fc"] for c in chans}},
+                     tuple(chans), float(np.median([fits[c]["fc"] for c in chans])), 2 * len(chans),
+                     {"likelihood_ratio": {c: fits[c]["lr"] for c in chans},
+                      "likelihood_ratio_threshold": fits[chans[0]]["threshold"], "model_pitch_hz": f_pitch, **evidence})
+
+
+def fit_rider_input(ctx: Context, state: ModelState) -> Candidate | None:
+    """Low-frequency excess on the deck (and another channel): the rider's own motion."""
+    fits = low_band_fit(ctx, state, "rider_input")
+    sig = _significant(fits)
+    if "deck" in ctx.channels:
+        ok = "deck" in sig and len(sig) >= 2
+    else:
+        ok = len(sig) >= 2
+    if not ok:
+        return None
+    return _candidate(ctx, state, "rider_input", "rider_motion", sig, fits, {})
+
+
+def _axis_coherence(ctx: Context, channel: str, fmax: float) -> dict | None:
+    """Largest Welch coherence of ``channel`` with its location's other axes below ``fmax`` [Hz],
+    and the H0 threshold at the cause's share over bins × axes; None without axes."""
+    from ...spectra.welch import coherence
+
+    rec = ctx.record
+    axes = getattr(rec, "axes", None) or {}
+    others = [k for k in axes if k.startswith(channel + "_") and not k.endswith("_z")]
+    if not others:
+        return None
+    x = np.asarray(rec.channels[channel], dtype=float)
+    fs = rec.sample_rate_hz
+    best, n_bins = 0.0, 0
+    for k in others:
+        f, g = coherence(x, np.asarray(axes[k], dtype=float), fs, resolution_hz=ctx.df)
+        sel = (f >= ctx.f[0]) & (f <= fmax)
+        n_bins += int(sel.sum())
+        if sel.any():
+            best = max(best, float(np.max(g[sel])))
+    n_d = max(ctx.spectra.dof / 2.0, 2.0)
+    alpha = per_test_alpha("orientation_leak", max(n_bins, 1) * len(ctx.channels))
+    return {"max_coherence": best, "threshold": float(1.0 - alpha ** (1.0 / (n_d - 1.0))), "axes": others}
+
+
+def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
+    """Low-frequency excess on a rotating sensor: coherent with its other axes, or absent on the deck."""
+    fits = low_band_fit(ctx, state, "orientation_leak")
+    sig = _significant(fits)
+    f_top = 1.5 * _pitch_hz(state.config)
+    chans, ev = [], {}
+    for c in sig:
+        coh = _axis_coherence(ctx, c, f_top)
+        if coh is not None:
+            ev[c] = coh
+            if coh["max_coherence"] > coh["threshold"]:
+                chans.append(c)
+        elif c != "deck" and "deck" in ctx.channels and "deck" not in sig:
+            chans.append(c)
+    if not chans:
+        return None
+    return _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
+                      {"axis_coherence": ev, "detector": "axis coherence" if ev else "excess absent on the deck"})

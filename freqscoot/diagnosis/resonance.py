@@ -1,0 +1,144 @@
+"""Is there a resonance peak in the residual, narrow against its local continuum?
+
+The log residual ``r = ln Ŝ − bias − ln S_model`` (:meth:`Context.residual`) is tested,
+per channel, against templates of a resonance as the Welch estimator sees it: the power
+of a single-DOF resonance ``g(f) = 1/((1 − ρ²)² + (2ζρ)²)``, ``ρ = f/f₀``, convolved with
+the Hann kernel and scaled to unit peak. In a window of ``±max(5ζf₀, 4Δf)`` about ``f₀``
+the continuum is a quadratic in f plus the wheelbase ripple (weighted by the resolved-bin
+weights, :func:`matched_filter`), so a broad
+misfit — a wheel-hop peak a little too low, the road's slope — is continuum, and only a
+peak narrower than the window is evidence. The statistic is the matched filter
+
+    z = ⟨g⊥, r⟩_W / √(σ² · (Wg⊥)ᵀ R (Wg⊥)),
+
+``g⊥`` the template with the continuum projected out, ``σ² = ψ′(ν/2)`` the variance of a
+log Welch bin and R the correlation of neighbouring Hann bins (4/9, 1/36): z ~ N(0, 1)
+when the residual is continuum plus estimator scatter. A peak is significant above the
+one-sided normal point of its Bonferroni share (channels × templates), a dip below the
+negative point. (Kay 1998, *Fundamentals of Statistical Signal Processing II*, sec. 7.3:
+the generalized matched filter with a linear nuisance subspace.)
+
+Templates: ζ ∈ ZETAS, windows wholly inside the band, f₀ log-spaced with a step of ζ·f₀ (half the half-power width), so
+neighbouring templates overlap and the count of tests is the count of distinct peaks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Damping ratios [-] of the templates: 1-5 %, the structural damping of bolted/welded
+#: frames and stems (assumption: structural joints, e.g. Beards 1996, *Structural
+#: Vibration*, sec. 5.1, 0.5-5 %); a wider peak is not a structural mode but a misfit.
+ZETAS = (0.01, 0.02, 0.04)
+_RHO = (4.0 / 9.0, 1.0 / 36.0)
+
+
+def templates(ctx, zetas=ZETAS):
+    """``[(f₀ [Hz], ζ, index array of the window, template on it (unit peak))]`` for the band."""
+    key = ("resonance_templates", tuple(zetas))
+    out = ctx.memo.get(key)
+    if out is not None:
+        return out
+    f, df = ctx.f, ctx.df
+    lo, hi = f[0], f[-1]
+    out = []
+    for z in zetas:
+        f0s = np.exp(np.arange(np.log(lo * (1 + 3 * z) + 3 * df), np.log(hi / (1 + 3 * z) - 3 * df), z))
+        rho = ctx.f_fine[None, :] / f0s[:, None]
+        g = ctx.smooth(1.0 / ((1 - rho ** 2) ** 2 + (2 * z * rho) ** 2))          # (n_templates, nb)
+        g /= g.max(axis=1, keepdims=True)
+        for f0, gi in zip(f0s, g):
+            h = max(5 * z * f0, 4 * df)
+            idx = np.nonzero(np.abs(f - f0) <= h)[0]
+            # Whole window inside the band: at a truncated window the flank of a peak
+            # beyond the band edge (a mode above it) is indistinguishable from a peak.
+            if idx.size >= 12 and f0 - h >= lo and f0 + h <= hi:
+                out.append((float(f0), z, idx, gi[idx]))
+    ctx.memo[key] = out
+    return out
+
+
+def matched_filter(ctx, r, idx, g, tau_s: float | None = None, J=None) -> np.ndarray:
+    """z per channel (n_channels,) of template ``g`` on the residual ``r`` (n_channels, nb) at bins ``idx``.
+
+    ``tau_s`` [s]: the wheelbase delay p/v (one or several values); its ripple ``cos, sin(2π f k τ)``, k = 1, 2, joins
+    the continuum (a slightly wrong wheelbase or speed leaves a comb of narrow peaks in the
+    residual, one per notch of the wheelbase filter, that are no resonance). ``J``
+    (n_params, n_channels, nb): per-channel shapes that also join the continuum — the
+    derivatives of the log model PSD with respect to the model's own calibration
+    parameters (:func:`calibration_jacobian`), so a peak that a small change of a model
+    mode's stiffness or damping would explain is not a new mode.
+    """
+    W = ctx.weight[:, idx]                                        # (nch, nw)
+    fi = ctx.f[idx]
+    x = (fi - fi.mean()) / max(np.ptp(fi), 1e-12)
+    cols = [np.ones_like(x), x, x * x]
+    for tau in np.atleast_1d(tau_s if tau_s else []):
+        for k in (1, 2):
+            cols += [np.cos(2 * np.pi * k * fi * tau), np.sin(2 * np.pi * k * fi * tau)]
+    X = np.broadcast_to(np.stack(cols, axis=1), (W.shape[0], idx.size, len(cols)))   # (nch, nw, n_nuisance)
+    if J is not None:
+        Jw = np.moveaxis(J[:, :, idx], 0, -1)                     # (nch, nw, n_params)
+        Jw = Jw / np.maximum(np.sqrt(np.mean(Jw * Jw, axis=1, keepdims=True)), 1e-12)
+        X = np.concatenate([X, Jw], axis=-1)
+    XtW = np.swapaxes(X, 1, 2) * W[:, None, :]                    # (nch, ncol, nw)
+    A = XtW @ X                                                   # (nch, ncol, ncol)
+    b = XtW @ g                                                   # (nch, ncol)
+    reg = (1e-9 * np.trace(A, axis1=1, axis2=2)[:, None, None] + 1e-12) * np.eye(X.shape[-1])
+    coef = np.linalg.solve(A + reg, b[..., None])                 # (nch, ncol, 1)
+    gp = g[None, :] - (X @ coef)[..., 0]                          # (nch, nw)
+    u = W * gp
+    num = np.sum(u * r[:, idx], axis=1)
+    Ru = u.copy()
+    for k, rho in enumerate(_RHO, 1):
+        Ru[:, k:] += rho * u[:, :-k]
+        Ru[:, :-k] += rho * u[:, k:]
+    den = np.sqrt(ctx.var * np.maximum(np.sum(u * Ru, axis=1), 1e-300))
+    return num / den
+
+
+def scan(ctx, r, tau_s: float | None = None, J=None) -> tuple:
+    """All templates on residual ``r``: ``(f0 (nt,), zeta (nt,), z (nt, n_channels))``."""
+    T = templates(ctx)
+    z = np.array([matched_filter(ctx, r, idx, g, tau_s, J) for _, _, idx, g in T]).reshape(len(T), len(ctx.channels))
+    return np.array([t[0] for t in T]), np.array([t[1] for t in T]), z
+
+
+def ripple_delay(ctx, r, tau_s: float, span=(0.75, 1.35)) -> float:
+    """The delay τ [s] within ``tau_s·span`` whose ripple ``e^{j2πfτ}`` the residual ``r`` holds
+    most (largest weighted periodogram of r over f, summed over channels): where the true
+    speed differs from the logged one, the residual's comb is at p/v_true, not p/v_logged."""
+    taus = tau_s * np.linspace(span[0], span[1], 121)
+    rc = (r - np.average(r, axis=1, weights=None)[:, None]) * ctx.weight
+    E = np.exp(2j * np.pi * ctx.f[None, :] * taus[:, None])                   # (nt, nb)
+    power = np.sum(np.abs(rc @ E.T) ** 2, axis=0)                              # (nt,)
+    return float(taus[int(np.argmax(power))])
+
+
+def calibration_jacobian(ctx, state, paths, step: float = 0.05) -> np.ndarray:
+    """``∂ ln S_model / ∂ ln θ`` (n_params, n_channels, nb) [-] for config ``paths``, level fixed.
+
+    Central differences at ``θ·(1 ± step)``, all in one batched model evaluation.
+    """
+    vals = {p: float(state.config[p]) for p in paths}
+    over = {p: np.array([vals[p]] * (2 * len(paths))) for p in paths}
+    for j, p in enumerate(paths):
+        over[p][2 * j] *= 1 + step
+        over[p][2 * j + 1] *= 1 - step
+    M = ctx.unit_batch(state, over)                               # (2P, nch, n_fine)
+    S = state.gd_n0 * (M @ ctx.kernel.T) + ctx.additive(state)[None]
+    lnS = np.log(np.maximum(S, 1e-300))
+    return (lnS[0::2] - lnS[1::2]) / (np.log1p(step) - np.log1p(-step))
+
+
+def dip(ctx, r, f0: float, zeta: float, tau_s: float | None = None) -> np.ndarray:
+    """z per channel of a resonance template at (f0, ζ) (negative = the data lacks that peak)."""
+    f, df = ctx.f, ctx.df
+    rho = ctx.f_fine / f0
+    g = ctx.smooth((1.0 / ((1 - rho ** 2) ** 2 + (2 * zeta * rho) ** 2))[None, :])[0]
+    g /= g.max()
+    h = max(5 * zeta * f0, 4 * df)
+    idx = np.nonzero(np.abs(f - f0) <= h)[0]
+    if idx.size < 12:
+        return np.zeros(len(ctx.channels))
+    return matched_filter(ctx, r, idx, g[idx], tau_s)
