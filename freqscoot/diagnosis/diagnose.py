@@ -103,7 +103,7 @@ def _jsonable(x):
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
              max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
-             intervals: bool = True, broad_first: bool = True) -> Diagnosis:
+             intervals: bool = True, broad_first: bool = False) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters

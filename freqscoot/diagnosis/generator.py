@@ -32,8 +32,11 @@ non-road causes is the gain over the finding band (:mod:`freqscoot.diagnosis.dia
 on most seeds: the model's rear-wheel mode moves only as k_tire^0.16 (two thirds of its
 strain energy is in the rider's deck impedance).
 
-* ``sensor_noise``: floor raised on 1-4 channels to 3-12 dB below the channel's median
-  model PSD in the band (a noisy or saturating DAQ channel, EMI from the hub motor).
+* ``sensor_noise``: a white floor of 0.2-0.9 mg/√Hz on 1-4 channels (the noisiest accelerometer
+  classes, up to coarse quantisation: the plausible range of
+  :mod:`freqscoot.diagnosis.causes.sensor`), on a quiet run — a lab drum whose excitation is
+  scaled so the first chosen channel's floor lies 3-12 dB below its median PSD: on a road a
+  plausible floor is 25-40 dB below the ride's PSDs and shows nowhere.
 * ``road_cutoff``: the data has the full road spectrum (λ_min = 0.02 m); the model is
   handed λ_min with v/λ_min in 25-55 Hz (the paper's 0.1 m gives 47-64 Hz).
 * ``periodic_excitation``: an out-of-round front or rear wheel, radial run-out
@@ -207,11 +210,19 @@ def hidden_effect_run(seed: int, effects=None, *, duration_s: float = 60.0, fs: 
             ref = model_psd(data_cfg, fb, road_class=road_class, outputs=POINTS)
             k = int(rng.integers(1, len(POINTS) + 1))
             chosen = [POINTS[i] for i in sorted(rng.choice(len(POINTS), size=k, replace=False))]
+            # A plausible floor (0.2-0.9 mg/√Hz, the noisiest accelerometer classes up to coarse
+            # quantisation; freqscoot.diagnosis.causes.sensor) is 25-40 dB below a ride's PSDs,
+            # so it can only show on a quiet run: a lab drum at low excitation. The excitation
+            # is scaled so the first chosen channel's floor lies 3-12 dB below its median PSD.
+            dens = {p: float(np.exp(rng.uniform(np.log(0.2e-3), np.log(0.9e-3)))) * _G for p in chosen}
+            gain = np.sqrt(dens[chosen[0]] ** 2 * 10 ** (_u(rng, 3.0, 12.0) / 10) / float(np.median(ref[chosen[0]])))
+            for p in POINTS:
+                ch[p] = ch[p] * gain
             floors = {}
             for p in chosen:
-                floors[p] = float(np.median(ref[p]) * 10 ** (-_u(rng, 3.0, 12.0) / 10))
+                floors[p] = dens[p] ** 2
                 ch[p] = ch[p] + noise_rng.normal(0.0, np.sqrt(floors[p] * fs / 2), n)
-            t.update(channels=chosen, floor_m2_s4_per_hz=floors)
+            t.update(channels=chosen, floor_m2_s4_per_hz=floors, excitation_scale=float(gain))
     for p in POINTS:
         density = _u(rng, 50e-6, 300e-6) * _G                  # m/s²/√Hz
         ch[p] = ch[p] + noise_rng.normal(0.0, density * np.sqrt(fs / 2), n)

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .expected import mode_factor
+
 #: Damping ratios [-] of the templates: 1-5 %, the structural damping of bolted/welded
 #: frames and stems (assumption: structural joints, e.g. Beards 1996, *Structural
 #: Vibration*, sec. 5.1, 0.5-5 %); a wider peak is not a structural mode but a misfit.
@@ -44,9 +46,10 @@ def templates(ctx, zetas=ZETAS):
     out = []
     for z in zetas:
         f0s = np.exp(np.arange(np.log(lo * (1 + 3 * z) + 3 * df), np.log(hi / (1 + 3 * z) - 3 * df), z))
-        rho = ctx.f_fine[None, :] / f0s[:, None]
-        g = ctx.smooth(1.0 / ((1 - rho ** 2) ** 2 + (2 * z * rho) ** 2))          # (n_templates, nb)
-        g /= g.max(axis=1, keepdims=True)
+        # The residual is a log spectrum, so the template is the log of an added mode's
+        # power factor (p = 1: the peak with its wide wings), Welch-smoothed, unit peak.
+        g = np.log(ctx.smooth(mode_factor(ctx.f_fine[None, :], f0s[:, None], z, 1.0)))   # (n_templates, nb)
+        g /= np.max(np.abs(g), axis=1, keepdims=True)
         for f0, gi in zip(f0s, g):
             h = max(5 * z * f0, 4 * df)
             idx = np.nonzero(np.abs(f - f0) <= h)[0]
@@ -58,49 +61,83 @@ def templates(ctx, zetas=ZETAS):
     return out
 
 
-def matched_filter(ctx, r, idx, g, tau_s: float | None = None, J=None) -> np.ndarray:
+def matched_filter(ctx, r, idx, g, J=None) -> np.ndarray:
     """z per channel (n_channels,) of template ``g`` on the residual ``r`` (n_channels, nb) at bins ``idx``.
 
-    ``tau_s`` [s]: the wheelbase delay p/v (one or several values); its ripple ``cos, sin(2π f k τ)``, k = 1, 2, joins
-    the continuum (a slightly wrong wheelbase or speed leaves a comb of narrow peaks in the
-    residual, one per notch of the wheelbase filter, that are no resonance). ``J``
-    (n_params, n_channels, nb): per-channel shapes that also join the continuum — the
-    derivatives of the log model PSD with respect to the model's own calibration
-    parameters (:func:`calibration_jacobian`), so a peak that a small change of a model
-    mode's stiffness or damping would explain is not a new mode.
+    The continuum is, per channel, a quadratic in f over the window, and — common to all
+    channels — the derivatives ``J`` (n_params, n_channels, nb) of the log model PSD with
+    respect to the model's own calibration parameters (:func:`calibration_jacobian`): a
+    calibration change moves every channel at once, by the amounts the model's transfer
+    functions say, so its coefficient is shared by the channels (one per parameter), and a
+    peak on one channel that a small change of a model mode's stiffness or damping would
+    explain on all of them is not a new mode. The channels are fitted jointly
+    (generalised least squares over the stacked window); the template is tested on each
+    channel in turn. The wheelbase ripple is removed from ``r`` beforehand, over the whole
+    band (:func:`remove_ripple`): a local fit of it would take a peak as wide as its period.
     """
-    W = ctx.weight[:, idx]                                        # (nch, nw)
+    nch, nw = len(ctx.channels), idx.size
+    W = ctx.weight[:, idx].ravel()                                # (nch·nw,)
     fi = ctx.f[idx]
     x = (fi - fi.mean()) / max(np.ptp(fi), 1e-12)
-    cols = [np.ones_like(x), x, x * x]
-    for tau in np.atleast_1d(tau_s if tau_s else []):
-        for k in (1, 2):
-            cols += [np.cos(2 * np.pi * k * fi * tau), np.sin(2 * np.pi * k * fi * tau)]
-    X = np.broadcast_to(np.stack(cols, axis=1), (W.shape[0], idx.size, len(cols)))   # (nch, nw, n_nuisance)
+    quad = np.stack([np.ones_like(x), x, x * x], axis=1)          # (nw, 3)
+    X = np.kron(np.eye(nch), quad)                                 # (nch·nw, 3·nch): per-channel continuum
     if J is not None:
-        Jw = np.moveaxis(J[:, :, idx], 0, -1)                     # (nch, nw, n_params)
-        Jw = Jw / np.maximum(np.sqrt(np.mean(Jw * Jw, axis=1, keepdims=True)), 1e-12)
-        X = np.concatenate([X, Jw], axis=-1)
-    XtW = np.swapaxes(X, 1, 2) * W[:, None, :]                    # (nch, ncol, nw)
-    A = XtW @ X                                                   # (nch, ncol, ncol)
-    b = XtW @ g                                                   # (nch, ncol)
-    reg = (1e-9 * np.trace(A, axis1=1, axis2=2)[:, None, None] + 1e-12) * np.eye(X.shape[-1])
-    coef = np.linalg.solve(A + reg, b[..., None])                 # (nch, ncol, 1)
-    gp = g[None, :] - (X @ coef)[..., 0]                          # (nch, nw)
-    u = W * gp
-    num = np.sum(u * r[:, idx], axis=1)
-    Ru = u.copy()
-    for k, rho in enumerate(_RHO, 1):
-        Ru[:, k:] += rho * u[:, :-k]
-        Ru[:, :-k] += rho * u[:, k:]
-    den = np.sqrt(ctx.var * np.maximum(np.sum(u * Ru, axis=1), 1e-300))
+        Jw = J[:, :, idx].reshape(J.shape[0], -1).T                # (nch·nw, n_params), shared coefficient
+        Jw = Jw / np.maximum(np.sqrt(np.mean(Jw * Jw, axis=0, keepdims=True)), 1e-12)
+        X = np.concatenate([X, Jw], axis=1)
+    G = np.kron(np.eye(nch), g[:, None])                           # (nch·nw, nch): template on one channel each
+    XtW = X.T * W[None, :]
+    A = XtW @ X
+    A = A + (1e-9 * np.trace(A) + 1e-12) * np.eye(A.shape[0])
+    Gp = G - X @ np.linalg.solve(A, XtW @ G)                       # template with the continuum projected out
+    U = (W[:, None] * Gp).reshape(nch, nw, nch)                    # (channel rows, window, tested channel)
+    num = np.einsum("cwk,cw->k", U, r[:, idx])
+    RU = U.copy()
+    for k, rho in enumerate(_RHO, 1):                              # correlation of neighbouring Hann bins
+        RU[:, k:] += rho * U[:, :-k]
+        RU[:, :-k] += rho * U[:, k:]
+    # Quasi-likelihood: the scatter is the larger of the estimator's and the residual's own
+    # in the window (continuum and template fitted), so a misfit the continuum cannot
+    # follow widens the null instead of passing for a peak.
+    rw = r[:, idx].ravel()
+    e0 = rw - X @ np.linalg.solve(A, XtW @ rw)                      # continuum-only residual
+    a = num / np.maximum(np.einsum("ik,ik->k", Gp * W[:, None], Gp), 1e-300)
+    E = (e0[:, None] - Gp * a[None, :]).reshape(nch, nw, nch)
+    rss = np.einsum("kwk,kw->k", E * E, ctx.weight[:, idx])        # tested channel's own rows
+    s2 = np.maximum(ctx.var, rss / max(nw - 4, 1))
+    den = np.sqrt(s2 * np.maximum(np.einsum("cwk,cwk->k", U, RU), 1e-300))
     return num / den
 
 
-def scan(ctx, r, tau_s: float | None = None, J=None) -> tuple:
+def remove_ripple(ctx, r, taus) -> np.ndarray:
+    """``r`` less its wheelbase ripple over the band: per channel, the weighted least-squares
+    fit of ``cos, sin(2πkfτ)·(1, ln f)``, k = 1, 2, for each delay τ [s] in ``taus``.
+
+    A slightly wrong wheelbase or speed leaves a comb of narrow peaks in the residual, one
+    per notch of the wheelbase filter (spacing 1/τ), that are no resonance; it spans the
+    band, so a fit over the band removes it and leaves a local peak nearly untouched.
+    """
+    f = ctx.f
+    lf = np.log(f / f.mean())
+    cols = [np.ones_like(f), lf]
+    for tau in np.atleast_1d(taus):
+        for k in (1, 2):
+            c, s_ = np.cos(2 * np.pi * k * f * tau), np.sin(2 * np.pi * k * f * tau)
+            cols += [c, s_, c * lf, s_ * lf]
+    X = np.stack(cols, axis=1)
+    out = np.array(r, dtype=float, copy=True)
+    for i in range(r.shape[0]):
+        w = ctx.weight[i]
+        A = (X.T * w) @ X
+        coef = np.linalg.solve(A + 1e-9 * np.trace(A) * np.eye(X.shape[1]), (X.T * w) @ r[i])
+        out[i] -= X[:, 2:] @ coef[2:]                              # the ripple only; level and slope stay
+    return out
+
+
+def scan(ctx, r, J=None) -> tuple:
     """All templates on residual ``r``: ``(f0 (nt,), zeta (nt,), z (nt, n_channels))``."""
     T = templates(ctx)
-    z = np.array([matched_filter(ctx, r, idx, g, tau_s, J) for _, _, idx, g in T]).reshape(len(T), len(ctx.channels))
+    z = np.array([matched_filter(ctx, r, idx, g, J) for _, _, idx, g in T]).reshape(len(T), len(ctx.channels))
     return np.array([t[0] for t in T]), np.array([t[1] for t in T]), z
 
 
@@ -131,7 +168,7 @@ def calibration_jacobian(ctx, state, paths, step: float = 0.05) -> np.ndarray:
     return (lnS[0::2] - lnS[1::2]) / (np.log1p(step) - np.log1p(-step))
 
 
-def dip(ctx, r, f0: float, zeta: float, tau_s: float | None = None) -> np.ndarray:
+def dip(ctx, r, f0: float, zeta: float) -> np.ndarray:
     """z per channel of a resonance template at (f0, ζ) (negative = the data lacks that peak)."""
     f, df = ctx.f, ctx.df
     rho = ctx.f_fine / f0
@@ -141,4 +178,4 @@ def dip(ctx, r, f0: float, zeta: float, tau_s: float | None = None) -> np.ndarra
     idx = np.nonzero(np.abs(f - f0) <= h)[0]
     if idx.size < 12:
         return np.zeros(len(ctx.channels))
-    return matched_filter(ctx, r, idx, g[idx], tau_s)
+    return matched_filter(ctx, r, idx, g[idx])

@@ -293,7 +293,9 @@ class Context:
         return state.with_(log_gd=lg)
 
     def initial_state(self, cfg: Config) -> ModelState:
-        """The unextended model at the operating point, road level fitted."""
+        """The unextended model at the operating point, road level fitted (its configuration
+        is kept as ``base_config``: detectors compare with the model as the user gave it)."""
+        self.base_config = cfg
         st = ModelState(cfg, 0.0, float(cfg["road_waviness"]), float(cfg["lambda_min_m"]))
         B = self.broadband_unit(st)
         # Start from the bins inside the model's road band (+ the main lobe's 2 bins): above

@@ -20,7 +20,7 @@ periodic_excitation    radial run-out of one wheel, orders 1..K with decaying   
                        random amplitudes, at the true wheel rotation frequency   (m, 1.0e-3)
                        v_true / (2π·R_e), R_e = R − δ₀/3
 sensor_noise           white noise density added on 1-4 channels before the     density (m/s²/√Hz,
-                       anti-alias filter and the ADC                             3 mg/√Hz)
+                       anti-alias filter and the ADC                             0.9 mg/√Hz)
 speed_mismatch         logged speed = true × (1 ± e)                            e (-, 0.20)
 road_cutoff            road PSD × 1/(1 + (n·λ_c)⁴): a smooth fourth-order       cut-off v/λ_c: 100 Hz
                        roll-off at the knee v_true/λ_c                           · (1/4)^s (Hz, 25 Hz)
@@ -50,8 +50,9 @@ SIZE = {
     "unmodelled_mode": ("flex_mass_kg", "kg", None, "the whole stem/deck node mass (drawn 1-2 / 0.6-1.4 kg)"),
     "periodic_excitation": ("runout_m", "m", 1.0e-3,
                             "assumption: radial run-out of cheap scooter tires and rims up to about 1 mm"),
-    "sensor_noise": ("noise_density_m_s2_rthz", "m/s²/√Hz", 3e-3 * 9.80665,
-                     "a noisy DAQ channel or hub-motor EMI: 3 mg/√Hz, about 15× a phone accelerometer"),
+    "sensor_noise": ("noise_density_m_s2_rthz", "m/s²/√Hz", 0.9e-3 * 9.80665,
+                     "the noisiest accelerometer classes with coarse quantisation: 0.9 mg/√Hz, 5× a phone "
+                     "accelerometer (the plausible range of freqscoot.diagnosis.causes.sensor ends at 1 mg/√Hz)"),
     "speed_mismatch": ("speed_error", "-", 0.20, "a speedometer set for 8.5 instead of 10 inch wheels: 18 %"),
     "road_cutoff": ("cutoff_hz", "Hz", 25.0, "knee from 100 Hz (s = 0, the band edge) down to 25 Hz"),
     "road_waviness": ("waviness_change", "-", 1.0, "measured roads span w = 1.5-3.5 (Andrén 2006, Int. J. "

@@ -55,13 +55,30 @@ _GRID = 21
 _REFINE = 9
 
 
+#: A tire's own mode: the wheel-hop mode of its wheel (its label), whatever share of the
+#: tire's strain energy the slower frame modes hold (at the pitch/bounce modes the frame
+#: rocks on both tires, so the tires' share there is large too, but the wheel-hop mode is
+#: the one the tire's stiffness and damping place and shape).
+_OWN_MODE = {"tire_front": "front_wheel", "tire_rear": "rear_wheel"}
+
+
 def _attributed_mode(cfg, element: str):
-    """The model mode holding most of ``element``'s strain energy (or DOF's kinetic energy)."""
+    """``(share, mode)``: the mode a parameter of ``element`` is tied to and ``element``'s share
+    of its strain energy (or the DOF's of its kinetic energy): the element's own mode
+    (:data:`_OWN_MODE`) where it has one, else the mode holding the largest share."""
+    modes = mode_list(assemble(cfg.flat()))
+
+    def share(m):
+        return m.strain_energy.get(element, m.kinetic_energy.get(element, 0.0))
+
+    own = [m for m in modes if _OWN_MODE.get(element) in (m.label or "").split("+")]
+    if own:
+        m = max(own, key=share)
+        return share(m), m
     best = None
-    for m in mode_list(assemble(cfg.flat())):
-        share = m.strain_energy.get(element, m.kinetic_energy.get(element, 0.0))
-        if best is None or share > best[0]:
-            best = (share, m)
+    for m in modes:
+        if best is None or share(m) > best[0]:
+            best = (share(m), m)
     return best
 
 

@@ -4,8 +4,11 @@ Detector: a resonance-shaped peak in the residual, narrow against its local cont
 (matched filter, :mod:`freqscoot.diagnosis.resonance`), significant at the cause's
 Bonferroni share of the family-wise false-alarm rate over channels × templates
 (:mod:`freqscoot.diagnosis.significance`), and not a shifted copy of a model mode: a
-peak within ±30 % of a model mode that the data lacks (significant dip at the model
-mode's own frequency and damping) is that mode's stiffness/damping mismatch. The
+peak within ±10 % of a model mode (:data:`SAME_MODE`), or within ±30 % of one that the
+data lacks (significant dip at the model mode's own frequency and damping), is that
+mode's stiffness/damping mismatch. After calibrations the peak must be significant
+against both the calibrated model and the model as given (a calibration that moves a
+model mode away from a peak of the data does not turn that peak into a new mode). The
 extension is fitted only on the channels where the peak is significant.
 """
 
@@ -28,17 +31,45 @@ from .base import _DB, Candidate
 #: and not an added mode: a stiffness factor 0.5-2 moves a mode by up to ~30 %
 #: (f ∝ √k with a partial strain-energy share).
 SHIFTED_COPY = 0.30
+#: Relative distance [-] within which a peak is the model's own mode, whatever the data
+#: show at the model mode: its height and width are that mode's damping, its place its
+#: stiffness (calibration causes), not a mode the model lacks. 10 %: a stiffness factor
+#: of ±20 % moves a mode holding its strain energy by ±10 % (f ∝ √k).
+SAME_MODE = 0.10
 #: Model parameters whose local effect on the spectrum is continuum to the peak test (a
 #: peak that a small change of a model mode explains is that mode's mismatch): both
 #: tires' stiffness and damping.
 CALIBRATION_PATHS = ("tires.stiffness_scale_front", "tires.stiffness_scale_rear", "tires.damping_front_Ns_m",
                      "tires.damping_rear_Ns_m")
-#: One-sided level of the dip test [-]: the model mode is "missing" from the data if its
-#: template's z is below the 5 % point (a lenient test: a wrong dip only costs a miss).
+#: One-sided family-wise level of the dip test [-] over model modes × channels: a model mode
+#: is "missing" from the data if its template's z is below the Bonferroni point of 5 %
+#: (per test at 5 %, four channels × five modes would call some mode missing in most runs).
 DIP_ALPHA = 0.05
 #: Plausible damping ratio [-] of an added structural mode (resonance.ZETAS' source; the
 #: upper end doubles the widest template): outside it the peak is not accepted as a mode.
 ZETA_RANGE = (0.005, 0.08)
+
+
+def _peak_statistic(ctx: Context, state: ModelState) -> tuple:
+    """``(f0s, zetas, z (templates, channels), r)`` of the resonance templates on the residual of
+    ``state``: the wheelbase ripple removed over the band (at the logged delay and at the
+    one the residual holds most), the channels' common part removed, and the model's own
+    tire calibration as continuum (:mod:`freqscoot.diagnosis.resonance`); ``r`` is the
+    residual with the ripple removed and the channels' common part kept (a model mode
+    missing from the data is missing on most channels alike)."""
+    tau0 = float(state.config["wheelbase_m"]) / state.speed_m_s
+    r0 = ctx.residual(state)
+    r = resonance.remove_ripple(ctx, r0, (tau0, resonance.ripple_delay(ctx, r0, tau0)))
+    J = resonance.calibration_jacobian(ctx, state, CALIBRATION_PATHS)
+    r_all = r
+    if len(ctx.channels) >= 3:
+        # The road's spectrum multiplies every channel's PSD alike, so a misfit of its shape
+        # (contact-patch filter, cut-off, slope) is common to all channels in the log
+        # residual; a mode moves channels by different amounts. Only the channel-specific
+        # part (residual less its median over channels) is evidence of a mode.
+        r = r - np.median(r, axis=0, keepdims=True)
+        J = J - np.median(J, axis=1, keepdims=True)
+    return resonance.scan(ctx, r, J) + (r_all,)
 
 
 def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tuple]:
@@ -47,26 +78,27 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     Returns up to ``n_max`` ``(f0 [Hz], ζ, channels, z per channel, threshold)``, strongest
     first, none within ±5 % of a stronger one and none a shifted copy of a model mode.
     """
-    r = ctx.residual(state)
-    if len(ctx.channels) >= 3:
-        # The road's spectrum multiplies every channel's PSD alike, so a misfit of its shape
-        # (contact-patch filter, cut-off, slope) is common to all channels in the log
-        # residual; a mode moves channels by different amounts. Only the channel-specific
-        # part (residual less its median over channels) is evidence of a mode.
-        r = r - np.median(r, axis=0, keepdims=True)
-    tau0 = float(state.config["wheelbase_m"]) / state.speed_m_s
-    tau = (tau0, resonance.ripple_delay(ctx, r, tau0))
-    J = resonance.calibration_jacobian(ctx, state, CALIBRATION_PATHS)
-    if len(ctx.channels) >= 3:
-        J = J - np.median(J, axis=1, keepdims=True)
-    f0s, zetas, z = resonance.scan(ctx, r, tau, J)
+    f0s, zetas, z, r = _peak_statistic(ctx, state)
     if f0s.size == 0:
         return []
+    base = getattr(ctx, "base_config", state.config)
+    if base is not state.config:
+        # A peak must also stand against the model as the user gave it (same road, lines,
+        # floors): a calibration move that opens a hole next to a mode of the data is that
+        # mode's calibration, not a mode the model lacks.
+        z = np.minimum(z, _peak_statistic(ctx, ctx.fit_level(state.with_(config=base)))[2])
     thr = normal_threshold(per_test_alpha("unmodelled_mode", z.size))
     model_modes = [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(state.config.flat()))
                    if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
-    crit = -normal_threshold(DIP_ALPHA)
-    missing = [fm for fm, zm in model_modes if np.any(resonance.dip(ctx, r, fm, float(np.clip(zm, 0.01, 0.3)), tau) < crit)]
+    # The model's modes as the user gave them, and as calibrated so far.
+    base = getattr(ctx, "base_config", state.config)
+    own_modes = model_modes + [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(base.flat()))
+                               if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
+    crit = -normal_threshold(DIP_ALPHA / max(1, len(model_modes) * len(ctx.channels)))
+    # Missing: a significant dip on at least half the channels (a mode shows on most of
+    # them; a dip on one channel is that channel's own content, e.g. the flank of a peak).
+    missing = [fm for fm, zm in model_modes
+               if np.sum(resonance.dip(ctx, r, fm, float(np.clip(zm, 0.01, 0.3))) < crit) >= max(1, len(ctx.channels) / 2)]
     # Narrow content that is phase-coherent is a line, not a mode: no peak within the
     # line kernel's main lobe (±2 bins) of a line the harmonic F-test detected or the
     # model already carries.
@@ -83,6 +115,8 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
         if any(abs(f0 / g[0] - 1) <= 0.05 for g in out):
             continue
         if any(abs(f0 / fm - 1) <= SHIFTED_COPY for fm in missing):
+            continue
+        if any(abs(f0 / fm - 1) <= SAME_MODE for fm, _ in own_modes):
             continue
         if any(abs(f0 - fl) <= 2 * ctx.df + float(zetas[t]) * f0 for fl in line_hz):
             continue

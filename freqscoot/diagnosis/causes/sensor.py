@@ -19,11 +19,13 @@ MIN_NOISE_DENSITY = 0.1e-6 * 9.80665
 #: with 9 significant digits: ~1e-18 of the signal power; float32: ~1e-14) and the
 #: estimator's own leakage, not sensor noise.
 MIN_NOISE_RELATIVE = 1e-12
-#: Highest floor [m/s²/√Hz] accepted as sensor noise: 1 mg/√Hz, 3× the noisiest
-#: accelerometer class in use for ride recordings (ADXL335 data sheet: 300 µg/√Hz), 5× a
-#: phone's (BMI160: 180 µg/√Hz), 45× a measurement MEMS (ADXL355: 22.5 µg/√Hz). A flat
-#: floor above it is content the model lacks (road beyond the cut-off, nonlinearity,
-#: calibration misfit), not noise.
+#: Highest floor [m/s²/√Hz] accepted as sensor noise: 1 mg/√Hz. Accelerometer noise
+#: densities in use for ride recordings reach 550 µg/√Hz (ADXL362 data sheet, low-power
+#: mode; ADXL335: 300 µg/√Hz; a phone's BMI160: 180 µg/√Hz; a measurement MEMS, ADXL355:
+#: 22.5 µg/√Hz); quantisation of 12 bit over ±16 g at 100 Hz adds 0.3 mg/√Hz
+#: (LSB/√(6·fs)). A flat floor above it is content the model lacks (road beyond the
+#: cut-off, nonlinearity, calibration misfit), not noise: the 6.5-8.4 mg/√Hz fitted to
+#: phone rides (issue #8) is refused.
 MAX_NOISE_DENSITY = 1e-3 * 9.80665
 
 
