@@ -188,5 +188,48 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         steps.append((cand, new_err))
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
+        state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining)
+    _refresh_calibration_modes(state, findings)
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
                      getattr(source, "speed_distribution", None))
+
+
+def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, extensions, steps, remaining):
+    """Backward step of the stepwise fit: an earlier calibration that a later extension made
+    unnecessary (restoring the model's value costs less than the information criterion's
+    price of one parameter, ``ln n_eff``) is dropped, and its cause may be tried again.
+
+    Greedy acceptance takes the largest drop first, and a parameter family with several
+    members (the frame's mass, inertia, CoG, wheelbase) can soak up part of a difference
+    that one parameter of another cause explains fully once it is in.
+    """
+    penalty = np.log(ctx.n_eff)
+    base = ctx.base_config
+    dropped = True
+    while dropped:
+        dropped = False
+        for i, f in enumerate(findings[:-1]):
+            if f["cause"] not in CALIBRATION_CAUSES:
+                continue
+            path = f["evidence"]["parameter"]
+            st = ctx.fit_level(state.with_(config=state.config.replace(**{path: base[path]})))
+            if ctx.chi2(st) - ctx.chi2(state) < penalty:
+                for lst in (findings, extensions, steps):
+                    lst.pop(i)
+                remaining.append(f["cause"])
+                state, err, dropped = st, ctx.error_db(st), True
+                break
+    return state, err
+
+
+def _refresh_calibration_modes(state: ModelState, findings) -> None:
+    """A calibration finding's frequency is its mode's in the final calibrated model (earlier
+    steps may have been dropped or joined since it was accepted)."""
+    from .causes.calibration import attributed_mode
+
+    for f in findings:
+        if f["cause"] in CALIBRATION_CAUSES:
+            hit = attributed_mode(state.config, f["evidence"]["element"])
+            if hit is not None and hit[1] is not None:
+                f["frequency_hz"] = hit[1].frequency_hz
+                f["evidence"]["fitted_mode_hz"] = hit[1].frequency_hz

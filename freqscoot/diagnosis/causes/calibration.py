@@ -62,7 +62,7 @@ _REFINE = 9
 _OWN_MODE = {"tire_front": "front_wheel", "tire_rear": "rear_wheel"}
 
 
-def _attributed_mode(cfg, element: str):
+def attributed_mode(cfg, element: str):
     """``(share, mode)``: the mode a parameter of ``element`` is tied to and ``element``'s share
     of its strain energy (or the DOF's of its kinetic energy): the element's own mode
     (:data:`_OWN_MODE`) where it has one, else the mode holding the largest share."""
@@ -116,8 +116,8 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
         return None
     chi, path, element, v0, val, source, f_lo_hi = best
     new = ctx.fit_level(state.with_(config=state.config.replace(**{path: val})))
-    share0, m0 = _attributed_mode(state.config, element)
-    _, m1 = _attributed_mode(new.config, element)
+    share0, m0 = attributed_mode(state.config, element)
+    _, m1 = attributed_mode(new.config, element)
     label = m1.label if m1 is not None else None
     pct = 100.0 * (v0 / val - 1.0)
     quantity = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping",
