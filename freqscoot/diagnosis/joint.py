@@ -1,0 +1,509 @@
+"""Several rides of one scooter and rider diagnosed jointly (issue #9 item 5).
+
+Procedure
+---------
+1. Each ride alone: :func:`~freqscoot.diagnosis.diagnose.diagnose` (its own road level,
+   findings and errors; ``rides[i].alone`` in the JSON).
+2. The joint model of ride r is the unextended model at the ride's operating point with
+   its own road level ``G_d(n0)`` (refitted per ride for every trial), plus **one set of
+   extensions shared by all rides**. The candidate set is the union of the causes the
+   rides found alone; the per-ride fits are the starting points. What is shared:
+
+   ==========================  ====================================================  ===========================
+   cause                       shared parameters                                     per ride
+   ==========================  ====================================================  ===========================
+   stiffness/damping/frame     the config value of the parameter (absolute)          –
+   ``speed_mismatch``          the ratio true/logged speed (a speedometer error)     –
+   ``road_waviness``           the road exponent w                                   –
+   ``road_cutoff``             λ_min [m]: cut-off ``v_r/λ_min`` moves with speed     –
+   ``tire_enveloping``         contact-patch σ a [m]: −3 dB point ∝ speed            –
+   ``unmodelled_mode``         f_n [Hz], ζ, participation per channel (fixed f)      –
+   ``periodic_excitation``     orders and the effective wheel diameter D [m],        line variances
+                               fundamental ``v_r/(πD)`` moves with speed
+   ``sensor_noise``            the floor per channel [(m/s²)²/Hz]                    –
+   ==========================  ====================================================  ===========================
+
+   ``rider_input`` and ``orientation_leak`` are the ride's own (the rider's motion, the
+   handlebar's rotation differ from ride to ride): a ride that found one keeps its own
+   fitted term in its joint model (``rides[i].ride_specific``); it is never shared.
+   Rides at different speeds separate speed-scaled effects (lines, cut-off, patch filter,
+   wheelbase ripple) from fixed-frequency ones (a frame mode, a calibration): a shared
+   fixed-frequency mode cannot absorb a line that moves with speed, nor the reverse.
+3. Each shared candidate is scored by its summed chi-square drop over the rides
+   (independent-bin units, :meth:`~freqscoot.diagnosis.road_level.Context.chi2`) less the
+   Bayesian information criterion's price ``k·ln(Σ n_eff)`` of its k parameters on the
+   pooled bins — the rule of :mod:`.acceptance`, on all rides. Candidates are ranked by
+   that score on the unextended joint model and then accepted greedily in that order,
+   each refitted on the model as extended so far. A shared extension must also lower the
+   misfit of the rides that did **not** find the cause alone (their Δχ² sum > 0: the
+   held-out check of :mod:`.acceptance`, with the other rides as the held-out data); a
+   cause that only helps the ride that found it is reported per ride (``not_shared``).
+
+Consistency (issue #8 item 7): per cause, the rides' own fitted values side by side;
+frequencies (and their speed-normalised forms, λ_min = v/f_c and D = v/(π f_w)) agree if
+all lie within ``FREQUENCY_AGREEMENT`` = 5 % of their median; calibrations agree if the
+rides' 95 % intervals (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`)
+overlap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..errors import FreqscootError
+from .causes import DESCRIPTIONS
+from .causes.base import _scan
+from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, _attributed_mode, scan_parameter
+from .causes.modes import ZETA_RANGE
+from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
+from .diagnose import Diagnosis, _jsonable, diagnose
+from .expected import AddedMode, Lines, ModelState
+from .road_level import road_summary
+from .spectra import BAND_HZ, BIN_CORRELATION, RESOLUTION_HZ
+
+#: Largest relative spread [-] of the rides' frequencies about their median that counts as
+#: agreeing (issue #8 item 7: "frequencies within 5 %").
+FREQUENCY_AGREEMENT = 0.05
+#: Causes that belong to one ride (the rider's own motion, a sensor's rotation): never shared.
+RIDE_SPECIFIC = ("rider_input", "orientation_leak")
+
+
+@dataclass(frozen=True, eq=False)
+class JointDiagnosis:
+    """Result of :func:`diagnose_rides`; :meth:`to_dict` is the JSON document (docs/diagnosis-joint.md)."""
+
+    names: tuple              #: run names (paths) as given
+    alone: tuple              #: per ride :class:`~freqscoot.diagnosis.diagnose.Diagnosis`
+    states: tuple             #: per ride joint ModelState after the shared extensions
+    findings: list            #: shared findings
+    extensions: list          #: shared extensions
+    not_shared: list          #: causes found alone but not accepted as shared
+    ride_specific: tuple      #: per ride list of its own extensions (RIDE_SPECIFIC causes)
+    consistency: list
+
+    def ride_errors(self, i: int) -> tuple:
+        """Per-channel error [dB] of ride i: (unextended model, joint model)."""
+        d = self.alone[i]
+        return d.error_before, d.context.error_db(self.states[i])
+
+    def to_dict(self) -> dict:
+        rides = []
+        for i, (name, d) in enumerate(zip(self.names, self.alone)):
+            eb, ea = self.ride_errors(i)
+            one = d.to_dict()
+            rides.append({
+                "run": str(name), "road": road_summary(self.states[i]), "operating_point": one["operating_point"],
+                "error_db": {"before": float(np.mean(list(eb.values()))), "after": float(np.mean(list(ea.values()))),
+                             "per_channel": {c: {"before": eb[c], "after": ea[c]} for c in d.context.channels}},
+                "band_hz": one["band_hz"], "welch_dof": one["welch_dof"], "independent_bins": d.context.n_eff,
+                "data_notes": one["data_notes"], "ride_specific": self.ride_specific[i],
+                "alone": {"findings": [{"cause": f["cause"], "channels": f["channels"], "frequency_hz": f["frequency_hz"]}
+                                       for f in one["findings"]],
+                          "extensions": one["extensions"], "error_db": {k: one["error_db"][k] for k in ("before", "after")},
+                          "road": one["road"]}})
+        before = float(np.mean([r["error_db"]["before"] for r in rides]))
+        after = float(np.mean([r["error_db"]["after"] for r in rides]))
+        return _jsonable({
+            "rides": rides, "findings": self.findings, "extensions": self.extensions, "not_shared": self.not_shared,
+            "consistency": self.consistency, "error_db": {"before": before, "after": after}, "gain_db": before - after,
+            "independent_bins": float(sum(d.context.n_eff for d in self.alone)),
+            "config": str(self.alone[0].state_before.config.source)})
+
+
+# -- shared fits: each returns (per-ride states, shared parameters, k, frequency [Hz] per ride) or None
+
+def _pooled_chi2(ctxs, states) -> float:
+    return float(sum(c.chi2(s) for c, s in zip(ctxs, states)))
+
+
+def _levelled(ctxs, states, apply, x):
+    return [c.fit_level(apply(s, x, c)) for c, s in zip(ctxs, states)]
+
+
+class _Pooled:
+    """The rides seen as one context by :func:`~freqscoot.diagnosis.causes.calibration.scan_parameter`:
+    one batch per ride at its own state, chi-squares (road level fitted per ride and member) summed."""
+
+    def __init__(self, ctxs, states):
+        self.ctxs, self.states = ctxs, states
+
+    def unit_batch(self, _state, overrides=None, speed_scale=None):
+        return [c.unit_batch(s, overrides, speed_scale) for c, s in zip(self.ctxs, self.states)]
+
+    def chi2_level_batch(self, _state, Ms):
+        return None, sum(c.chi2_level_batch(s, M)[1] for c, s, M in zip(self.ctxs, self.states, Ms))
+
+
+def _shared_calibration(cause, ctxs, states, starts):
+    best = None
+    for path in sorted({p for st in starts for p in st if p not in ("model_value", "speed_m_s")}):
+        v0 = float(states[0].config[path])
+        f_lo, f_hi = next(r for p, _, r, _ in PARAMETERS[cause] if p == path)
+        val, chi, edge = scan_parameter(_Pooled(ctxs, states), states[0], path, v0 * f_lo, v0 * f_hi)
+        if edge:
+            continue
+        if best is None or chi < best[0]:
+            best = (chi, path, val, v0)
+    if best is None:
+        return None
+    _, path, val, v0 = best
+    new = [c.fit_level(s.with_(config=s.config.replace(**{path: val}))) for c, s in zip(ctxs, states)]
+    element = next(e for p, e, _, _ in PARAMETERS[cause] if p == path)
+    fr = [getattr(_attributed_mode(s.config, element)[1], "frequency_hz", None) for s in new]
+    return new, {path: val, "model_value": v0}, 1, fr
+
+
+def _shared_speed(ctxs, states, starts):
+    pooled = _Pooled(ctxs, states)
+    grid = np.linspace(SPEED_RANGE[0], SPEED_RANGE[1], 51)
+    chi = pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=grid))[1]
+    i = int(np.argmin(chi))
+    if i in (0, grid.size - 1):
+        return None
+    fine = np.linspace(grid[i - 1], grid[i + 1], 9)
+    x = float(fine[int(np.argmin(pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=fine))[1]))])
+    new = [c.fit_level(s.with_(config=s.config.replace(speed_kmh=float(s.config["speed_kmh"]) * x),
+                               lambda_min_m=s.lambda_min_m * x, envelope_m=s.envelope_m * x))
+           for c, s in zip(ctxs, states)]
+    return new, {"speed_ratio": x}, 1, [s.speed_m_s / float(s.config["wheelbase_m"]) for s in new]
+
+
+def _shared_scalar(field, grid, ctxs, states):
+    def apply(s, x, _c):
+        return s.with_(**{field: float(x)})
+
+    x, _ = _scan(lambda x: _pooled_chi2(ctxs, _levelled(ctxs, states, apply, x)), grid)
+    return _levelled(ctxs, states, apply, x), x
+
+
+def _shared_road(cause, ctxs, states, starts):
+    if cause == "road_waviness":
+        new, w = _shared_scalar("waviness", np.linspace(0.8, 3.8, 31), ctxs, states)
+        return new, {"waviness": w}, 1, [None] * len(new)
+    if cause == "tire_enveloping":
+        new, a = _shared_scalar("envelope_m", np.linspace(0.0, 0.08, 41), ctxs, states)
+        if a <= 0:
+            return None
+        return new, {"patch_sigma_m": a}, 1, [None] * len(new)
+    # road_cutoff: one λ_min, from a cut-off beyond every ride's band (the cause's own grid:
+    # 1.5 × the band top) to just above the longest model cut-off wavelength.
+    lo = min(s.speed_m_s / (1.5 * c.f[-1]) for c, s in zip(ctxs, states))
+    hi = max(s.lambda_min_m for s in states) / 1.02
+    if hi <= lo:
+        return None
+    new, lmin = _shared_scalar("lambda_min_m", np.geomspace(lo, hi, 40), ctxs, states)
+    return new, {"lambda_min_m": lmin, "model_lambda_min_m": states[0].lambda_min_m}, 1, \
+        [s.speed_m_s / lmin for s in new]
+
+
+def _least_squares_shared(ctxs, states, apply, x0s, lo, hi):
+    """Shared vector θ minimising the pooled chi-square (road level per ride), from each start."""
+    scale = [np.sqrt(c.weight / (c.var * BIN_CORRELATION)) for c in ctxs]
+
+    def resid(x):
+        return np.concatenate([(w * c.residual(c.fit_level(apply(s, x, c), iterations=2))).ravel()
+                               for w, c, s in zip(scale, ctxs, states)])
+
+    best = None
+    for x0 in x0s:
+        sol = least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale="jac", max_nfev=60)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    return best.x
+
+
+def _shared_mode(ctxs, states, starts):
+    chans = tuple(c for c in ctxs[0].channels if any(c in st["participation"] for st in starts))
+    f = [st["frequency_hz"] for st in starts]
+
+    def unpack(x):
+        return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
+
+    def apply(s, x, _c):
+        return s.with_(modes=s.modes + (unpack(x),))
+
+    lo = np.r_[np.log(min(f) / 1.05), np.log(ZETA_RANGE[0]), np.zeros(len(chans))]
+    hi = np.r_[np.log(max(f) * 1.05), np.log(ZETA_RANGE[1]), np.full(len(chans), 2.0)]
+    x0s = [np.r_[np.log(st["frequency_hz"]), np.log(np.clip(st["damping_ratio"], *ZETA_RANGE)),
+                 [st["participation"].get(c, 0.0) for c in chans]] for st in starts]
+    mode = unpack(_least_squares_shared(ctxs, states, apply, x0s, lo, hi))
+    new = [c.fit_level(s.with_(modes=s.modes + (mode,))) for c, s in zip(ctxs, states)]
+    return new, {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio,
+                 "participation": dict(mode.participation)}, 2 + len(chans), [mode.frequency_hz] * len(new)
+
+
+def _shared_noise(ctxs, states, starts):
+    chans = tuple(c for c in ctxs[0].channels if any(c in st["floor_m2_s4_per_hz"] for st in starts))
+    i_ch = [ctxs[0].channels.index(c) for c in chans]
+    lo = np.log([max(noise_floor_minimum(c.spectra.psd[i]) for c in ctxs) for i in i_ch])
+    hi = np.full(len(chans), np.log(MAX_NOISE_DENSITY ** 2))
+
+    def apply(s, x, _c):
+        return s.with_(noise={**s.noise, **{c: float(np.exp(v)) for c, v in zip(chans, x)}})
+
+    x0 = np.array([np.log(np.median([st["floor_m2_s4_per_hz"][c] for st in starts if c in st["floor_m2_s4_per_hz"]]))
+                   for c in chans])
+    x = _least_squares_shared(ctxs, states, apply, [x0], np.minimum(lo, x0 - 1), hi)
+    new = [c.fit_level(apply(s, x, c)) for c, s in zip(ctxs, states)]
+    return new, {"floor_m2_s4_per_hz": {c: float(np.exp(v)) for c, v in zip(chans, x)}}, len(chans), \
+        [None] * len(new)
+
+
+def _line_powers(ctx, state, fw, orders, pairs, start):
+    """Line variances [(m/s²)²] per channel and order at fundamental ``fw`` [Hz] on one ride:
+    a ±1 decade log grid about ``start`` {(channel, order): P} per line (as the lines cause does)."""
+    base = ctx.evaluate(state)
+    K = ctx.line_shapes(fw, orders)
+    levels = np.exp(np.linspace(-2.3, 2.3, 47))
+    power = {c: np.zeros(len(orders)) for c, _ in pairs}
+    for c, k in pairs:
+        i, o = ctx.channels.index(c), orders.index(k)
+        band = K[o] > 1e-3 * K[o].max()
+        if not band.any():
+            continue
+        P = start[(c, k)] * levels[:, None]
+        r = np.clip(ctx.lnS[i][None, band] - np.log(base[i][None, band] + P * K[o][None, band]), -6.9, 6.9)
+        power[c][o] = float(P[int(np.argmin(np.sum(ctx.weight[i][None, band] * r * r, axis=1))), 0])
+    return power
+
+
+def _shared_lines(ctxs, states, starts):
+    """Shared orders and effective wheel diameter D [m]; each ride's fundamental is v_r/(πD)."""
+    orders = tuple(sorted({k for st in starts for k in st["orders"]}))
+    pairs = sorted({(c, k) for st in starts for c, p in st["line_variance_m2_s4"].items()
+                    for k, x in zip(st["orders"], p) if x > 0})
+    start = {}
+    for c, k in pairs:
+        start[(c, k)] = float(np.median([p[st["orders"].index(k)] for st in starts
+                                         for cc, p in st["line_variance_m2_s4"].items()
+                                         if cc == c and k in st["orders"] and p[st["orders"].index(k)] > 0]))
+    Ds = [st["speed_m_s"] / (np.pi * st["fundamental_hz"]) for st in starts]
+
+    def with_lines(s, D, c):
+        fw = s.speed_m_s / (np.pi * D)
+        return s.with_(lines=Lines(fw, orders, _line_powers(c, s, fw, orders, pairs, start)))
+
+    # Lines are narrow: step D by 0.05 % (a 100 Hz harmonic moves 0.05 Hz, a tenth of a bin).
+    grid = np.exp(np.arange(np.log(min(Ds)) - 0.01, np.log(max(Ds)) + 0.01, 5e-4))
+    D, _ = _scan(lambda D: _pooled_chi2(ctxs, _levelled(ctxs, states, with_lines, D)), grid)
+    new = _levelled(ctxs, states, with_lines, D)
+    fws = [s.lines.fundamental_hz for s in new]
+    return new, {"wheel_diameter_effective_m": D, "orders": list(orders), "fundamental_hz_per_ride": fws,
+                 "line_variance_m2_s4_per_ride": [{c: [float(x) for x in p] for c, p in s.lines.power.items()}
+                                                  for s in new]}, 1 + len(pairs) * len(new), fws
+
+
+def shared_fit(cause: str, ctxs, states, starts):
+    """One shared extension of ``cause`` over the rides.
+
+    Parameters
+    ----------
+    cause : str
+        A cause of :data:`~freqscoot.diagnosis.causes.CAUSES` (not :data:`RIDE_SPECIFIC`).
+    ctxs, states : sequences
+        Per ride :class:`~freqscoot.diagnosis.road_level.Context` and current joint
+        :class:`~freqscoot.diagnosis.expected.ModelState`.
+    starts : list of dict
+        The rides' own fitted parameters of the cause (their extensions' ``parameters``,
+        with ``speed_m_s`` [m/s] added), the starting points.
+
+    Returns
+    -------
+    (states, parameters, n_params, frequency_hz per ride) or None if the shared fit ends on
+    the edge of the cause's plausible range (the data want something else).
+    """
+    if cause in CALIBRATION_CAUSES:
+        return _shared_calibration(cause, ctxs, states, starts)
+    if cause == "speed_mismatch":
+        return _shared_speed(ctxs, states, starts)
+    if cause in ("road_waviness", "tire_enveloping", "road_cutoff"):
+        return _shared_road(cause, ctxs, states, starts)
+    if cause == "unmodelled_mode":
+        return _shared_mode(ctxs, states, starts)
+    if cause == "sensor_noise":
+        return _shared_noise(ctxs, states, starts)
+    if cause == "periodic_excitation":
+        return _shared_lines(ctxs, states, starts)
+    raise FreqscootError("cause", cause, "has no shared form (ride-specific causes: " + ", ".join(RIDE_SPECIFIC) + ")")
+
+
+def _score(ctxs, states, fit, found):
+    new, params, k, fr = fit
+    d = [c.chi2(s) - c.chi2(n) for c, s, n in zip(ctxs, states, new)]
+    price = k * np.log(sum(c.n_eff for c in ctxs))
+    held = [x for i, x in enumerate(d) if i not in found]
+    return {"delta_chi2": float(sum(d)), "delta_chi2_per_ride": d, "bic_price": float(price),
+            "bic_gain": float(sum(d) - price), "n_params": k,
+            "held_out_delta_chi2": float(sum(held)) if held else None}
+
+
+def _check_rides(runs, names):
+    if len(runs) < 2:
+        raise FreqscootError("runs", len(runs), "diagnose_rides needs at least 2 rides; one ride is diagnose()")
+    chans = tuple(runs[0].channels)
+    for r, n in zip(runs, names):
+        if tuple(r.channels) != chans:
+            raise FreqscootError("channels", f"{n}: {', '.join(r.channels)}",
+                                 f"every ride must have the channels of {names[0]} ({', '.join(chans)})")
+        v = getattr(r, "speed_kmh", None)
+        if v is None or not np.isfinite(v) or v <= 0:
+            raise FreqscootError("speed_kmh", f"{n}: {v}", "every ride needs its speed (> 0 km/h, sidecar or trace)")
+
+
+def _ride_specific(d: Diagnosis) -> list:
+    return [{"cause": e["cause"], "name": e["name"], "parameters": e["parameters"]}
+            for e in d.extensions if e["cause"] in RIDE_SPECIFIC]
+
+
+def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz=RESOLUTION_HZ,
+                   causes=None) -> JointDiagnosis:
+    """Diagnose several rides of one scooter and rider jointly (module docstring).
+
+    Parameters
+    ----------
+    runs : sequence of MeasuredRun
+        At least two rides with the same channels [m/s²] and a speed each (sidecar
+        ``speed_kmh`` [km/h] or a trace).
+    config : str, Path or Config, optional
+        Model case for every ride (default: the paper case nearest in tire pressure, per
+        ride); each ride's speed, pressure and rider mass are its own.
+    names : sequence of str, optional
+        Names for the JSON (default ``ride1``, ``ride2``, …).
+    band, resolution_hz, causes
+        As :func:`~freqscoot.diagnosis.diagnose.diagnose`.
+    """
+    runs = list(runs)
+    names = tuple(names) if names is not None else tuple(f"ride{i + 1}" for i in range(len(runs)))
+    _check_rides(runs, names)
+    alone = tuple(diagnose(r, config, band=band, resolution_hz=resolution_hz, causes=causes) for r in runs)
+    ctxs = [d.context for d in alone]
+    # Start: the unextended model per ride, with the ride's own low-frequency terms.
+    states = []
+    for d in alone:
+        low = {}
+        for e in d.extensions:
+            if e["cause"] in RIDE_SPECIFIC:
+                p = e["parameters"]
+                low.update({c: (p["level_m2_s4_per_hz"][c], p["corner_hz"][c]) for c in p["level_m2_s4_per_hz"]})
+        states.append(d.context.fit_level(d.state_before.with_(low=low)))
+    found: dict = {}
+    for i, d in enumerate(alone):
+        for e in d.extensions:
+            if e["cause"] not in RIDE_SPECIFIC:
+                found.setdefault(e["cause"], {})[i] = {**e["parameters"], "speed_m_s": d.state_before.speed_m_s}
+
+    def fit(cause, sts):
+        return shared_fit(cause, ctxs, sts, list(found[cause].values()))
+
+    # Rank on the unextended joint model, then accept greedily in that order (refitted).
+    first = {c: fit(c, states) for c in found}
+    order = sorted(found, key=lambda c: -_score(ctxs, states, first[c], found[c])["bic_gain"] if first[c] else np.inf)
+    findings, extensions, not_shared = [], [], []
+    for cause in order:
+        res = fit(cause, states)
+        rides_found = sorted(found[cause])
+        if res is None:
+            not_shared.append({"cause": cause, "rides": rides_found,
+                               "reason": "the shared fit ends on the edge of the plausible range"})
+            continue
+        sc = _score(ctxs, states, res, found[cause])
+        held = sc["held_out_delta_chi2"]
+        if not sc["bic_gain"] > 0 or (held is not None and not held > 0):
+            reason = ("the pooled chi-square drop does not beat the BIC price" if not sc["bic_gain"] > 0 else
+                      "it does not lower the misfit of the rides that did not find it")
+            not_shared.append({"cause": cause, "rides": rides_found, "reason": reason, "evidence": sc})
+            continue
+        new, params, k, fr = res
+        err_b = [c.error_db(s) for c, s in zip(ctxs, states)]
+        err_a = [c.error_db(s) for c, s in zip(ctxs, new)]
+        chans = _channels(cause, params, alone, rides_found)
+        gains = [float(np.mean([b[c] - a[c] for c in chans])) for b, a in zip(err_b, err_a)]
+        fixed = cause in ("unmodelled_mode",) + CALIBRATION_CAUSES
+        findings.append({"cause": cause, "channels": list(chans),
+                         "frequency_hz": (float(np.mean(fr)) if fixed and fr[0] is not None else None),
+                         "frequency_hz_per_ride": fr, "rides_found_alone": rides_found,
+                         "speed_scaled": cause in ("periodic_excitation", "road_cutoff", "tire_enveloping",
+                                                   "speed_mismatch"),
+                         "evidence": {**sc, "gain_db_per_ride": gains}, "description": DESCRIPTIONS[cause]})
+        extensions.append({"name": next(e["name"] for e in alone[rides_found[0]].extensions if e["cause"] == cause),
+                           "cause": cause, "parameters": params, "gain_db": float(np.mean(gains))})
+        states = new
+    return JointDiagnosis(names, alone, tuple(states), findings, extensions, not_shared,
+                          tuple(_ride_specific(d) for d in alone), consistency_table(alone, names))
+
+
+def _channels(cause, params, alone, rides_found):
+    if cause == "unmodelled_mode":
+        return tuple(c for c, p in params["participation"].items() if p > 0)
+    if cause == "sensor_noise":
+        return tuple(params["floor_m2_s4_per_hz"])
+    chans = {c for i in rides_found for f in alone[i].findings if f["cause"] == cause for c in f["channels"]}
+    return tuple(c for c in alone[0].context.channels if c in chans)
+
+
+def consistency_table(alone, names) -> list:
+    """Per cause found by any ride: each ride's own value and whether the rides agree.
+
+    Rows ``{"cause", "quantity", "rule", "rides": [{"run", "found", "value", "frequency_hz",
+    "interval_95"}], "spread": max |x/median − 1| [-], "agree": bool or None}``. Compared
+    quantity: ``frequency_hz`` (added mode), ``lambda_min_m`` = v/f_c (road cut-off),
+    ``wheel_diameter_effective_m`` = v/(π f_w) (lines), the calibrated parameter (with its
+    95 % interval: agree = the intervals overlap; None if a ride has no interval), else the
+    fitted scalar (5 % rule). ``agree`` is None where fewer than two rides found the cause.
+    """
+    rows = []
+    causes = []
+    for d in alone:
+        causes += [f["cause"] for f in d.findings if f["cause"] not in causes]
+    for cause in causes:
+        per = []
+        for d, n in zip(alone, names):
+            f = next((f for f in d.findings if f["cause"] == cause), None)
+            e = next((e for e in d.extensions if e["cause"] == cause), None)
+            if f is None:
+                per.append({"run": str(n), "found": False, "value": None, "frequency_hz": None, "interval_95": None})
+                continue
+            q, val = _quantity(cause, e["parameters"], f, d.state_before.speed_m_s)
+            per.append({"run": str(n), "found": True, "value": val, "frequency_hz": f["frequency_hz"],
+                        "interval_95": f["evidence"].get("interval_95"), "quantity": q})
+        got = [p for p in per if p["found"] and isinstance(p["value"], float)]
+        qs = {p.pop("quantity") for p in per if "quantity" in p}
+        quantity = qs.pop() if len(qs) == 1 else "mixed"
+        calib = cause in CALIBRATION_CAUSES
+        spread = agree = None
+        if len(got) >= 2 and quantity != "mixed":
+            v = np.array([p["value"] for p in got])
+            spread = float(np.max(np.abs(v / np.median(v) - 1)))
+            if calib:
+                iv = [p["interval_95"] for p in got]
+                agree = None if any(x is None for x in iv) else bool(max(x[0] for x in iv) <= min(x[1] for x in iv))
+            else:
+                agree = bool(spread <= FREQUENCY_AGREEMENT)
+        rows.append({"cause": cause, "quantity": quantity, "rides": per, "spread": spread, "agree": agree,
+                     "rule": "95 % intervals overlap" if calib else f"within {FREQUENCY_AGREEMENT:.0%} of the median"})
+    return rows
+
+
+def _quantity(cause, params, finding, v):
+    """The speed-independent quantity a ride's finding is compared by, and its value."""
+    if cause in CALIBRATION_CAUSES:
+        path = finding["evidence"]["parameter"]
+        return path, float(params[path])
+    if cause == "unmodelled_mode":
+        return "frequency_hz", float(params["frequency_hz"])
+    if cause == "road_cutoff":
+        return "lambda_min_m", float(params["lambda_min_m"])
+    if cause == "periodic_excitation":
+        return "wheel_diameter_effective_m", float(v / (np.pi * params["fundamental_hz"]))
+    if cause == "speed_mismatch":
+        return "speed_ratio", float(params["speed_kmh"] / params["logged_speed_kmh"])
+    if cause == "road_waviness":
+        return "waviness", float(params["waviness"])
+    scalar = {k: x for k, x in params.items() if isinstance(x, (int, float)) and not isinstance(x, bool)}
+    if len(scalar) >= 1:
+        k = sorted(scalar)[0]
+        return k, float(scalar[k])
+    return "frequency_hz", (None if finding["frequency_hz"] is None else float(finding["frequency_hz"]))
