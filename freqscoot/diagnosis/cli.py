@@ -1,4 +1,7 @@
-"""``freqscoot diagnose RUN.csv [--meta RUN.toml] [--config CASE] --json OUT.json [--report OUT.pdf]``.
+"""``freqscoot diagnose RUN.csv [RUN2.csv ...] [--meta RUN.toml] [--config CASE] --json OUT.json [--report OUT.pdf]``.
+
+Several runs: rides of one scooter diagnosed jointly (:mod:`.joint`); ``--meta`` and
+``--speed`` are then given once per run, in the runs' order, or not at all.
 
 Registered by :func:`add_parser`; the main CLI prints any :class:`FreqscootError` as one
 line and exits 2.
@@ -11,12 +14,16 @@ import sys
 from pathlib import Path
 
 from ..errors import FreqscootError, check_positive
+from ..files import check_not_input
 
 
 def cmd_diagnose(args) -> None:
     """Handler: read the run, diagnose, write JSON (and the PDF)."""
+    if len(args.run) > 1:
+        return cmd_diagnose_rides(args)
+    args.run, args.meta, args.speed = args.run[0], _one(args.meta, "--meta"), _one(args.speed, "--speed")
     from ..config import CASES, load_config
-    from ..files import check_not_input, write_text
+    from ..files import write_text
     from ..measured import read_run
     from .spectra import BAND_HZ, RESOLUTION_HZ
     from .diagnose import diagnose
@@ -25,13 +32,7 @@ def cmd_diagnose(args) -> None:
     meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
     inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else []) + \
         ([Path(args.speed)] if args.speed else [])
-    if not str(args.json).lower().endswith(".json"):
-        raise FreqscootError("--json", args.json, "must end in .json")
-    check_not_input("--json", args.json, inputs)
-    if args.report:
-        if not str(args.report).lower().endswith(".pdf"):
-            raise FreqscootError("--report", args.report, "must end in .pdf")
-        check_not_input("--report", args.report, inputs + [Path(args.json)])
+    _check_outputs(args, inputs)
     if args.config:
         load_config(args.config)                     # unknown case / bad file: one-line error now
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
@@ -55,18 +56,82 @@ def cmd_diagnose(args) -> None:
           + (f" and {args.report}" if args.report else ""), file=sys.stderr)
 
 
+def _one(values, field):
+    if values and len(values) > 1:
+        raise FreqscootError(field, values, "is given once per run (one run here)")
+    return values[0] if values else None
+
+
+def _check_outputs(args, inputs):
+    if not str(args.json).lower().endswith(".json"):
+        raise FreqscootError("--json", args.json, "must end in .json")
+    check_not_input("--json", args.json, inputs)
+    if args.report:
+        if not str(args.report).lower().endswith(".pdf"):
+            raise FreqscootError("--report", args.report, "must end in .pdf")
+        check_not_input("--report", args.report, inputs + [Path(args.json)])
+
+
+def cmd_diagnose_rides(args) -> None:
+    """Handler for several runs: read every ride first (one-line errors before any fit), diagnose jointly."""
+    from ..config import CASES, load_config
+    from ..files import write_text
+    from ..measured import read_run
+    from .joint import diagnose_rides, write_joint_report
+    from .spectra import BAND_HZ, RESOLUTION_HZ
+
+    runs = [Path(r) for r in args.run]
+    n = len(runs)
+    if len({r.resolve() for r in runs}) < n:
+        raise FreqscootError("RUN", [str(r) for r in runs], "each ride once")
+    for field, given in (("--meta", args.meta), ("--speed", args.speed)):
+        if given and len(given) != n:
+            raise FreqscootError(field, given, f"is given once per run ({n} runs) or not at all")
+    metas = [Path(m) for m in args.meta] if args.meta else [r.with_suffix(".toml") for r in runs]
+    speeds = list(args.speed) if args.speed else [None] * n
+    inputs = runs + metas + [Path(s) for s in speeds if s] + \
+        ([Path(args.config)] if args.config and args.config not in CASES else [])
+    _check_outputs(args, inputs)
+    if args.config:
+        load_config(args.config)
+    band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
+    resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    rides = [read_run(r, m, speed=s, fs=args.fs, resolution_hz=resolution) for r, m, s in zip(runs, metas, speeds)]
+    j = diagnose_rides(rides, args.config, names=[str(r) for r in runs], band=band, resolution_hz=resolution)
+    result = j.to_dict()
+    write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
+    if args.report:
+        write_joint_report(j, args.report)
+    for ride in result["rides"]:
+        for note in ride["data_notes"]:
+            print(f"note: {ride['run']}: {note}", file=sys.stderr)
+        op = ride["operating_point"]
+        print(f"{ride['run']}: {op['speed_kmh']:g} km/h, road class {ride['road']['class']}, error "
+              f"{ride['error_db']['before']:.2f} dB -> {ride['error_db']['after']:.2f} dB", file=sys.stderr)
+    for fd in result["findings"]:
+        fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
+        print(f"shared: {fd['cause']}{fr} ({', '.join(fd['channels'])})", file=sys.stderr)
+    for ns in result["not_shared"]:
+        print(f"not shared: {ns['cause']} (rides {', '.join(str(i + 1) for i in ns['rides'])}): {ns['reason']}",
+              file=sys.stderr)
+    print(f"joint error {result['error_db']['before']:.2f} dB -> {result['error_db']['after']:.2f} dB; wrote {args.json}"
+          + (f" and {args.report}" if args.report else ""), file=sys.stderr)
+
+
 def add_parser(subparsers):
     """Register ``diagnose`` on an argparse ``subparsers`` object; returns the parser."""
     p = subparsers.add_parser("diagnose", help="measured run vs model: findings, fitted extensions, error gain")
-    p.add_argument("run", metavar="RUN.csv", help="measured run (.csv, .mat, .tdms)")
-    p.add_argument("--meta", metavar="RUN.toml", help="sidecar (default: RUN with suffix .toml)")
+    p.add_argument("run", metavar="RUN.csv", nargs="+",
+                   help="measured run (.csv, .mat, .tdms); several: rides of one scooter diagnosed jointly")
+    p.add_argument("--meta", metavar="RUN.toml", action="append",
+                   help="sidecar (default: RUN with suffix .toml); once per run")
     p.add_argument("--config", metavar="CASE", help="model case or TOML (default: the paper case nearest in tire pressure)")
     p.add_argument("--json", required=True, metavar="OUT.json", help="diagnosis as JSON")
     p.add_argument("--report", metavar="OUT.pdf", help="PDF report")
     p.add_argument("--resolution", type=float, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
     p.add_argument("--fmin", type=float, metavar="HZ", help="trusted band low edge (default 1 Hz)")
     p.add_argument("--fmax", type=float, metavar="HZ", help="trusted band high edge (default 100 Hz, capped at 0.4·fs)")
-    p.add_argument("--speed", metavar="FILE", help="speed trace: CSV on the run's clock (time + speed columns, units "
+    p.add_argument("--speed", metavar="FILE", action="append", help="speed trace (once per run): CSV on the run's clock (time + speed columns, units "
                    "in the header) or GPX (aligned by the sidecar's start_time); speed_kmh then optional")
     p.add_argument("--fs", type=float, metavar="HZ", help="resample the run onto this rate (default: its own mean rate)")
     p.set_defaults(func=cmd_diagnose)

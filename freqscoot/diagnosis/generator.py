@@ -289,3 +289,31 @@ def paper_case_run(kind: str, seed: int = 0, *, duration_s: float = 60.0, fs: fl
         raise FreqscootError("kind", kind, "must be 'road_cutoff' or 'rear_wheel_45hz'")
     res = simulate(data_cfg, duration_s, fs, int(rng.integers(2 ** 31)), road_class="A")
     return SyntheticRun(_as_run(res.outputs, res.time_s, fs, data_cfg, case, rng), model_cfg, truth)
+
+
+def one_scooter_rides(seed: int, speeds_kmh, road_classes, *, mode_hz: float | None = None,
+                      mode_damping: float = 0.03, mode_participation: float = 0.8, duration_s: float = 40.0,
+                      fs: float = 1000.0, case: str = CASES[0]) -> list:
+    """Rides of one scooter at several speeds (issue #9 item 5): the time-domain reference of
+    ``case`` at each speed on its own ISO 8608 road, with the same added handlebar mode in
+    every ride (a fixed-frequency effect: a stem bending mode at ``mode_hz`` [Hz], damping
+    ratio ``mode_damping`` [-], participation ``mode_participation`` [-], as the
+    ``unmodelled_mode`` effect of :func:`hidden_effect_run`) and white accelerometer noise.
+
+    The data's road extends to λ_min = 0.02 m; the returned ``config`` of each ride is
+    ``case`` at the ride's speed, unchanged otherwise. ``truth`` lists the mode if any.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for v, cls in zip(speeds_kmh, road_classes):
+        cfg = load_config(case).replace(speed_kmh=float(v))
+        res = simulate(cfg.replace(lambda_min_m=0.02), duration_s, fs, int(rng.integers(2 ** 31)), road_class=cls)
+        outputs = {p: np.asarray(res.outputs[p], dtype=float) for p in POINTS}
+        truth = ()
+        if mode_hz is not None:
+            b, a = _sdof_filter(mode_hz, mode_damping, mode_participation, fs)
+            outputs["handlebar"] = lfilter(b, a, outputs["handlebar"])
+            truth = ({"cause": "unmodelled_mode", "frequency_hz": float(mode_hz), "damping_ratio": mode_damping,
+                      "participation": {"handlebar": mode_participation}, "channels": ["handlebar"]},)
+        out.append(SyntheticRun(_as_run(outputs, res.time_s, fs, cfg, case, rng), cfg, truth))
+    return out

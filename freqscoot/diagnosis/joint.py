@@ -507,3 +507,65 @@ def _quantity(cause, params, finding, v):
         k = sorted(scalar)[0]
         return k, float(scalar[k])
     return "frequency_hz", (None if finding["frequency_hz"] is None else float(finding["frequency_hz"]))
+
+
+def joint_text(result: dict) -> str:
+    """The joint diagnosis in words (the report's first page), monospaced."""
+    import textwrap
+
+    out = [f"{len(result['rides'])} rides; joint error {result['error_db']['before']:.2f} dB before, "
+           f"{result['error_db']['after']:.2f} dB after (gain {result['gain_db']:.2f} dB); model {result['config']}", ""]
+    out.append(f"{'ride':<34}{'km/h':>6}  {'road':>4}  {'before':>7}  {'joint':>7}  {'alone':>7}")
+    for r in result["rides"]:
+        out.append(f"{str(r['run'])[-33:]:<34}{r['operating_point']['speed_kmh']:>6.1f}  {r['road']['class']:>4}  "
+                   f"{r['error_db']['before']:>7.2f}  {r['error_db']['after']:>7.2f}  {r['alone']['error_db']['after']:>7.2f}")
+    out += ["", "Shared findings:"]
+    for fd, ex in zip(result["findings"], result["extensions"]):
+        fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
+        params = ", ".join(f"{p} = {v:.4g}" for p, v in ex["parameters"].items() if isinstance(v, (int, float)))
+        out += textwrap.wrap(f"- {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}; Δχ² = "
+                             f"{fd['evidence']['delta_chi2']:.0f} over the rides, BIC price "
+                             f"{fd['evidence']['bic_price']:.0f}; found alone in rides "
+                             f"{', '.join(str(i + 1) for i in fd['rides_found_alone'])}", 95)
+    if not result["findings"]:
+        out.append("- none")
+    out += ["", "Found alone, not shared:"]
+    out += [f"- {n['cause']} (rides {', '.join(str(i + 1) for i in n['rides'])}): {n['reason']}"
+            for n in result["not_shared"]] or ["- none"]
+    out += ["", "Consistency of the rides' own fits:"]
+    for row in result["consistency"]:
+        vals = ", ".join("–" if p["value"] is None else f"{p['value']:.4g}" for p in row["rides"])
+        agree = {True: "agree", False: "DISAGREE", None: "not judged"}[row["agree"]]
+        out.append(f"- {row['cause']}: {row['quantity']} = {vals}: {agree} ({row['rule']})")
+    return "\n".join(out)
+
+
+def write_joint_report(joint: JointDiagnosis, path) -> None:
+    """PDF of a joint diagnosis: the summary page, then per ride and channel measured vs
+    unextended vs joint model (:func:`~freqscoot.diagnosis.report.channel_figure`). Atomic."""
+    from types import SimpleNamespace
+
+    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    from ..files import atomic_open
+    from .report import _A4, channel_figure
+
+    result = joint.to_dict()
+    with atomic_open(path, "wb", field="--report") as fh:
+        with PdfPages(fh, metadata={"Title": "freqscoot joint diagnosis"}) as pdf:
+            fig = plt.figure(figsize=_A4)
+            fig.text(0.06, 0.96, "freqscoot: rides of one scooter diagnosed jointly", fontsize=14, va="top")
+            fig.text(0.06, 0.92, joint_text(result), family="monospace", fontsize=7, va="top")
+            pdf.savefig(fig)
+            plt.close(fig)
+            for i, d in enumerate(joint.alone):
+                eb, ea = joint.ride_errors(i)
+                view = SimpleNamespace(context=d.context, state_before=d.state_before, state_after=joint.states[i],
+                                       error_before=eb, error_after=ea)
+                for c in d.context.channels:
+                    fig = channel_figure(view, c)
+                    fig.axes[0].set_title(f"ride {i + 1} ({str(joint.names[i])[-40:]}), {c}: error {eb[c]:.2f} dB "
+                                          f"before, {ea[c]:.2f} dB with the shared extensions", fontsize=9)
+                    pdf.savefig(fig)
+                    plt.close(fig)

@@ -1,0 +1,134 @@
+"""Several rides of one scooter diagnosed jointly (issue #9 item 5): `freqscoot diagnose RUN1 RUN2 ...`."""
+
+import argparse
+import json
+
+import pytest
+
+from freqscoot.cli import main
+from freqscoot.diagnosis.cli import add_parser
+from freqscoot.diagnosis.generator import one_scooter_rides, write_run
+from freqscoot.diagnosis.joint import FREQUENCY_AGREEMENT, diagnose_rides
+from freqscoot.errors import FreqscootError
+
+MODE_HZ = 66.0          # a stem bending mode (issue #8 item 1: flexible frame 25-70 Hz)
+#: The single-run JSON contract (freqscoot.diagnosis.diagnose.Diagnosis.to_dict), unchanged by item 5.
+ONE_RUN_KEYS = {"road", "error_db", "gain_db", "estimator_floor_db", "independent_bins", "welch_dof", "findings",
+                "extensions", "band_hz", "config", "data_notes", "data_note_kinds", "operating_point"}
+
+
+def _parse(argv):
+    ap = argparse.ArgumentParser()
+    add_parser(ap.add_subparsers(dest="command"))
+    return ap.parse_args(["diagnose", *argv])
+
+
+@pytest.fixture(scope="module")
+def rides(tmp_path_factory):
+    """Ride 1 at 15 km/h on a class-A road, ride 2 at 23 km/h on class B (both with the mode);
+    ride 3 at 23 km/h on class A, same scooter without the mode."""
+    d = tmp_path_factory.mktemp("rides")
+    with_mode = one_scooter_rides(11, (15.0, 23.0), ("A", "B"), mode_hz=MODE_HZ)
+    without = one_scooter_rides(12, (23.0,), ("A",))
+    return [write_run(r, d / f"RUN{i + 1}.csv")[0] for i, r in enumerate(with_mode + without)]
+
+
+@pytest.fixture(scope="module")
+def joint_json(rides, tmp_path_factory):
+    out = tmp_path_factory.mktemp("joint") / "joint.json"
+    pdf = out.with_suffix(".pdf")
+    args = _parse([str(rides[0]), str(rides[1]), "--json", str(out), "--report", str(pdf)])
+    args.func(args)
+    assert pdf.read_bytes()[:4] == b"%PDF"
+    return json.loads(out.read_text())
+
+
+def test_fixed_frequency_mode_is_shared_at_one_frequency(joint_json):
+    modes = [f for f in joint_json["findings"] if f["cause"] == "unmodelled_mode"]
+    assert len(modes) == 1
+    m = modes[0]
+    assert abs(m["frequency_hz"] / MODE_HZ - 1) < FREQUENCY_AGREEMENT
+    assert len(set(m["frequency_hz_per_ride"])) == 1 and not m["speed_scaled"]
+    assert "handlebar" in m["channels"]
+    ev = m["evidence"]
+    assert ev["delta_chi2"] - ev["bic_price"] == pytest.approx(ev["bic_gain"])
+    assert all(x > 0 for x in ev["delta_chi2_per_ride"])
+    ext = next(e for e in joint_json["extensions"] if e["cause"] == "unmodelled_mode")
+    assert ext["parameters"]["frequency_hz"] == pytest.approx(m["frequency_hz"])
+
+
+def test_json_layout_road_per_ride_and_joint_gain(joint_json, rides):
+    assert set(joint_json) >= {"rides", "findings", "extensions", "not_shared", "consistency", "error_db", "gain_db"}
+    r1, r2 = joint_json["rides"]
+    assert [r["run"] for r in (r1, r2)] == [str(rides[0]), str(rides[1])]
+    # Road classes differ (A at 15 km/h, B at 23 km/h): a level per ride, each its own class.
+    assert (r1["road"]["class"], r2["road"]["class"]) == ("A", "B")
+    assert (r1["operating_point"]["speed_kmh"], r2["operating_point"]["speed_kmh"]) == pytest.approx((15.0, 23.0))
+    for r in (r1, r2):
+        assert set(r["error_db"]) == {"before", "after", "per_channel"}
+        assert r["error_db"]["after"] < r["error_db"]["before"]
+    err = joint_json["error_db"]
+    assert err["before"] == pytest.approx((r1["error_db"]["before"] + r2["error_db"]["before"]) / 2)
+    assert joint_json["gain_db"] == pytest.approx(err["before"] - err["after"])
+    row = next(r for r in joint_json["consistency"] if r["cause"] == "unmodelled_mode")
+    assert row["quantity"] == "frequency_hz" and row["agree"] is True and len(row["rides"]) == 2
+
+
+def test_cause_of_one_ride_only_is_not_shared(rides, tmp_path):
+    """Ride 3 has no mode: a mode found in ride 1 alone must lower ride 3's misfit to be shared."""
+    from freqscoot.measured import read_run
+
+    j = diagnose_rides([read_run(rides[0]), read_run(rides[2])], names=["with", "without"]).to_dict()
+    assert "unmodelled_mode" in [f["cause"] for f in j["rides"][0]["alone"]["findings"]]
+    assert "unmodelled_mode" not in [f["cause"] for f in j["rides"][1]["alone"]["findings"]]
+    assert "unmodelled_mode" not in [f["cause"] for f in j["findings"]]
+    ns = next(n for n in j["not_shared"] if n["cause"] == "unmodelled_mode")
+    assert ns["rides"] == [0] and ns["evidence"]["held_out_delta_chi2"] <= 0
+
+
+def test_one_run_output_unchanged(rides, tmp_path):
+    out = tmp_path / "one.json"
+    args = _parse([str(rides[0]), "--json", str(out)])
+    args.func(args)
+    assert set(json.loads(out.read_text())) == ONE_RUN_KEYS
+
+
+def _bad_inputs(rides, tmp):
+    missing = tmp / "missing.csv"
+    # A ride with a channel less.
+    lines = rides[2].read_text().splitlines()
+    head = lines[0].split(",")
+    keep = [i for i, h in enumerate(head) if h != "handlebar"]
+    fewer = tmp / "fewer.csv"
+    fewer.write_text("\n".join(",".join(r.split(",")[i] for i in keep) for r in lines) + "\n")
+    fewer.with_suffix(".toml").write_text(rides[2].with_suffix(".toml").read_text())
+    # A ride without speed.
+    nospeed = tmp / "nospeed.csv"
+    nospeed.write_text(rides[2].read_text())
+    nospeed.with_suffix(".toml").write_text("\n".join(ln for ln in rides[2].with_suffix(".toml").read_text().splitlines()
+                                                      if not ln.startswith("speed_kmh")) + "\n")
+    return {"path": missing, "channels": fewer, "speed_kmh": nospeed}
+
+
+@pytest.mark.parametrize("field", ["path", "channels", "speed_kmh", "--meta", "RUN"])
+def test_bad_input_one_line_exit_2(rides, tmp_path, capsys, field):
+    bad = _bad_inputs(rides, tmp_path)
+    out = str(tmp_path / "o.json")
+    if field == "--meta":
+        argv = [str(rides[0]), str(rides[1]), "--meta", str(rides[0].with_suffix(".toml")), "--json", out]
+    elif field == "RUN":
+        argv = [str(rides[0]), str(rides[0]), "--json", out]
+    else:
+        argv = [str(rides[0]), str(bad[field]), "--json", out]
+    with pytest.raises(FreqscootError) as exc:
+        _parse(argv).func(_parse(argv))
+    assert "\n" not in str(exc.value)
+    if field != "speed_kmh":                    # the sidecar reader names the missing key in its message
+        assert exc.value.field == field
+    else:
+        assert "speed_kmh" in str(exc.value)
+    capsys.readouterr()
+    assert main(["diagnose", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("freqscoot: error: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "o.json").exists()
