@@ -74,6 +74,21 @@ def test_json_layout_road_per_ride_and_joint_gain(joint_json, rides):
     assert row["quantity"] == "frequency_hz" and row["agree"] is True and len(row["rides"]) == 2
 
 
+def test_road_cutoff_shares_lambda_min_and_moves_with_speed():
+    """A speed-scaled effect: the data's road ends at λ_min = 0.08 m (cut-off 52 Hz at 15 km/h,
+    80 Hz at 23 km/h), the model's at 0.2 m. Shared: one λ_min, within 5 % of the truth."""
+    truth = 0.08
+    rs = one_scooter_rides(21, (15.0, 23.0), ("A", "A"), lambda_min_m=truth)
+    j = diagnose_rides([r.run for r in rs], rs[0].config.replace(lambda_min_m=0.2)).to_dict()
+    cut = next(f for f in j["findings"] if f["cause"] == "road_cutoff")
+    lam = next(e for e in j["extensions"] if e["cause"] == "road_cutoff")["parameters"]["lambda_min_m"]
+    assert abs(lam / truth - 1) < FREQUENCY_AGREEMENT
+    assert cut["speed_scaled"] and cut["frequency_hz"] is None
+    # Each ride's own fit, compared as λ_min = v/f_c, agrees across the speeds.
+    row = next(r for r in j["consistency"] if r["cause"] == "road_cutoff")
+    assert row["quantity"] == "lambda_min_m" and row["agree"] is True
+
+
 def test_cause_of_one_ride_only_is_not_shared(rides, tmp_path):
     """Ride 3 has no mode: a mode found in ride 1 alone must lower ride 3's misfit to be shared."""
     from freqscoot.measured import read_run

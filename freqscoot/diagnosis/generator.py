@@ -245,12 +245,13 @@ def write_run(synthetic: SyntheticRun, path) -> tuple:
     return out, side
 
 
-def _as_run(outputs: dict, time_s, fs: float, cfg, case: str, rng) -> MeasuredRun:
-    """Channels of a simulation + white accelerometer noise (50-300 µg/√Hz) as a MeasuredRun."""
+def _as_run(outputs: dict, time_s, fs: float, cfg, case: str, rng, densities: dict | None = None) -> MeasuredRun:
+    """Channels of a simulation + white accelerometer noise (``densities`` {point: [m/s²/√Hz]},
+    default drawn 50-300 µg/√Hz per channel) as a MeasuredRun."""
     ch = {}
     for p in POINTS:
-        x = np.array(outputs[p], dtype=float) + rng.normal(0.0, _u(rng, 50e-6, 300e-6) * _G * np.sqrt(fs / 2),
-                                                           len(time_s))
+        density = _u(rng, 50e-6, 300e-6) * _G if densities is None else densities[p]
+        x = np.array(outputs[p], dtype=float) + rng.normal(0.0, density * np.sqrt(fs / 2), len(time_s))
         x -= x.mean()
         x.setflags(write=False)
         ch[p] = x
@@ -293,21 +294,24 @@ def paper_case_run(kind: str, seed: int = 0, *, duration_s: float = 60.0, fs: fl
 
 def one_scooter_rides(seed: int, speeds_kmh, road_classes, *, mode_hz: float | None = None,
                       mode_damping: float = 0.03, mode_participation: float = 0.8, duration_s: float = 40.0,
-                      fs: float = 1000.0, case: str = CASES[0]) -> list:
+                      fs: float = 1000.0, case: str = CASES[0], lambda_min_m: float = 0.02) -> list:
     """Rides of one scooter at several speeds (issue #9 item 5): the time-domain reference of
     ``case`` at each speed on its own ISO 8608 road, with the same added handlebar mode in
     every ride (a fixed-frequency effect: a stem bending mode at ``mode_hz`` [Hz], damping
     ratio ``mode_damping`` [-], participation ``mode_participation`` [-], as the
-    ``unmodelled_mode`` effect of :func:`hidden_effect_run`) and white accelerometer noise.
+    ``unmodelled_mode`` effect of :func:`hidden_effect_run`) and white accelerometer noise
+    of one density per channel for all rides (the same sensors; drawn 50-300 µg/√Hz).
 
-    The data's road extends to λ_min = 0.02 m; the returned ``config`` of each ride is
-    ``case`` at the ride's speed, unchanged otherwise. ``truth`` lists the mode if any.
+    The data's road extends to ``lambda_min_m`` [m] (default 0.02 m: beyond the band); the
+    returned ``config`` of each ride is ``case`` at the ride's speed, unchanged otherwise
+    (its own λ_min). ``truth`` lists the mode if any.
     """
     rng = np.random.default_rng(seed)
+    densities = {p: _u(rng, 50e-6, 300e-6) * _G for p in POINTS}
     out = []
     for v, cls in zip(speeds_kmh, road_classes):
         cfg = load_config(case).replace(speed_kmh=float(v))
-        res = simulate(cfg.replace(lambda_min_m=0.02), duration_s, fs, int(rng.integers(2 ** 31)), road_class=cls)
+        res = simulate(cfg.replace(lambda_min_m=lambda_min_m), duration_s, fs, int(rng.integers(2 ** 31)), road_class=cls)
         outputs = {p: np.asarray(res.outputs[p], dtype=float) for p in POINTS}
         truth = ()
         if mode_hz is not None:
@@ -315,5 +319,5 @@ def one_scooter_rides(seed: int, speeds_kmh, road_classes, *, mode_hz: float | N
             outputs["handlebar"] = lfilter(b, a, outputs["handlebar"])
             truth = ({"cause": "unmodelled_mode", "frequency_hz": float(mode_hz), "damping_ratio": mode_damping,
                       "participation": {"handlebar": mode_participation}, "channels": ["handlebar"]},)
-        out.append(SyntheticRun(_as_run(outputs, res.time_s, fs, cfg, case, rng), cfg, truth))
+        out.append(SyntheticRun(_as_run(outputs, res.time_s, fs, cfg, case, rng, densities), cfg, truth))
     return out

@@ -431,8 +431,54 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
         extensions.append({"name": next(e["name"] for e in alone[rides_found[0]].extensions if e["cause"] == cause),
                            "cause": cause, "parameters": params, "gain_db": float(np.mean(gains))})
         states = new
+    states = _backfit(ctxs, states, findings, extensions, found)
     return JointDiagnosis(names, alone, tuple(states), findings, extensions, not_shared,
                           tuple(_ride_specific(d) for d in alone), consistency_table(alone, names))
+
+
+def _without(cause, s: ModelState, params: dict) -> ModelState:
+    """``s`` with the shared extension ``params`` of ``cause`` taken out (None: it cannot be)."""
+    if cause in CALIBRATION_CAUSES:
+        path = next(p for p in params if p != "model_value")
+        return s.with_(config=s.config.replace(**{path: params["model_value"]}))
+    if cause == "road_cutoff":
+        return s.with_(lambda_min_m=params["model_lambda_min_m"])
+    if cause == "road_waviness":
+        return s.with_(waviness=float(s.config["road_waviness"]))
+    if cause == "tire_enveloping":
+        return s.with_(envelope_m=0.0)
+    if cause == "sensor_noise":
+        return s.with_(noise={c: x for c, x in s.noise.items() if c not in params["floor_m2_s4_per_hz"]})
+    if cause == "unmodelled_mode":
+        return s.with_(modes=tuple(m for m in s.modes if m.frequency_hz != params["frequency_hz"]))
+    if cause == "periodic_excitation":
+        return s.with_(lines=None)
+    return None          # speed_mismatch: the ratio multiplies the speed, λ_min and a; not refitted
+
+
+def _backfit(ctxs, states, findings, extensions, found):
+    """One backfitting pass: each accepted shared extension refitted with all the others in place.
+
+    Greedy acceptance fits an early extension without the later ones (a road cut-off fitted
+    before the sensor floor is pushed up by the noise above it); refitting each once on the
+    final model removes that order dependence. A refit is kept only where it lowers the
+    pooled chi-square. Parameters and frequencies are updated; the evidence numbers stay
+    those of the acceptance step (``evidence.backfitted`` says whether the refit was kept).
+    """
+    for fd, ex in zip(findings, extensions):
+        cause = ex["cause"]
+        base = [_without(cause, s, ex["parameters"]) for s in states]
+        kept = False
+        if all(b is not None for b in base):
+            res = shared_fit(cause, ctxs, [c.fit_level(b) for c, b in zip(ctxs, base)], list(found[cause].values()))
+            if res is not None and _pooled_chi2(ctxs, res[0]) < _pooled_chi2(ctxs, states):
+                states, ex["parameters"], _, fr = res[0], res[1], res[2], res[3]
+                fd["frequency_hz_per_ride"] = fr
+                if fd["frequency_hz"] is not None:
+                    fd["frequency_hz"] = float(np.mean(fr))
+                kept = True
+        fd["evidence"]["backfitted"] = kept
+    return states
 
 
 def _channels(cause, params, alone, rides_found):
