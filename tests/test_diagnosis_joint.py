@@ -89,6 +89,19 @@ def test_road_cutoff_shares_lambda_min_and_moves_with_speed():
     assert row["quantity"] == "lambda_min_m" and row["agree"] is True
 
 
+def test_wheel_lines_share_one_diameter_and_move_with_speed():
+    """A speed-scaled narrow effect: one out-of-round front wheel (1 mm run-out) at 15 and 23 km/h.
+    Shared: the orders and one wheel diameter D, the fundamental v_r/(πD) per ride; no fixed mode."""
+    rs = one_scooter_rides(31, (15.0, 23.0), ("A", "A"), runout_m=1e-3)
+    j = diagnose_rides([r.run for r in rs], rs[0].config.replace(lambda_min_m=0.02)).to_dict()
+    lines = next(f for f in j["findings"] if f["cause"] == "periodic_excitation")
+    D = next(e for e in j["extensions"] if e["cause"] == "periodic_excitation")["parameters"]["wheel_diameter_effective_m"]
+    assert abs(D / rs[0].truth[0]["wheel_diameter_m"] - 1) < FREQUENCY_AGREEMENT
+    for f, r in zip(lines["frequency_hz_per_ride"], rs):
+        assert abs(f / r.truth[0]["frequency_hz"] - 1) < FREQUENCY_AGREEMENT
+    assert lines["speed_scaled"] and "unmodelled_mode" not in [f["cause"] for f in j["findings"]]
+
+
 def test_cause_of_one_ride_only_is_not_shared(rides, tmp_path):
     """Ride 3 has no mode: a mode found in ride 1 alone must lower ride 3's misfit to be shared."""
     from freqscoot.measured import read_run

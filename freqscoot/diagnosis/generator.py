@@ -180,10 +180,8 @@ def hidden_effect_run(seed: int, effects=None, *, duration_s: float = 60.0, fs: 
             amp = runout * rng.uniform(0.3, 1.0, orders.size) / orders
             amp[0] = runout
             phase = rng.uniform(0, 2 * np.pi, orders.size)
-            H = frequency_response(assemble(data_cfg.flat()), orders * fw, [OUTPUTS.index(p) for p in POINTS])[:, :, wheel]
-            for j, p in enumerate(POINTS):
-                z = (H[:, j] * amp * np.exp(1j * phase))[:, None] * np.exp(2j * np.pi * np.outer(orders * fw, t_s))
-                ch[p] = ch[p] + z.real.sum(axis=0)
+            for p, x in wheel_lines(data_cfg, fw, amp, phase, wheel, t_s).items():
+                ch[p] = ch[p] + x
             t.update(frequency_hz=float(fw), wheel=("front", "rear")[wheel], channels=list(POINTS))
         elif e == "unmodelled_mode":
             for _ in range(100):
@@ -245,6 +243,22 @@ def write_run(synthetic: SyntheticRun, path) -> tuple:
     return out, side
 
 
+def wheel_lines(cfg, fw_hz: float, amplitude_m, phase_rad, wheel: int, time_s) -> dict:
+    """Accelerations [m/s²] at the four points of a wheel's radial run-out harmonics.
+
+    Order k (k = 1…len(amplitude_m)) of the run-out, amplitude ``amplitude_m[k−1]`` [m] and
+    phase ``phase_rad[k−1]``, is a road input at ``k·fw_hz`` [Hz] under the front
+    (``wheel`` 0) or rear (1) tire, passed through the model's own transfer function
+    (:func:`freqscoot.model.response.frequency_response`). Returns {point: (n,)}.
+    """
+    amp = np.asarray(amplitude_m, dtype=float)
+    fk = np.arange(1, amp.size + 1) * fw_hz
+    H = frequency_response(assemble(cfg.flat()), fk, [OUTPUTS.index(p) for p in POINTS])[:, :, wheel]
+    e = np.exp(2j * np.pi * np.outer(fk, time_s))
+    return {p: ((H[:, j] * amp * np.exp(1j * np.asarray(phase_rad)))[:, None] * e).real.sum(axis=0)
+            for j, p in enumerate(POINTS)}
+
+
 def _as_run(outputs: dict, time_s, fs: float, cfg, case: str, rng, densities: dict | None = None) -> MeasuredRun:
     """Channels of a simulation + white accelerometer noise (``densities`` {point: [m/s²/√Hz]},
     default drawn 50-300 µg/√Hz per channel) as a MeasuredRun."""
@@ -294,7 +308,8 @@ def paper_case_run(kind: str, seed: int = 0, *, duration_s: float = 60.0, fs: fl
 
 def one_scooter_rides(seed: int, speeds_kmh, road_classes, *, mode_hz: float | None = None,
                       mode_damping: float = 0.03, mode_participation: float = 0.8, duration_s: float = 40.0,
-                      fs: float = 1000.0, case: str = CASES[0], lambda_min_m: float = 0.02) -> list:
+                      fs: float = 1000.0, case: str = CASES[0], lambda_min_m: float = 0.02,
+                      runout_m: float | None = None, wheel: str = "front") -> list:
     """Rides of one scooter at several speeds (issue #9 item 5): the time-domain reference of
     ``case`` at each speed on its own ISO 8608 road, with the same added handlebar mode in
     every ride (a fixed-frequency effect: a stem bending mode at ``mode_hz`` [Hz], damping
@@ -304,20 +319,39 @@ def one_scooter_rides(seed: int, speeds_kmh, road_classes, *, mode_hz: float | N
 
     The data's road extends to ``lambda_min_m`` [m] (default 0.02 m: beyond the band); the
     returned ``config`` of each ride is ``case`` at the ride's speed, unchanged otherwise
-    (its own λ_min). ``truth`` lists the mode if any.
+    (its own λ_min). ``truth`` lists the mode and the lines if any.
+
+    ``runout_m`` [m]: an out-of-round ``wheel`` ("front" or "rear") with this first-order
+    radial run-out, order k × U(0.3, 1)/k (as the ``periodic_excitation`` effect of
+    :func:`hidden_effect_run`), the same wheel in every ride: lines at k·v/(πD) that move
+    with each ride's speed (a speed-scaled effect).
     """
     rng = np.random.default_rng(seed)
     densities = {p: _u(rng, 50e-6, 300e-6) * _G for p in POINTS}
+    base = load_config(case)
+    n_orders = int(0.4 * fs / (min(speeds_kmh) / 3.6 / (np.pi * base["wheel_diameter_m"])))
+    amp = None
+    if runout_m is not None:
+        amp = runout_m * rng.uniform(0.3, 1.0, n_orders) / np.arange(1, n_orders + 1)
+        amp[0] = runout_m
+        phase = rng.uniform(0, 2 * np.pi, n_orders)
     out = []
     for v, cls in zip(speeds_kmh, road_classes):
-        cfg = load_config(case).replace(speed_kmh=float(v))
+        cfg = base.replace(speed_kmh=float(v))
         res = simulate(cfg.replace(lambda_min_m=lambda_min_m), duration_s, fs, int(rng.integers(2 ** 31)), road_class=cls)
         outputs = {p: np.asarray(res.outputs[p], dtype=float) for p in POINTS}
         truth = ()
+        if amp is not None:
+            fw = float(v) / 3.6 / (np.pi * base["wheel_diameter_m"])
+            k = int(0.4 * fs / fw)
+            for p, x in wheel_lines(cfg, fw, amp[:k], phase[:k], ("front", "rear").index(wheel), res.time_s).items():
+                outputs[p] = outputs[p] + x
+            truth += ({"cause": "periodic_excitation", "frequency_hz": fw, "wheel": wheel,
+                       "wheel_diameter_m": float(base["wheel_diameter_m"]), "channels": list(POINTS)},)
         if mode_hz is not None:
             b, a = _sdof_filter(mode_hz, mode_damping, mode_participation, fs)
             outputs["handlebar"] = lfilter(b, a, outputs["handlebar"])
-            truth = ({"cause": "unmodelled_mode", "frequency_hz": float(mode_hz), "damping_ratio": mode_damping,
+            truth += ({"cause": "unmodelled_mode", "frequency_hz": float(mode_hz), "damping_ratio": mode_damping,
                       "participation": {"handlebar": mode_participation}, "channels": ["handlebar"]},)
         out.append(SyntheticRun(_as_run(outputs, res.time_s, fs, cfg, case, rng, densities), cfg, truth))
     return out

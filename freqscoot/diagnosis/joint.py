@@ -35,9 +35,14 @@ Procedure
    pooled bins — the rule of :mod:`.acceptance`, on all rides. Candidates are ranked by
    that score on the unextended joint model and then accepted greedily in that order,
    each refitted on the model as extended so far. A shared extension must also lower the
-   misfit of the rides that did **not** find the cause alone (their Δχ² sum > 0: the
-   held-out check of :mod:`.acceptance`, with the other rides as the held-out data); a
-   cause that only helps the ride that found it is reported per ride (``not_shared``).
+   misfit of **every** ride (Δχ²_r > 0 for each r): for the rides that did not find the
+   cause alone this is the held-out check of :mod:`.acceptance` with the other rides as
+   the held-out data; for the rides that did, it stops one ride's strong effect from
+   carrying a shared parameter set that another ride's own finding contradicts (a "mode"
+   at 43 Hz in one ride and at 66 Hz in the other is two line harmonics, not one mode). A
+   cause that fails is reported per ride (``not_shared``, with the numbers). After the
+   greedy pass every accepted extension is refitted once with all the others in place
+   (:func:`_backfit`).
 
 Consistency (issue #8 item 7): per cause, the rides' own fitted values side by side;
 frequencies (and their speed-normalised forms, λ_min = v/f_c and D = v/(π f_w)) agree if
@@ -410,10 +415,11 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
                                "reason": "the shared fit ends on the edge of the plausible range"})
             continue
         sc = _score(ctxs, states, res, found[cause])
-        held = sc["held_out_delta_chi2"]
-        if not sc["bic_gain"] > 0 or (held is not None and not held > 0):
+        worse = [i for i, x in enumerate(sc["delta_chi2_per_ride"]) if not x > 0]
+        if not sc["bic_gain"] > 0 or worse:
             reason = ("the pooled chi-square drop does not beat the BIC price" if not sc["bic_gain"] > 0 else
-                      "it does not lower the misfit of the rides that did not find it")
+                      f"it does not lower the misfit of ride(s) {', '.join(str(i + 1) for i in worse)}"
+                      + (" (not found there alone)" if all(i not in found[cause] for i in worse) else ""))
             not_shared.append({"cause": cause, "rides": rides_found, "reason": reason, "evidence": sc})
             continue
         new, params, k, fr = res
