@@ -499,8 +499,10 @@ def _channels(cause, params, alone, rides_found):
 def consistency_table(alone, names) -> list:
     """Per cause found by any ride: each ride's own value and whether the rides agree.
 
-    Rows ``{"cause", "quantity", "rule", "rides": [{"run", "found", "value", "frequency_hz",
-    "interval_95"}], "spread": max |x/median − 1| [-], "agree": bool or None}``. Compared
+    Rows ``{"cause", "quantity", "rule", "rides": [{"run", "found", "quantity", "value",
+    "frequency_hz", "interval_95"}], "spread": max |x/median − 1| [-], "agree": bool or None}``.
+    Rides that calibrate different parameters for one cause (front tire in one, ankle in
+    another) make ``quantity`` "mixed" and ``agree`` false. Compared
     quantity: ``frequency_hz`` (added mode), ``lambda_min_m`` = v/f_c (road cut-off),
     ``wheel_diameter_effective_m`` = v/(π f_w) (lines), the calibrated parameter (with its
     95 % interval: agree = the intervals overlap; None if a ride has no interval), else the
@@ -516,17 +518,20 @@ def consistency_table(alone, names) -> list:
             f = next((f for f in d.findings if f["cause"] == cause), None)
             e = next((e for e in d.extensions if e["cause"] == cause), None)
             if f is None:
-                per.append({"run": str(n), "found": False, "value": None, "frequency_hz": None, "interval_95": None})
+                per.append({"run": str(n), "found": False, "quantity": None, "value": None, "frequency_hz": None,
+                            "interval_95": None})
                 continue
             q, val = _quantity(cause, e["parameters"], f, d.state_before.speed_m_s)
             per.append({"run": str(n), "found": True, "value": val, "frequency_hz": f["frequency_hz"],
                         "interval_95": f["evidence"].get("interval_95"), "quantity": q})
         got = [p for p in per if p["found"] and isinstance(p["value"], float)]
-        qs = {p.pop("quantity") for p in per if "quantity" in p}
+        qs = {p["quantity"] for p in per if p["found"]}
         quantity = qs.pop() if len(qs) == 1 else "mixed"
         calib = cause in CALIBRATION_CAUSES
         spread = agree = None
-        if len(got) >= 2 and quantity != "mixed":
+        if quantity == "mixed":
+            agree = False              # the rides calibrate different parameters for one cause
+        elif len(got) >= 2:
             v = np.array([p["value"] for p in got])
             spread = float(np.max(np.abs(v / np.median(v) - 1)))
             if calib:
