@@ -25,6 +25,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from bench_diagnosis import _cpu  # noqa: E402  (CPU time, best of n; benchmarks/ is the script's path)
 from freqscoot.diagnosis import diagnose  # noqa: E402
 from freqscoot.diagnosis.generator import one_scooter_rides  # noqa: E402
 from freqscoot.diagnosis.joint import diagnose_rides  # noqa: E402
@@ -32,16 +33,6 @@ from freqscoot.model.assembly import assemble  # noqa: E402
 from freqscoot.model.modes import mode_list  # noqa: E402
 
 SPEEDS = (15.0, 19.0, 23.0)
-
-
-def _cpu(fn, repeat=3):
-    best, out = None, None
-    for _ in range(repeat):
-        t = time.process_time()
-        out = fn()
-        dt = time.process_time() - t
-        best = dt if best is None else min(best, dt)
-    return best, out
 
 
 def timing():

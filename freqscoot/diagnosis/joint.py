@@ -602,27 +602,18 @@ def write_joint_report(joint: JointDiagnosis, path) -> None:
     unextended vs joint model (:func:`~freqscoot.diagnosis.report.channel_figure`). Atomic."""
     from types import SimpleNamespace
 
-    import matplotlib.pyplot as plt
-    from matplotlib.backends.backend_pdf import PdfPages
+    from .report import channel_figure, write_pages
 
-    from ..files import atomic_open
-    from .report import _A4, channel_figure
+    def figures():
+        for i, d in enumerate(joint.alone):
+            eb, ea = joint.ride_errors(i)
+            view = SimpleNamespace(context=d.context, state_before=d.state_before, state_after=joint.states[i],
+                                   error_before=eb, error_after=ea)
+            for c in d.context.channels:
+                fig = channel_figure(view, c)
+                fig.axes[0].set_title(f"ride {i + 1} ({str(joint.names[i])[-40:]}), {c}: error {eb[c]:.2f} dB "
+                                      f"before, {ea[c]:.2f} dB with the shared extensions", fontsize=9)
+                yield fig
 
-    result = joint.to_dict()
-    with atomic_open(path, "wb", field="--report") as fh:
-        with PdfPages(fh, metadata={"Title": "freqscoot joint diagnosis"}) as pdf:
-            fig = plt.figure(figsize=_A4)
-            fig.text(0.06, 0.96, "freqscoot: rides of one scooter diagnosed jointly", fontsize=14, va="top")
-            fig.text(0.06, 0.92, joint_text(result), family="monospace", fontsize=7, va="top")
-            pdf.savefig(fig)
-            plt.close(fig)
-            for i, d in enumerate(joint.alone):
-                eb, ea = joint.ride_errors(i)
-                view = SimpleNamespace(context=d.context, state_before=d.state_before, state_after=joint.states[i],
-                                       error_before=eb, error_after=ea)
-                for c in d.context.channels:
-                    fig = channel_figure(view, c)
-                    fig.axes[0].set_title(f"ride {i + 1} ({str(joint.names[i])[-40:]}), {c}: error {eb[c]:.2f} dB "
-                                          f"before, {ea[c]:.2f} dB with the shared extensions", fontsize=9)
-                    pdf.savefig(fig)
-                    plt.close(fig)
+    write_pages(path, "freqscoot joint diagnosis", "freqscoot: rides of one scooter diagnosed jointly",
+                joint_text(joint.to_dict()), figures(), fontsize=7)

@@ -10,6 +10,7 @@ statistic against its threshold; the calibrated parameter with its 95 % interval
 from __future__ import annotations
 
 import textwrap
+from itertools import chain
 
 import matplotlib
 
@@ -79,24 +80,27 @@ def findings_text(result: dict) -> str:
     return "\n".join(out)
 
 
-def write_report(diagnosis, path) -> None:
-    """Write the PDF report of ``diagnosis`` to ``path`` atomically."""
-    result = diagnosis.to_dict()
+def write_pages(path, title: str, heading: str, text: str, figures, fontsize: float = 7.5) -> None:
+    """A PDF written atomically to ``path``: a text page (``heading``, then ``text`` monospaced),
+    then one page per figure of the iterable ``figures`` (each closed once saved)."""
     with atomic_open(path, "wb", field="--report") as fh:
-        with PdfPages(fh, metadata={"Title": "freqscoot diagnosis"}) as pdf:
+        with PdfPages(fh, metadata={"Title": title}) as pdf:
             fig = plt.figure(figsize=_A4)
-            fig.text(0.06, 0.96, "freqscoot diagnosis: what the model gets wrong", fontsize=14, va="top")
-            fig.text(0.06, 0.92, findings_text(result), family="monospace", fontsize=7.5, va="top")
+            fig.text(0.06, 0.96, heading, fontsize=14, va="top")
+            fig.text(0.06, 0.92, text, family="monospace", fontsize=fontsize, va="top")
             pdf.savefig(fig)
             plt.close(fig)
-            for c in diagnosis.context.channels:
-                fig = channel_figure(diagnosis, c)
+            for fig in figures:
                 pdf.savefig(fig)
                 plt.close(fig)
-            for k in range(len(diagnosis.steps)):
-                fig = finding_figure(diagnosis, k)
-                pdf.savefig(fig)
-                plt.close(fig)
+
+
+def write_report(diagnosis, path) -> None:
+    """Write the PDF report of ``diagnosis`` to ``path`` atomically."""
+    figures = chain((channel_figure(diagnosis, c) for c in diagnosis.context.channels),
+                    (finding_figure(diagnosis, k) for k in range(len(diagnosis.steps))))
+    write_pages(path, "freqscoot diagnosis", "freqscoot diagnosis: what the model gets wrong",
+                findings_text(diagnosis.to_dict()), figures)
 
 
 def finding_figure(diagnosis, k: int):
