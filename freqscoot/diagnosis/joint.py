@@ -103,7 +103,8 @@ class JointDiagnosis:
                 "run": str(name), "road": road_summary(self.states[i]), "operating_point": one["operating_point"],
                 "error_db": {"before": float(np.mean(list(eb.values()))), "after": float(np.mean(list(ea.values()))),
                              "per_channel": {c: {"before": eb[c], "after": ea[c]} for c in d.context.channels}},
-                "band_hz": one["band_hz"], "welch_dof": one["welch_dof"], "independent_bins": d.context.n_eff,
+                "config": one["config"], "band_hz": one["band_hz"], "welch_dof": one["welch_dof"],
+                "independent_bins": d.context.n_eff,
                 "data_notes": one["data_notes"], "ride_specific": self.ride_specific[i],
                 "alone": {"findings": [{"cause": f["cause"], "channels": f["channels"], "frequency_hz": f["frequency_hz"]}
                                        for f in one["findings"]],
