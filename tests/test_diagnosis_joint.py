@@ -3,6 +3,7 @@
 import argparse
 import json
 
+import numpy as np
 import pytest
 
 from freqscoot.cli import main
@@ -160,3 +161,43 @@ def test_bad_input_one_line_exit_2(rides, tmp_path, capsys, field):
     err = capsys.readouterr().err
     assert err.startswith("freqscoot: error: ") and err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "o.json").exists()
+
+
+def _ride(speed_m_s, *found):
+    """A stand-in for a single-ride Diagnosis: (cause, parameters, evidence, frequency) per finding."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(findings=[{"cause": c, "frequency_hz": f, "evidence": ev} for c, _, ev, f in found],
+                           extensions=[{"cause": c, "parameters": p} for c, p, _, _ in found],
+                           state_before=SimpleNamespace(speed_m_s=speed_m_s))
+
+
+def test_consistency_rules():
+    from freqscoot.diagnosis.joint import consistency_table
+
+    def mode(f):
+        return ("unmodelled_mode", {"frequency_hz": f}, {}, f)
+
+    def damping(path, value, iv):
+        return ("damping_mismatch", {path: value, "model_value": 100.0}, {"parameter": path, "interval_95": iv}, 50.0)
+
+    def lines(fw):
+        return ("periodic_excitation", {"fundamental_hz": fw}, {}, fw)
+
+    rows = {r["cause"]: r for r in consistency_table(
+        [_ride(4.0, mode(66.0), damping("tires.damping_rear_Ns_m", 300.0, [200.0, 400.0]), lines(4.0 / (np.pi * 0.2))),
+         _ride(6.0, mode(68.5), damping("tires.damping_rear_Ns_m", 450.0, [380.0, 600.0]), lines(6.0 / (np.pi * 0.2)))],
+        ["a", "b"])}
+    assert rows["unmodelled_mode"]["agree"] is True                       # 66 vs 68.5 Hz: within 5 % of the median
+    assert rows["damping_mismatch"]["agree"] is True                      # intervals overlap (380-400)
+    # Lines at different speeds agree through the speed-normalised D = v/(π f_w), not the frequency.
+    assert rows["periodic_excitation"]["quantity"] == "wheel_diameter_effective_m"
+    assert rows["periodic_excitation"]["agree"] is True
+    rows = {r["cause"]: r for r in consistency_table(
+        [_ride(4.0, mode(60.0), damping("tires.damping_rear_Ns_m", 300.0, [200.0, 350.0])),
+         _ride(6.0, mode(70.0), damping("tires.damping_rear_Ns_m", 450.0, [380.0, 600.0])), _ride(5.0)], ["a", "b", "c"])}
+    assert rows["unmodelled_mode"]["agree"] is False and rows["damping_mismatch"]["agree"] is False
+    assert [p["found"] for p in rows["unmodelled_mode"]["rides"]] == [True, True, False]
+    rows = consistency_table([_ride(4.0, damping("tires.damping_rear_Ns_m", 300.0, None)),
+                              _ride(6.0, damping("rider.ankle_damping_Nms_rad", 60.0, None))], ["a", "b"])
+    assert rows[0]["quantity"] == "mixed" and rows[0]["agree"] is False
