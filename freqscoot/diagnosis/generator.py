@@ -28,7 +28,7 @@ several effects move the full-band error by less than 3 dB (stiffness and dampin
 mismatches, lines, a mode at one channel), which is why the acceptance figure of the
 non-road causes is the gain over the finding band (:mod:`freqscoot.diagnosis.diagnose`,
 :data:`freqscoot.diagnosis.scoring.ROAD_CAUSES`). Even there a stiffness scale of
-× 0.3-0.5 / × 2.2-3.5 leaves the error *before* — the ceiling of any gain — below 3 dB
+× 0.33-0.5 / × 2.0-2.8 leaves the error *before* — the ceiling of any gain — below 3 dB
 on most seeds: the model's rear-wheel mode moves only as k_tire^0.16 (two thirds of its
 strain energy is in the rider's deck impedance).
 
@@ -45,9 +45,12 @@ strain energy is in the rider's deck impedance).
 * ``unmodelled_mode``: a base-excited SDOF (stem/frame bending) at f_n 25-90 Hz
   (≥ 10 % from every model mode: nearer, it is a damping mismatch), ζ 0.02-0.06,
   participation 0.5-1 at the handlebar, and with probability ½ also 0.2-0.5 at the deck.
-* ``stiffness_mismatch``: one tire's stiffness scale × 0.3-0.5 or × 2.2-3.5 (the
-  paper's own 1.5 bar rear wheel at 45 Hz needs × 0.44 on Table 1, :func:`freqscoot.paper.rear_wheel_gap`).
-* ``damping_mismatch``: one tire's radial damping × 5-10 (500-1000 N·s/m; the model's
+* ``stiffness_mismatch``: one tire's stiffness scale × 0.33-0.5 or × 2.0-2.8, inside the
+  diagnosis's plausible range × 0.3-3 (:data:`freqscoot.diagnosis.causes.calibration.PARAMETERS`;
+  a factor beyond it is refused as that cause by design, so drawing one would grade the
+  range, not the fit).
+* ``damping_mismatch``: one tire's radial damping × 4-9 (400-900 N·s/m, inside the plausible
+  × 0.1-10; the model's
   100 N·s/m is an order-of-magnitude assumption, and the wheel modes are damped mostly elsewhere).
 * ``speed_mismatch``: true speed = logged × (1 ± 0.10-0.20) (a wrong wheel-size
   setting of the speedometer, 8.5 vs 10 inch, is 18 %).
@@ -141,14 +144,14 @@ def hidden_effect_run(seed: int, effects=None, *, duration_s: float = 60.0, fs: 
             t.update(frequency_hz=fc, lambda_min_model_m=v / fc)
         elif e == "stiffness_mismatch":
             wheel = ("front", "rear")[int(rng.integers(2))]
-            k = _u(rng, 0.3, 0.5) if rng.random() < 0.5 else _u(rng, 2.2, 3.5)
+            k = _u(rng, 0.33, 0.5) if rng.random() < 0.5 else _u(rng, 2.0, 2.8)
             path = f"tires.stiffness_scale_{wheel}"
             data_cfg = data_cfg.replace(**{path: base[path] * k})
             t.update(wheel=wheel, factor=k, frequency_hz=next(m.frequency_hz for m in mode_list(assemble(data_cfg.flat()))
                                                               if m.label == f"{wheel}_wheel"))
         elif e == "damping_mismatch":
             wheel = ("front", "rear")[int(rng.integers(2))]
-            k = _u(rng, 5.0, 10.0)
+            k = _u(rng, 4.0, 9.0)
             path = f"tires.damping_{wheel}_Ns_m"
             data_cfg = data_cfg.replace(**{path: base[path] * k})
             t.update(wheel=wheel, factor=k, frequency_hz=next(m.frequency_hz for m in mode_list(assemble(data_cfg.flat()))

@@ -61,7 +61,7 @@ from scipy.optimize import least_squares
 from ..errors import FreqscootError
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, _attributed_mode, scan_parameter
+from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, attributed_mode, scan_parameter
 from .causes.modes import ZETA_RANGE
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
@@ -158,7 +158,7 @@ def _shared_calibration(cause, ctxs, states, starts):
     _, path, val, v0 = best
     new = [c.fit_level(s.with_(config=s.config.replace(**{path: val}))) for c, s in zip(ctxs, states)]
     element = next(e for p, e, _, _ in PARAMETERS[cause] if p == path)
-    fr = [getattr(_attributed_mode(s.config, element)[1], "frequency_hz", None) for s in new]
+    fr = [getattr(attributed_mode(s.config, element)[1], "frequency_hz", None) for s in new]
     return new, {path: val, "model_value": v0}, 1, fr
 
 
