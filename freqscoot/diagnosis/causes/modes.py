@@ -150,8 +150,8 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
             st = ctx.fit_level(state.with_(modes=state.modes + (unpack(x),)), iterations=2)
             return (sqrt_w * ctx.residual(st)).ravel()
 
-        lo = np.r_[np.log(f0 / 1.05), np.log(ZETA_RANGE[0]), np.full(nch, 0.0)]
-        hi = np.r_[np.log(f0 * 1.05), np.log(ZETA_RANGE[1]), np.full(nch, 2.0)]
+        lo = np.r_[np.log(f0 / 1.10), np.log(ZETA_RANGE[0]), np.full(nch, 0.0)]
+        hi = np.r_[np.log(f0 * 1.10), np.log(ZETA_RANGE[1]), np.full(nch, 2.0)]
         # Two starts in ζ (light / moderate damping): from one start the trust region can
         # stall in the valley where a wider, detuned mode trades f_n against ζ.
         sol = None
