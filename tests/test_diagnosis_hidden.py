@@ -22,7 +22,7 @@ SEEDS = range(10)
 #: one whose window leaves the band (seed 6, 88.6 Hz) and one at 28 Hz on two channels
 #: (seed 3). Measured alternatives, each failing a bench test: templates of ζ = 8 % (own
 #: model 10/10, a false mode on a clean bench run); the wheelbase ripple removed with two
-#: harmonics instead of three (own model 9/10, false modes in 3 of 10 bench speed runs).
+#: harmonics instead of four (own model 9/10, false modes in 3 of 10 bench speed runs).
 SHORTFALL = {
     ("named", "unmodelled_mode"): "8/10 named (seeds 3, 6 missed)",
     ("frequency", "unmodelled_mode"): "7/10 within 5 % (seeds 1, 3, 6)",
@@ -91,8 +91,7 @@ def test_no_effect_no_finding(results):
     assert clean >= 9, [r["findings"] for r in results[None]]
 
 
-@pytest.mark.parametrize("pair", [pytest.param(("unmodelled_mode", "periodic_excitation"), marks=pytest.mark.xfail(
-    strict=True, reason="seed 3: the lines are found, the mode beside them is not")), ("sensor_noise", "road_cutoff")])
+@pytest.mark.parametrize("pair", [("unmodelled_mode", "periodic_excitation"), ("sensor_noise", "road_cutoff")])
 def test_two_effects_both_found(pair):
     rows, _ = run_seed(3, pair)
     assert all(r["hit"] for r in rows), rows

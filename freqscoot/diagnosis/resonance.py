@@ -111,19 +111,20 @@ def matched_filter(ctx, r, idx, g, J=None) -> np.ndarray:
 
 def remove_ripple(ctx, r, taus) -> np.ndarray:
     """``r`` less its wheelbase ripple over the band: per channel, the weighted least-squares
-    fit of ``cos, sin(2πkfτ)·(1, ln f)``, k = 1, 2, 3, for each delay τ [s] in ``taus``.
+    fit of ``cos, sin(2πkfτ)·(1, ln f)``, k = 1…4, for each delay τ [s] in ``taus``.
 
     A slightly wrong wheelbase or speed leaves a comb of narrow peaks in the residual, one
     per notch of the wheelbase filter (spacing 1/τ), that are no resonance; it spans the
-    band, so a fit over the band removes it and leaves a local peak nearly untouched. Three
+    band, so a fit over the band removes it and leaves a local peak nearly untouched. Four
     harmonics: near the filter's deep notches the log ripple is far from a sinusoid (with
-    two, 3 of 10 test-bench runs with a speed error got a false mode from what was left).
+    two, 3 of 10 test-bench runs with a speed error got a false mode from what was left;
+    with three, 2 of 20 clean runs and 2 of 10 runs with lines).
     """
     f = ctx.f
     lf = np.log(f / f.mean())
     cols = [np.ones_like(f), lf]
     for tau in np.atleast_1d(taus):
-        for k in (1, 2, 3):
+        for k in (1, 2, 3, 4):
             c, s_ = np.cos(2 * np.pi * k * f * tau), np.sin(2 * np.pi * k * f * tau)
             cols += [c, s_, c * lf, s_ * lf]
     X = np.stack(cols, axis=1)
