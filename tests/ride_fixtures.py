@@ -240,3 +240,72 @@ def varying_speed_ride(directory: Path, seed: int = 5, fs: float = 500.0):
     trace = directory / "varying_gps.csv"
     trace.write_text("time [s],Speed [m/s]\n" + "\n".join(f"{a:.3f},{b:.3f}" for a, b in zip(gps_t, gps_v)) + "\n")
     return path, trace, mean_kmh
+
+
+def level_basis(R, up=(0.0, 0.0, 1.0), names_order=(0, 1, 2)) -> np.ndarray:
+    """Expected levelled frame (rows ê_x, ê_y, ê_z in *world* axes) of a sensor with axes R (columns).
+
+    ê_z is ``up`` (world axes; default world up); ê_x the part normal to it of the first sensor axis
+    other than the one nearest to up (:mod:`freqscoot.measured.triaxial`); ê_y = ê_z × ê_x.
+    """
+    up = np.asarray(up, dtype=float) / np.linalg.norm(up)
+    k = int(np.argmax(np.abs(R.T @ up)))
+    r = next(i for i in names_order if i != k)
+    ex = R[:, r] - (R[:, r] @ up) * up
+    ex /= np.linalg.norm(ex)
+    return np.stack([ex, np.cross(up, ex), up])
+
+
+def pavement_session(directory: Path, seed: int = 3, *, fs: float = 197.8, duration_s: float = 60.0,
+                     gyro_units: str = "rad/s", tilt=(15, 3)):
+    """A phone session in the layout of the public pavement set (issue #9): ``S_Acc.csv``, ``S_Gyro.csv``, ``S_GNSS.csv``.
+
+    Accelerometer: two preamble lines, semicolon header ``TimestampAcc [ns]; AccX [m/s^2]; ...``, a
+    trailing separator, an integer ns boot clock with 0.15 % jitter, gravity included, handlebar
+    tilted ``tilt`` = 15° about x and 3° about y, longitudinal/lateral content. Gyroscope: the same layout
+    (``TimestampGyro [ns]; GyroX [rad/s]; ...``) on its own jittered instants 2.3 ms later, starting
+    40 ms after and ending 30 ms before the accelerometer; its world-frame rates are independent
+    low-pass noise (the reader only rotates them; they are not the sensor's motion). GNSS: 1 Hz
+    ``Speed [m/s]`` on the same ns clock, standing 4 s, then 23 km/h ± 0.15 m/s. Returns the paths,
+    the world-frame truth and R (sensor axes in world axes, columns).
+    """
+    rng = np.random.default_rng(seed + 7)
+    t_true, x_true = sensed(fs, duration_s=duration_s, seed=seed)
+    t = instants(duration_s, fs, 0.0015, rng)
+    R = rotation(*tilt)
+    n = t.size
+    world = np.vstack([lowpass_noise(n, fs, 0.3, 8.0, rng), lowpass_noise(n, fs, 0.5, 15.0, rng),
+                       read_at(t_true, x_true["handlebar"], t) + G])
+    acc = R.T @ world
+    boot = 689392008220354
+    ns = boot + np.round(t * 1e9).astype(np.int64)
+    rows = "\n".join(f"{k};{x:.4f};{y:.4f};{z:.4f};" for k, x, y, z in zip(ns, *acc))
+    acc_path = directory / "S_Acc.csv"
+    acc_path.write_text("Sensor: test accelerometer\nVendor: freqscoot tests\n"
+                        "TimestampAcc [ns]; AccX [m/s^2]; AccY [m/s^2]; AccZ [m/s^2]\n" + rows + "\n")
+    tg = t[(t > t[0] + 0.040) & (t < t[-1] - 0.030)] + 0.0023 + 2e-5 * rng.standard_normal(1)
+    tg = np.sort(tg + 0.0015 / fs * rng.standard_normal(tg.size))
+    # Rates [rad/s] smooth on the scale of an interval (below 3 Hz): linear interpolation is exact to < 1 %.
+    omega_fine_t = np.linspace(t[0] - 1, t[-1] + 1, int((duration_s + 2) * 1000))
+    omega_fine = np.vstack([lowpass_noise(omega_fine_t.size, 1000.0, r, 3.0, rng) for r in (0.2, 0.1, 0.3)])
+    omega_at = lambda tt: np.vstack([np.interp(tt, omega_fine_t, w) for w in omega_fine])   # noqa: E731
+    gyro = R.T @ omega_at(tg)
+    scale = 180 / np.pi if gyro_units == "deg/s" else 1.0
+    g_ns = boot + np.round(tg * 1e9).astype(np.int64)
+    rows = "\n".join(f"{k};{x:.4f};{y:.4f};{z:.4f};" for k, x, y, z in zip(g_ns, *(gyro * scale)))
+    gyro_path = directory / "S_Gyro.csv"
+    gyro_path.write_text("Sensor: test gyroscope\nVendor: freqscoot tests\n"
+                         f"TimestampGyro [ns]; GyroX [{gyro_units}]; GyroY [{gyro_units}]; GyroZ [{gyro_units}]\n"
+                         + rows + "\n")
+    gps_t = np.arange(t[0] + 0.3, t[-1], 1.0)
+    v = np.where(gps_t < t[0] + 4.0, 0.0, 23.0 / 3.6 + 0.15 * rng.standard_normal(gps_t.size))
+    gps_ns = boot + np.round(gps_t * 1e9).astype(np.int64)
+    gnss_path = directory / "S_GNSS.csv"
+    gnss_path.write_text("TimestampGNSS [ns]; UTC time [ms]; Speed [m/s]; Heading [deg];\n" + "\n".join(
+        f"{k};{1630097146482 + int(1000 * s)};{max(0.0, x):.4f};151.9;" for k, s, x in zip(gps_ns, gps_t, v)) + "\n")
+    meta = {**OP, "time_column": "TimestampAcc [ns]",
+            "channels": {"AccX": "handlebar", "AccY": "handlebar", "AccZ": "handlebar"},
+            "gyro": {"file": "S_Gyro.csv", "GyroX": "handlebar", "GyroY": "handlebar", "GyroZ": "handlebar"}}
+    (directory / "S.toml").write_text(tomli_w.dumps(meta))
+    truth_ = {"t": t, "world": world, "omega_at": omega_at}
+    return {"acc": acc_path, "gyro": gyro_path, "gnss": gnss_path, "meta": directory / "S.toml"}, truth_, R

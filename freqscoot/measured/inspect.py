@@ -2,7 +2,8 @@
 
 Prints the file's columns (with the units their headers state), how it was parsed, then
 -- if the sidecar allows -- the mapping, rate, jitter, gaps, tilt and speed statistics,
-i.e. every data note, so a sidecar can be fixed before diagnosing. Registered by
+i.e. every data note, so a sidecar can be fixed before diagnosing; and the other axes kept
+for the diagnosis (``MeasuredRun.axes``: horizontal components, gyroscope rates). Registered by
 :func:`add_parser` (the main CLI's plug-in loop).
 """
 
@@ -45,6 +46,10 @@ def cmd_inspect(args) -> None:
     run = read_run(path, args.meta, speed=args.speed, fs=args.fs)
     mapping = run.metadata.get("channels")
     print(f"channels: {', '.join(run.locations)}" + (f" (from [channels] {dict(mapping)})" if mapping else ""))
+    if run.axes:
+        import numpy as np
+        print("axes (levelled frame, same samples as the channels): " + ", ".join(
+            f"{k} {float(np.std(x)):.3g} {'rad/s' if '_gyro_' in k else 'm/s²'} rms" for k, x in run.axes.items()))
     ranges = run.segment_ranges
     print(f"rate: {run.sample_rate_hz:.6g} Hz; {run.n_samples} samples = {run.duration_s:.4g} s usable in "
           f"{len(ranges)} segment(s) (longest {max(b - a for a, b in ranges) / run.sample_rate_hz:.4g} s)")

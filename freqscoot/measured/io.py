@@ -40,8 +40,12 @@ The sidecar (default: the data file's path with suffix ``.toml``; ``meta=`` over
     [channels]                    # optional: column name -> location; if absent,
     acc_z = "deck"                #   columns named like a location map to themselves
     bar_z = "handlebar"
+    # [gyro]                      # optional: gyroscope columns -> location, :mod:`~freqscoot.measured.gyro`
+    # file = "RUN_Gyro.csv"       #   (optional second file on the run's clock)
 
-Locations are ``front_hub``, ``rear_hub``, ``deck`` and ``handlebar`` (any subset). Every
+Locations are ``front_hub``, ``rear_hub``, ``deck`` and ``handlebar`` (any subset). A triaxial
+location also yields its two horizontal components and, with a ``[gyro]`` table, its rates in
+the levelled frame, in ``MeasuredRun.axes``. Every
 other key of the sidecar (``case``, ``road_class``, ``seed``, ...) is kept in
 ``MeasuredRun.metadata``. Input files are only ever opened for reading.
 """
@@ -50,7 +54,7 @@ from __future__ import annotations
 
 import tomllib
 from collections import Counter
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 from typing import Any, Callable, NamedTuple
@@ -87,7 +91,8 @@ TIME_COLUMNS = ("time_s", "time", "t")
 REQUIRED_KEYS = ("speed_kmh", "tire_pressure_bar", "rider_mass_kg")
 #: Sidecar keys the reader acts on; any other key is kept as metadata, unless it is so close
 #: to one of these that it is almost surely a misspelling (``unit`` for ``units``).
-READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels", "orientation", "start_time")
+READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels", "orientation", "start_time",
+                             "gyro")
 
 # Spellings accepted for the two supported units, with their factor to m/s^2.
 _UNIT_FACTORS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "g": STANDARD_GRAVITY}
@@ -127,6 +132,13 @@ class MeasuredRun:
         What was subtracted from the file's time column [s] (integer ns/µs/ms clocks start at 0).
     speed_stats : dict or None
         ``{"mean_kmh", "p10_kmh", "p90_kmh", "share_excluded"}`` of the speed trace.
+    axes : dict of str to ndarray, shape (n,)
+        The run's other axes, on the same samples and segments as ``channels``, mean removed:
+        ``"<location>_x"``, ``"<location>_y"`` [m/s²], the horizontal components of a triaxial
+        location in its levelled frame (:func:`~freqscoot.measured.triaxial.level_axes`;
+        ``_x`` only for a biaxial one), and ``"<location>_gyro_x/_y/_z"`` [rad/s], its
+        gyroscope rotated into that frame (``_z`` about the vertical), when the sidecar has a
+        ``[gyro]`` table (:mod:`~freqscoot.measured.gyro`). Empty for single-axis channels.
     """
 
     time_s: np.ndarray
@@ -143,6 +155,7 @@ class MeasuredRun:
     speed_samples_m_s: np.ndarray | None = None
     clock_origin_s: float = 0.0
     speed_stats: dict | None = None
+    axes: dict = field(default_factory=dict)
 
     @property
     def segment_ranges(self) -> tuple[tuple[int, int], ...]:
@@ -523,7 +536,7 @@ def read_run(
     from freqscoot.measured.clocks import clock_statistics, find_segments, resample_segments
     from freqscoot.measured.notes import Note, kind_of, note
     from freqscoot.measured.speed import MIN_SPEED_KMH, speed_statistics
-    from freqscoot.measured.triaxial import vertical_from_axes
+    from freqscoot.measured.gyro import read_gyro
 
     data_path = Path(path)
     reader = _READERS.get(data_path.suffix.lower())
@@ -580,6 +593,10 @@ def read_run(
         notes.append(note("rate", f"no time column: time built from {time_label} ({rate:g} Hz)", rate_hz=rate))
 
     locations = [loc for loc in mapping if loc != _SPEED]
+    gyro = read_gyro(sidecar, meta_path, columns, time_s, origin_s, mapping, _resolve, _time_column, _seconds)
+    if gyro is not None:
+        used += gyro.run_columns
+        notes += gyro.notes
     factors = {col: _acceleration_factor(sidecar, col, loc) for loc in locations for col in mapping[loc]}
     converted = [col for col, f in factors.items() if f != 1.0]
     if converted:
@@ -602,13 +619,17 @@ def read_run(
     # --- usable samples: every mapped channel finite, moving, time finite.
     finite_t = np.isfinite(time_s)
     valid = finite_t.copy()
-    for col in factors:
+    if gyro is not None:
+        raw.update(gyro.samples)
+        labels.update({k: f"{k.split()[0]} (column {k.split(' ', 1)[1]!r})" for k in gyro.samples})
+    for col in raw:
         valid &= np.isfinite(raw[col])
     n_nonfinite = int(n - valid.sum())
     first_bad = ""
     if n_nonfinite:
         i = int(np.argmax(~valid))
-        where = [time_label] if not finite_t[i] else [labels_of(col) for col in factors if not np.isfinite(raw[col][i])]
+        where = [time_label] if not finite_t[i] else [labels_of(col) if col in factors else labels[col]
+                                                       for col in raw if not np.isfinite(raw[col][i])]
         first_bad = f" (first at sample {i}, counted from 0: {', '.join(where)})"
     slow = np.zeros(n, dtype=bool)
     if profile is not None:
@@ -627,8 +648,8 @@ def read_run(
     channel_notes: list = []
     if simple:
         segments = [(0, n)]
-        verticals, axis_notes = _verticals(mapping, locations, raw, segments, n / max(time_s[-1] - time_s[0], 1e-300),
-                                           sidecar, vertical_from_axes)
+        verticals, axes, axis_notes = _verticals(mapping, locations, raw, segments,
+                                                 n / max(time_s[-1] - time_s[0], 1e-300), sidecar, gyro)
         for col in factors:
             if len(mapping[_loc_of(mapping, col)]) > 1:
                 channel_notes += check_clipping(f"{_loc_of(mapping, col)} (column {col!r})", raw[col],
@@ -636,6 +657,7 @@ def read_run(
         checked = check_record(time_s, verticals, declared_rate_hz=declared_rate, time_name=time_label, labels=labels,
                                max_jitter=max_jitter, max_clipped_fraction=max_clipped_fraction)
         out_t, out_ch, out_seg, rate = checked.time_s, checked.channels, (), checked.sample_rate_hz
+        out_axes = {k: x - np.mean(x) for k, x in axes.items()}
         notes += axis_notes + channel_notes + checked.notes
     else:
         segments, n_gaps, med = find_segments(time_s, valid)
@@ -658,8 +680,9 @@ def read_run(
             channel_notes += check_clipping(f"{labels[_loc_of(mapping, col)]}" if len(mapping[_loc_of(mapping, col)]) == 1
                                             else f"{_loc_of(mapping, col)} (column {col!r})", sel,
                                             max_fraction=max_clipped_fraction)
-        verticals, axis_notes = _verticals(mapping, locations, raw, segments, rate_in, sidecar, vertical_from_axes)
-        out_t, res_ch, out_seg, m = resample_segments(time_s, verticals, segments, target, rate_in)
+        verticals, axes, axis_notes = _verticals(mapping, locations, raw, segments, rate_in, sidecar, gyro)
+        out_t, res_ch, out_seg, m = resample_segments(time_s, {**verticals, **axes}, segments, target, rate_in)
+        out_axes = {k: res_ch[k] - np.mean(res_ch[k]) for k in axes}
         rate = float(target)
         notes += axis_notes + channel_notes
         if n_nonfinite or n_gaps or slow.any():
@@ -708,7 +731,7 @@ def read_run(
         notes.append(note("band", f"sample rate {rate:.6g} Hz: spectra are usable up to 0.4·fs = {0.4 * rate:.4g} Hz",
                           fmax_hz=0.4 * rate, rate_hz=rate))
 
-    for arr in (out_t, *out_ch.values(), *([speed_samples] if speed_samples is not None else [])):
+    for arr in (out_t, *out_ch.values(), *out_axes.values(), *([speed_samples] if speed_samples is not None else [])):
         arr.setflags(write=False)
     run = MeasuredRun(
         time_s=out_t,
@@ -722,6 +745,7 @@ def read_run(
         speed_samples_m_s=speed_samples,
         clock_origin_s=origin_s,
         speed_stats=dist,
+        axes=out_axes,
         **operating_point,
     )
     if resolution_hz is not None:
@@ -733,12 +757,15 @@ def _loc_of(mapping: dict, column: str) -> str:
     return next(loc for loc, cols in mapping.items() if column in cols)
 
 
-def _verticals(mapping, locations, raw, segments, rate, sidecar, vertical_from_axes):
-    """One vertical per location: the column itself, or the triaxial projection."""
+def _verticals(mapping, locations, raw, segments, rate, sidecar, gyro):
+    """One vertical per location (the column itself, or the triaxial projection), and the other
+    axes of the multi-axis ones in their levelled frame: ``<loc>_x/_y`` [m/s²], ``<loc>_gyro_x/_y/_z``."""
+    from freqscoot.measured.triaxial import level_axes
+
     orientation = sidecar.get("orientation", {})
     if not isinstance(orientation, dict):
         raise FreqscootError("orientation", orientation, "must be a table: location = [gx, gy, gz]")
-    out, notes = {}, []
+    out, axes, notes = {}, {}, []
     for loc in locations:
         cols = mapping[loc]
         if len(cols) == 1:
@@ -747,9 +774,14 @@ def _verticals(mapping, locations, raw, segments, rate, sidecar, vertical_from_a
                                      "columns mapped to the location)")
             out[loc] = raw[cols[0]]
             continue
-        out[loc], n_ = vertical_from_axes(loc, {c: raw[c] for c in cols}, segments, rate, orientation.get(loc))
+        out[loc], horizontal, frame, n_ = level_axes(loc, {c: raw[c] for c in cols}, segments, rate,
+                                                     orientation.get(loc))
+        axes.update({f"{loc}_{k}": x for k, x in horizontal.items()})
+        if gyro is not None and loc in gyro:
+            W = frame.rotate(np.stack([raw[k] for k in gyro[loc]]))
+            axes.update({f"{loc}_gyro_{a}": W[i] for i, a in enumerate("xyz")})
         notes += n_
-    return out, notes
+    return out, axes, notes
 
 
 def _units_warnings(notes: list) -> list:
@@ -813,15 +845,16 @@ def _drop_short_segments(run: MeasuredRun, resolution_hz: float) -> MeasuredRun:
             new.append((pos, pos + b - a))
             pos += b - a
         chans = {c: x[idx] for c, x in run.channels.items()}
+        axes = {c: x[idx] for c, x in run.axes.items()}
         t = run.time_s[idx]
         spd = None if run.speed_samples_m_s is None else run.speed_samples_m_s[idx]
-        for arr in (t, *chans.values(), *([spd] if spd is not None else [])):
+        for arr in (t, *chans.values(), *axes.values(), *([spd] if spd is not None else [])):
             arr.setflags(write=False)
         stats = None
         if spd is not None:
             from freqscoot.measured.speed import speed_statistics
             stats = speed_statistics(spd, run.speed_stats["share_excluded"])
-        run = replace(run, time_s=t, channels=chans, segments=tuple(new) if len(new) > 1 else (),
+        run = replace(run, time_s=t, channels=chans, axes=axes, segments=tuple(new) if len(new) > 1 else (),
                       speed_samples_m_s=spd, speed_stats=stats,
                       speed_kmh=run.speed_kmh if stats is None else stats["mean_kmh"])
     return replace(run, notes=run.notes + tuple(extra)) if extra else run

@@ -7,7 +7,8 @@ the sentence. Kinds:
 =================  ==========================================================================
 kind               what was done or found
 =================  ==========================================================================
-``resampled``      non-uniform timestamps put on a uniform grid (rates [Hz], jitter [-])
+``resampled``      non-uniform timestamps put on a uniform grid (rates [Hz], jitter [-]); a gyroscope
+                   file interpolated onto the run's instants
 ``gap``            NaN/Inf runs or time gaps split the run; segments dropped (durations [s])
 ``tilt``           triaxial sensor projected on the gravity direction (tilt [deg])
 ``orientation``    projection on a given ``[orientation]`` (linear-acceleration records)

@@ -21,17 +21,30 @@ the band is not projected away.
 Records with gravity removed by the phone ("linear acceleration") have ā ≈ 0: their
 orientation must be given, ``[orientation] deck = [gx, gy, gz]``, the direction in sensor
 axes that points up (what a resting sensor reads as gravity), any length.
+
+The horizontal components (:func:`level_axes`) complete ĝ to a right-handed frame: with
+``k`` the sensor axis nearest to ĝ and ``r`` the first of the other axes (column order),
+
+    ê_x = (e_r − (e_r·ĝ) ĝ) / |…|,     ê_y = ĝ × ê_x,     ê_z = ĝ,
+
+(per sample when ĝ moves), so ``a_x = a·ê_x`` is the horizontal part of sensor axis ``r``
+and ``a_y`` the horizontal direction across it. The columns are taken as a right-handed
+sensor frame (x, y, z), as phones and IMUs report them. A gyroscope on the same sensor
+(same axes) is rotated into that frame too, ``ω_level = [ê_x, ê_y, ê_z]·ω``: ``ω_z`` is the
+rate about the vertical (yaw, steering), ``ω_x``/``ω_y`` the rates that tilt the sensor
+against gravity -- what leaks ``g·sin θ(t)`` into the projected vertical.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
 
 import numpy as np
 
 from freqscoot.errors import FreqscootError
 from freqscoot.measured.notes import note
 
-__all__ = ["WINDOW_S", "MOVING_DEG", "LOWPASS_HZ", "vertical_from_axes", "tilt_deg"]
+__all__ = ["WINDOW_S", "MOVING_DEG", "LOWPASS_HZ", "LevelFrame", "level_axes", "vertical_from_axes", "tilt_deg"]
 
 #: Window [s] over which the gravity direction is compared with the record's.
 WINDOW_S = 2.0
@@ -80,6 +93,104 @@ def _lowpass_direction(A: np.ndarray, fs: float, segments) -> np.ndarray:
     return out / np.linalg.norm(out, axis=0, keepdims=True)
 
 
+class LevelFrame(NamedTuple):
+    """A sensor's levelled frame: rows ê_x, ê_y, ê_z (ê_z = up) in sensor axes.
+
+    ``basis`` has shape (d, d) for a static mount, (d, d, n) when the gravity direction
+    moves (one frame per sample); d = 3 (triaxial) or 2 (biaxial: rows ê_x, ê_z).
+    """
+
+    basis: np.ndarray
+
+    def rotate(self, A: np.ndarray) -> np.ndarray:
+        """Components (d, n) in the levelled frame of vectors ``A`` (d, n) in sensor axes."""
+        if self.basis.ndim == 2:
+            return self.basis @ A
+        return np.einsum("ijn,jn->in", self.basis, A)
+
+
+def _frame(up: np.ndarray, k: int) -> np.ndarray:
+    """Rows ê_x, (ê_y,) ê_z of the levelled frame for unit up-vector(s) ``up`` (d,) or (d, n)."""
+    d = up.shape[0]
+    r = next(i for i in range(d) if i != k)
+    e_r = np.zeros(d)
+    e_r[r] = 1.0
+    e_r = e_r.reshape((d,) + (1,) * (up.ndim - 1))
+    ex = e_r - np.sum(e_r * up, axis=0, keepdims=True) * up
+    ex = ex / np.linalg.norm(ex, axis=0, keepdims=True)
+    if d == 2:
+        return np.stack([ex, up])
+    ey = np.cross(up, ex, axis=0)
+    return np.stack([ex, ey, up])
+
+
+def level_axes(location: str, axes: dict, segments, fs: float, orientation=None):
+    """Vertical and horizontal components [m/s²] of a multi-axis sensor, and its levelled frame.
+
+    Parameters are those of :func:`vertical_from_axes`.
+
+    Returns
+    -------
+    vertical : ndarray, shape (n,)
+        ``a·ĝ`` [m/s²].
+    horizontal : dict of str to ndarray, shape (n,)
+        ``{"x": a·ê_x, "y": a·ê_y}`` [m/s²] (``"x"`` only for a biaxial sensor), module docstring.
+    frame : LevelFrame
+        To rotate another vector quantity of the same sensor axes (a gyroscope) into it.
+    notes : list of Note
+        As :func:`vertical_from_axes`.
+    """
+    names = list(axes)
+    A = np.stack([np.asarray(axes[c], dtype=float) for c in names])
+    up, k, notes = _up_direction(location, names, A, segments, fs, orientation)
+    basis = _frame(up, k)     # NaN outside the segments where ĝ moves, like the vertical
+    frame = LevelFrame(basis)
+    L = frame.rotate(A)
+    horizontal = {"x": L[0]} if len(names) == 2 else {"x": L[0], "y": L[1]}
+    return L[-1], horizontal, frame, notes
+
+
+def _up_direction(location, names, A, segments, fs, orientation):
+    """Up direction(s) in sensor axes, (d,) static or (d, n) moving, the nearest axis, and the notes."""
+    label = f"{location} ({', '.join(names)})"
+    notes = []
+    if orientation is not None:
+        u = np.asarray(orientation, dtype=float)
+        if u.shape != (len(names),) or not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0:
+            raise FreqscootError(f"orientation.{location}", list(np.atleast_1d(orientation)),
+                                 f"must be {len(names)} finite numbers, not all zero (up direction in the axes "
+                                 f"{', '.join(names)})")
+        u = u / np.linalg.norm(u)
+        tilt, k = tilt_deg(u)
+        notes.append(note("orientation", f"{label}: vertical = projection on the given orientation "
+                          f"({', '.join(f'{x:.3f}' for x in u)}), {tilt:.1f}° from axis {names[k]}",
+                          tilt_deg=tilt))
+        return u, k, notes
+    count = sum(b - a for a, b in segments)
+    mean = sum(A[:, a:b].sum(axis=1) for a, b in segments) / count if count else np.zeros(len(names))
+    magnitude = float(np.linalg.norm(mean))
+    if abs(magnitude - 1.0) < 0.15:
+        notes.append(note("units", f"{label}: gravity magnitude {magnitude:.3f} read as m/s² -- the data look like g; "
+                          "set units = \"g\" in the sidecar", gravity_m_s2=magnitude))
+    elif magnitude < 0.3 * _G:
+        raise FreqscootError(f"orientation.{location}", None,
+                             f"{label} has gravity removed (mean |a| = {magnitude:.3g} m/s², gravity would be 9.81): "
+                             f"give the sensor's up direction, [orientation] {location} = [gx, gy, gz]")
+    g = mean / magnitude
+    tilt, k = tilt_deg(g)
+    angles = _window_angles(A, g, fs, segments)
+    spread = float(angles.max()) if angles.size else 0.0
+    if spread > MOVING_DEG:
+        notes.append(note("tilt", f"{label}: gravity direction moves by up to {spread:.1f}° over the run (mean "
+                          f"tilt {tilt:.1f}° from {names[k]}); vertical projected per window on the "
+                          f"{LOWPASS_HZ:g} Hz low-pass of the acceleration", tilt_deg=tilt, moving_deg=spread))
+        return _lowpass_direction(A, fs, segments), k, notes
+    notes.append(note("tilt", f"{label}: vertical = projection on the gravity direction, static tilt {tilt:.1f}° "
+                      f"from axis {names[k]} (direction moves ≤ {spread:.1f}°, |g| = {magnitude:.3f} m/s²)",
+                      tilt_deg=tilt, moving_deg=spread, gravity_m_s2=magnitude))
+    return g, k, notes
+
+
 def vertical_from_axes(location: str, axes: dict, segments, fs: float, orientation=None):
     """The vertical [m/s²] of a triaxial (or biaxial) sensor, with its note.
 
@@ -108,43 +219,5 @@ def vertical_from_axes(location: str, axes: dict, segments, fs: float, orientati
     FreqscootError
         Gravity removed and no orientation given; an orientation of the wrong length or zero.
     """
-    names = list(axes)
-    A = np.stack([np.asarray(axes[c], dtype=float) for c in names])
-    label = f"{location} ({', '.join(names)})"
-    notes = []
-    if orientation is not None:
-        u = np.asarray(orientation, dtype=float)
-        if u.shape != (len(names),) or not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0:
-            raise FreqscootError(f"orientation.{location}", list(np.atleast_1d(orientation)),
-                                 f"must be {len(names)} finite numbers, not all zero (up direction in the axes "
-                                 f"{', '.join(names)})")
-        u = u / np.linalg.norm(u)
-        tilt, k = tilt_deg(u)
-        notes.append(note("orientation", f"{label}: vertical = projection on the given orientation "
-                          f"({', '.join(f'{x:.3f}' for x in u)}), {tilt:.1f}° from axis {names[k]}",
-                          tilt_deg=tilt))
-        return u @ A, notes
-    count = sum(b - a for a, b in segments)
-    mean = sum(A[:, a:b].sum(axis=1) for a, b in segments) / count if count else np.zeros(len(names))
-    magnitude = float(np.linalg.norm(mean))
-    if abs(magnitude - 1.0) < 0.15:
-        notes.append(note("units", f"{label}: gravity magnitude {magnitude:.3f} read as m/s² -- the data look like g; "
-                          "set units = \"g\" in the sidecar", gravity_m_s2=magnitude))
-    elif magnitude < 0.3 * _G:
-        raise FreqscootError(f"orientation.{location}", None,
-                             f"{label} has gravity removed (mean |a| = {magnitude:.3g} m/s², gravity would be 9.81): "
-                             f"give the sensor's up direction, [orientation] {location} = [gx, gy, gz]")
-    g = mean / magnitude
-    tilt, k = tilt_deg(g)
-    angles = _window_angles(A, g, fs, segments)
-    spread = float(angles.max()) if angles.size else 0.0
-    if spread > MOVING_DEG:
-        ghat = _lowpass_direction(A, fs, segments)
-        notes.append(note("tilt", f"{label}: gravity direction moves by up to {spread:.1f}° over the run (mean "
-                          f"tilt {tilt:.1f}° from {names[k]}); vertical projected per window on the "
-                          f"{LOWPASS_HZ:g} Hz low-pass of the acceleration", tilt_deg=tilt, moving_deg=spread))
-        return np.einsum("in,in->n", A, ghat), notes
-    notes.append(note("tilt", f"{label}: vertical = projection on the gravity direction, static tilt {tilt:.1f}° "
-                      f"from axis {names[k]} (direction moves ≤ {spread:.1f}°, |g| = {magnitude:.3f} m/s²)",
-                      tilt_deg=tilt, moving_deg=spread, gravity_m_s2=magnitude))
-    return g @ A, notes
+    vertical, _, _, notes = level_axes(location, axes, segments, fs, orientation)
+    return vertical, notes
