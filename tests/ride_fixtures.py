@@ -257,7 +257,7 @@ def level_basis(R, up=(0.0, 0.0, 1.0), names_order=(0, 1, 2)) -> np.ndarray:
 
 
 def pavement_session(directory: Path, seed: int = 3, *, fs: float = 197.8, duration_s: float = 60.0,
-                     gyro_units: str = "rad/s", tilt=(15, 3)):
+                     gyro_units: str = "rad/s", tilt=(15, 3), name: str = "S"):
     """A phone session in the layout of the public pavement set (issue #9): ``S_Acc.csv``, ``S_Gyro.csv``, ``S_GNSS.csv``.
 
     Accelerometer: two preamble lines, semicolon header ``TimestampAcc [ns]; AccX [m/s^2]; ...``, a
@@ -266,7 +266,8 @@ def pavement_session(directory: Path, seed: int = 3, *, fs: float = 197.8, durat
     (``TimestampGyro [ns]; GyroX [rad/s]; ...``) on its own jittered instants 2.3 ms later, starting
     40 ms after and ending 30 ms before the accelerometer; its world-frame rates are independent
     low-pass noise (the reader only rotates them; they are not the sensor's motion). GNSS: 1 Hz
-    ``Speed [m/s]`` on the same ns clock, standing 4 s, then 23 km/h ± 0.15 m/s. Returns the paths,
+    ``Speed [m/s]`` on the same ns clock, standing 4 s, then 23 km/h ± 0.15 m/s. Files are
+    ``<name>_Acc.csv`` etc. and the sidecar ``<name>.toml``. Returns the paths,
     the world-frame truth and R (sensor axes in world axes, columns).
     """
     rng = np.random.default_rng(seed + 7)
@@ -280,7 +281,7 @@ def pavement_session(directory: Path, seed: int = 3, *, fs: float = 197.8, durat
     boot = 689392008220354
     ns = boot + np.round(t * 1e9).astype(np.int64)
     rows = "\n".join(f"{k};{x:.4f};{y:.4f};{z:.4f};" for k, x, y, z in zip(ns, *acc))
-    acc_path = directory / "S_Acc.csv"
+    acc_path = directory / f"{name}_Acc.csv"
     acc_path.write_text("Sensor: test accelerometer\nVendor: freqscoot tests\n"
                         "TimestampAcc [ns]; AccX [m/s^2]; AccY [m/s^2]; AccZ [m/s^2]\n" + rows + "\n")
     tg = t[(t > t[0] + 0.040) & (t < t[-1] - 0.030)] + 0.0023 + 2e-5 * rng.standard_normal(1)
@@ -293,19 +294,19 @@ def pavement_session(directory: Path, seed: int = 3, *, fs: float = 197.8, durat
     scale = 180 / np.pi if gyro_units == "deg/s" else 1.0
     g_ns = boot + np.round(tg * 1e9).astype(np.int64)
     rows = "\n".join(f"{k};{x:.4f};{y:.4f};{z:.4f};" for k, x, y, z in zip(g_ns, *(gyro * scale)))
-    gyro_path = directory / "S_Gyro.csv"
+    gyro_path = directory / f"{name}_Gyro.csv"
     gyro_path.write_text("Sensor: test gyroscope\nVendor: freqscoot tests\n"
                          f"TimestampGyro [ns]; GyroX [{gyro_units}]; GyroY [{gyro_units}]; GyroZ [{gyro_units}]\n"
                          + rows + "\n")
     gps_t = np.arange(t[0] + 0.3, t[-1], 1.0)
     v = np.where(gps_t < t[0] + 4.0, 0.0, 23.0 / 3.6 + 0.15 * rng.standard_normal(gps_t.size))
     gps_ns = boot + np.round(gps_t * 1e9).astype(np.int64)
-    gnss_path = directory / "S_GNSS.csv"
+    gnss_path = directory / f"{name}_GNSS.csv"
     gnss_path.write_text("TimestampGNSS [ns]; UTC time [ms]; Speed [m/s]; Heading [deg];\n" + "\n".join(
         f"{k};{1630097146482 + int(1000 * s)};{max(0.0, x):.4f};151.9;" for k, s, x in zip(gps_ns, gps_t, v)) + "\n")
     meta = {**OP, "time_column": "TimestampAcc [ns]",
             "channels": {"AccX": "handlebar", "AccY": "handlebar", "AccZ": "handlebar"},
-            "gyro": {"file": "S_Gyro.csv", "GyroX": "handlebar", "GyroY": "handlebar", "GyroZ": "handlebar"}}
-    (directory / "S.toml").write_text(tomli_w.dumps(meta))
+            "gyro": {"file": f"{name}_Gyro.csv", "GyroX": "handlebar", "GyroY": "handlebar", "GyroZ": "handlebar"}}
+    (directory / f"{name}.toml").write_text(tomli_w.dumps(meta))
     truth_ = {"t": t, "world": world, "omega_at": omega_at}
-    return {"acc": acc_path, "gyro": gyro_path, "gnss": gnss_path, "meta": directory / "S.toml"}, truth_, R
+    return {"acc": acc_path, "gyro": gyro_path, "gnss": gnss_path, "meta": directory / f"{name}.toml"}, truth_, R

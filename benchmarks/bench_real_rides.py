@@ -1,0 +1,476 @@
+"""Diagnose the public e-scooter rides (escooter_pavements) one by one and check the answers agree.
+
+    python benchmarks/bench_real_rides.py --data DIR [--sessions S ...] [--all-rates]
+        [--pressure 2.5] [--mass 75] [--sensitivity 2] [--json OUT.json]
+
+``DIR`` is the ``data/pavement_data`` folder of the repository byu-transpolab/escooter_pavements
+(one folder per session with ``<S>_Acc.csv``, ``<S>_GNSS.csv`` and maybe ``<S>_Gyro.csv``). The set
+has no license: nothing of it is copied anywhere; this script only reads it. Without ``DIR``
+the script says so and exits 0 (CI has no data).
+
+Per session (default: every session whose accelerometer runs at > 150 Hz, i.e. the 23 at
+≈ 198 Hz), a sidecar is written into a temporary folder and
+
+    freqscoot diagnose S_Acc.csv --meta S.toml --speed S_GNSS.csv --json S.json
+
+is run as a user would (a fresh process). The sidecar gives what the set does not:
+
+* ``tire_pressure_bar`` and ``rider_mass_kg`` (``--pressure``, ``--mass``): the set records
+  neither. Assumption: 2.5 bar (the paper's nominal case) and 75 kg (an adult rider); the
+  sensitivity of the conclusions to both is measured on ``--sensitivity`` sessions by rerunning
+  at 2.0/3.0 bar and 60/90 kg.
+* the mount: the three accelerometer axes as one triaxial sensor at ``handlebar`` (the set says
+  "handlebar or stem", not which; the model's handlebar point is the nearest of its four), and
+  the gyroscope file, when present, in a ``[gyro]`` table (its rates are rotated into the
+  levelled frame and given to the ``orientation_leak`` detector as ``MeasuredRun.axes``).
+
+Printed: a table (session, rate, duration used, speed mean/p10/p90, road class, error before →
+after, findings as cause @ frequency [channels] and their parameters), then the consistency
+summary across rides: which causes recur; whether each recurring cause's frequency is within
+±5 % of its median over the rides (and, for speed-scaled causes, the speed-free parameter);
+whether calibration estimates of one parameter lie inside each other's 95 % intervals; and
+the fitted sensor-noise floors against the data sheet of the phone's accelerometer (the
+file's preamble names it; Bosch BMI160: 180 µg/√Hz output noise density, data sheet
+BST-BMI160-DS000, Table 2, normal mode) and against the lowest level the measured PSD itself
+reaches in the band (a white floor cannot lie above the data). Independently of the diagnosis,
+the low-band (1 Hz to 1.5 × the model's pitch mode) Welch coherence of the projected vertical
+with the horizontals and gyro rates, against its H0 threshold, says whether the data show
+gravity leakage at all.
+
+Everything docs/real-rides.md states is printed here, so rerunning the script on new code
+checks the document.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+#: Accelerometer output noise density [m/s²/√Hz] by the part the file's preamble names.
+#: BMI160: 180 µg/√Hz (Bosch BST-BMI160-DS000, Table 2, normal mode); LSM6DSx class phones:
+#: 90-130 µg/√Hz (ST DS11036 LSM6DSL: 90 µg/√Hz at ±2 g). Unknown parts: the BMI160 figure.
+DATASHEET_NOISE = {"bmi160": (180e-6 * 9.80665, "Bosch BMI160 data sheet BST-BMI160-DS000, Table 2: 180 µg/√Hz"),
+                   "lsm6dsl": (90e-6 * 9.80665, "ST LSM6DSL data sheet DS11036: 90 µg/√Hz")}
+DEFAULT_PART = "bmi160"
+#: Agreement of a recurring frequency across rides (issue #8 item 7).
+FREQ_TOL = 0.05
+#: The sensitivity variants (assumption check): pressure [bar], rider mass [kg].
+VARIANTS = (("pressure", 2.0), ("pressure", 3.0), ("mass", 60.0), ("mass", 90.0))
+#: Causes whose frequency scales with speed (compare their speed-free parameter instead).
+SPEED_SCALED = {"road_cutoff": "lambda_min_m", "periodic_excitation": None, "tire_enveloping": None}
+
+
+def _rate(acc: Path, lines: int = 2000) -> float:
+    """Mean sample rate [Hz] of the first ``lines`` rows of an ``_Acc.csv`` (ns clock, first field)."""
+    t = []
+    with acc.open(encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            head = line.split(";")[0].strip()
+            if head.isdigit():
+                t.append(int(head))
+                if len(t) >= lines:
+                    break
+    return (len(t) - 1) / ((t[-1] - t[0]) * 1e-9) if len(t) > 2 else float("nan")
+
+
+def _part(acc: Path) -> str:
+    with acc.open(encoding="utf-8", errors="replace") as fh:
+        first = fh.readline().lower()
+    return next((p for p in DATASHEET_NOISE if p in first), "unknown")
+
+
+def sessions_in(data: Path, wanted=None, all_rates=False):
+    """``[(session, acc, gnss, gyro or None, rate_hz)]`` of the sessions to diagnose."""
+    out = []
+    for d in sorted(p for p in data.iterdir() if p.is_dir()):
+        if wanted and d.name not in wanted:
+            continue
+        acc, gnss, gyro = (d / f"{d.name}_{k}.csv" for k in ("Acc", "GNSS", "Gyro"))
+        if not (acc.is_file() and gnss.is_file()):
+            continue
+        rate = _rate(acc)
+        if all_rates or wanted or rate > 150.0:
+            out.append((d.name, acc, gnss, gyro if gyro.is_file() else None, rate))
+    return out
+
+
+def sidecar(acc: Path, gyro: Path | None, pressure: float, mass: float) -> str:
+    """The sidecar text for one session (module docstring: what is assumed)."""
+    import tomli_w
+
+    meta = {"tire_pressure_bar": pressure, "rider_mass_kg": mass, "time_column": "TimestampAcc [ns]",
+            "channels": {"AccX": "handlebar", "AccY": "handlebar", "AccZ": "handlebar"}}
+    if gyro is not None:
+        meta["gyro"] = {"file": str(gyro), "GyroX": "handlebar", "GyroY": "handlebar", "GyroZ": "handlebar"}
+    return tomli_w.dumps(meta)
+
+
+def diagnose_cli(acc, gnss, meta: Path, out: Path):
+    """``freqscoot diagnose`` in a fresh process: (JSON dict or None, error line, seconds)."""
+    cmd = [sys.executable, "-m", "freqscoot", "diagnose", str(acc), "--meta", str(meta), "--speed", str(gnss),
+           "--json", str(out)]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if p.returncode != 0:
+        err = [ln for ln in p.stderr.splitlines() if ln.strip()]
+        return None, err[-1] if err else f"exit {p.returncode}", dt
+    return json.loads(out.read_text()), "", dt
+
+
+def data_checks(acc, gnss, meta: Path, pitch_hz: float):
+    """What the data show by themselves: duration used, lowest PSD level, low-band coherence with the axes."""
+    from freqscoot.measured import read_run
+    from freqscoot.spectra.welch import coherence, pooled_welch_psd
+
+    run = read_run(acc, meta, speed=gnss, resolution_hz=0.5)
+    fs = run.sample_rate_hz
+    x = run.channels["handlebar"]
+    w = pooled_welch_psd([x[a:b][None, :] for a, b in run.segment_ranges], fs, resolution_hz=0.5)
+    f, S = np.asarray(w.frequency_hz), np.asarray(w.psd)[0]
+    band = (f >= 1.0) & (f <= 0.4 * fs)
+    floor_bound = float(np.sqrt(np.min(S[band])))                    # [m/s²/√Hz]
+    a, b = max(run.segment_ranges, key=lambda r: r[1] - r[0])
+    coh, top = {}, 1.5 * pitch_hz
+    n_bins = 0
+    for k, y in run.axes.items():
+        fc, g = coherence(x[a:b], y[a:b], fs, resolution_hz=0.5)
+        sel = (fc >= 1.0) & (fc <= top)
+        n_bins += int(sel.sum())
+        coh[k] = (float(np.max(g[sel])), float(fc[sel][np.argmax(g[sel])]))
+    # H0 (no coherence): P(γ̂² > x) = (1 − x)^(n_d − 1), n_d independent segments (Bendat & Piersol
+    # 2010, sec. 9.2.3); 50 %-overlapped Hann windows count as ≈ half their number; Bonferroni
+    # over bins × axes at 5 %.
+    nper = int(2 ** np.ceil(np.log2(fs / 0.5)))
+    n_d = max(2.0, ((b - a) - nper // 2) // (nper // 2) / 2.0)
+    alpha = 0.05 / max(n_bins, 1)
+    thr = float(1.0 - alpha ** (1.0 / (n_d - 1.0)))
+    leak = predicted_leak(run, (a, b), (1.0, top)) if "handlebar_gyro_x" in run.axes else None
+    return {"leak": leak, "duration_s": run.duration_s, "rate_hz": fs, "n_segments": len(run.segment_ranges),
+            "psd_floor_bound_m_s2_rthz": floor_bound, "coherence": coh, "coherence_threshold": thr,
+            "coherence_band_hz": [1.0, top], "axes": list(run.axes), "speed": run.speed_distribution,
+            "tilt": [n.numbers.get("tilt_deg") for n in run.notes if n.kind == "tilt"]}
+
+
+def predicted_leak(run, seg, band):
+    """Gravity leakage into the projected vertical predicted from the gyroscope, against the data.
+
+    The vertical is the projection on the record's mean gravity direction ĝ. A sensor that
+    tilts by θ(t) away from its mean attitude sees gravity at an angle θ from ĝ, so the
+    projection reads g·cos θ instead of g: the leak is ``g·(1 − cos θ) ≈ g·θ²/2`` -- second order
+    in the angle (the first-order ``g·sin θ`` goes into the horizontals). θ² = θ_x² + θ_y², the
+    tilt angles being the integrals of the levelled-frame rates about the two horizontal axes
+    (high-passed at 0.1 Hz, zero-phase, to remove the gyro's bias drift; rotation about the
+    vertical does not tilt). Returned: the rms angle [deg], and the leak's PSD over the
+    measured vertical's, median and maximum over ``band`` [dB] (0.5 Hz Welch on segment ``seg``).
+    """
+    from scipy.signal import butter, sosfiltfilt
+
+    from freqscoot.spectra.welch import welch_psd
+
+    fs = run.sample_rate_hz
+    a, b = seg
+    sos = butter(2, 0.1, btype="highpass", fs=fs, output="sos")
+    th = [sosfiltfilt(sos, np.cumsum(run.axes[f"handlebar_gyro_{k}"][a:b]) / fs) for k in "xy"]
+    theta = np.sqrt(th[0] ** 2 + th[1] ** 2)
+    leak = 9.80665 * (1.0 - np.cos(theta))
+    wl = welch_psd(leak, fs, resolution_hz=0.5)
+    wv = welch_psd(np.asarray(run.channels["handlebar"][a:b]), fs, resolution_hz=0.5)
+    f = np.asarray(wl.frequency_hz)
+    sel = (f >= band[0]) & (f <= band[1])
+    ratio_db = 10 * np.log10(np.asarray(wl.psd)[sel] / np.asarray(wv.psd)[sel])
+    return {"theta_rms_deg": float(np.degrees(np.sqrt(np.mean(theta ** 2)))),
+            "leak_over_vertical_db_median": float(np.median(ratio_db)), "leak_over_vertical_db_max": float(ratio_db.max())}
+
+
+def _fmt_params(p: dict) -> str:
+    out = []
+    for k, v in p.items():
+        if k.startswith("model_"):
+            continue
+        if isinstance(v, dict):
+            out.append(f"{k}=" + "/".join(f"{x:.3g}" for x in v.values()))
+        elif isinstance(v, (int, float)):
+            out.append(f"{k}={v:.4g}")
+    return ", ".join(out)
+
+
+def findings_of(d: dict) -> list[dict]:
+    """Findings with their extension's parameters and interval (when the finding has one)."""
+    ext = {e["cause"]: e for e in d.get("extensions", [])}
+    out = []
+    for fd in d["findings"]:
+        e = ext.get(fd["cause"], {})
+        ev = fd.get("evidence", {})
+        out.append({"cause": fd["cause"], "frequency_hz": fd.get("frequency_hz"), "channels": fd.get("channels", []),
+                    "parameters": e.get("parameters", {}), "interval_95": ev.get("interval_95"),
+                    "parameter": ev.get("parameter"), "identified": ev.get("identified_estimate"),
+                    "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
+                    "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
+                    "mode": ev.get("mode")})
+    return out
+
+
+def _finding_text(f: dict) -> str:
+    at = f" @ {f['frequency_hz']:.2f} Hz" if f["frequency_hz"] else ""
+    iv = f" 95% [{f['interval_95'][0]:.4g}, {f['interval_95'][1]:.4g}]" if f.get("interval_95") else ""
+    mode = f" [{f['mode']} mode, model {f['model_mode_hz']:.1f} Hz]" if f.get("model_mode_hz") else ""
+    crit = "" if f.get("gain_criterion_met") is not False else " (gain criterion not met)"
+    return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){crit}"
+
+
+def _pitch_hz(case: str) -> float:
+    from freqscoot.config import load_config
+    from freqscoot.model.assembly import assemble
+    from freqscoot.model.modes import mode_list
+
+    return next((m.frequency_hz for m in mode_list(assemble(load_config(case).flat())) if m.label == "pitch"), 4.5)
+
+
+def run_all(args) -> dict:
+    found = sessions_in(args.data, args.sessions, args.all_rates)
+    if not found:
+        print(f"no session found in {args.data}")
+        return {}
+    pitch = _pitch_hz("paper-2.5bar-23kmh")
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for name, acc, gnss, gyro, rate in found:
+            meta = tmp / f"{name}.toml"
+            meta.write_text(sidecar(acc, gyro, args.pressure, args.mass))
+            r = {"rate_file_hz": rate, "gyro": gyro is not None, "part": _part(acc)}
+            try:
+                r["data"] = data_checks(acc, gnss, meta, pitch)
+            except Exception as exc:        # a reader failure is itself a result (and a bug to fix)
+                r["read_error"] = " ".join(str(exc).split())
+            d, err, dt = diagnose_cli(acc, gnss, meta, tmp / f"{name}.json")
+            r["seconds"] = dt
+            if d is None:
+                r["error"] = err
+            else:
+                r.update(road=d["road"], error_db=d["error_db"], gain_db=d["gain_db"], band_hz=d["band_hz"],
+                         config=d["config"] if isinstance(d["config"], str) else d["config"].get("name"),
+                         speed=d["operating_point"].get("speed_distribution"), findings=findings_of(d))
+            results[name] = r
+            print(f"  diagnosed {name} in {dt:.1f} s" + (f": {err}" if d is None else ""), file=sys.stderr)
+        sens = {}
+        ok = [n for n in results if "findings" in results[n]]
+        for name in ok[:args.sensitivity]:
+            _, acc, gnss, gyro, _ = next(s for s in found if s[0] == name)
+            sens[name] = {}
+            for what, value in VARIANTS:
+                p, m = (value, args.mass) if what == "pressure" else (args.pressure, value)
+                meta = tmp / f"{name}_{what}{value:g}.toml"
+                meta.write_text(sidecar(acc, gyro, p, m))
+                d, err, dt = diagnose_cli(acc, gnss, meta, tmp / f"{name}_{what}{value:g}.json")
+                sens[name][f"{what}={value:g}"] = ({"error": err} if d is None else
+                                                  {"road": d["road"], "error_db": d["error_db"],
+                                                   "findings": findings_of(d)})
+                print(f"  sensitivity {name} {what}={value:g} in {dt:.1f} s", file=sys.stderr)
+    return {"sessions": results, "sensitivity": sens, "assumptions": {"pressure_bar": args.pressure,
+                                                                        "rider_mass_kg": args.mass,
+                                                                        "location": "handlebar"}}
+
+
+def print_table(res: dict) -> None:
+    print("\n## Per ride\n")
+    print("| session | fs [Hz] | used [s] | v mean/p10/p90 [km/h] | road | error [dB] before → after | findings |")
+    print("|---|---|---|---|---|---|---|")
+    for name, r in res["sessions"].items():
+        if "findings" not in r:
+            print(f"| {name} | {r['rate_file_hz']:.1f} | - | - | - | - | FAILED: {r.get('error') or r.get('read_error')} |")
+            continue
+        v = r["speed"] or {}
+        dur = r.get("data", {}).get("duration_s", float("nan"))
+        fnd = "; ".join(_finding_text(f) for f in r["findings"]) or "none"
+        print(f"| {name} | {r['data']['rate_hz'] if 'data' in r else r['rate_file_hz']:.1f} | {dur:.0f} | "
+              f"{v.get('mean_kmh', float('nan')):.1f}/{v.get('p10_kmh', float('nan')):.1f}/"
+              f"{v.get('p90_kmh', float('nan')):.1f} | {r['road']['class']} | {r['error_db']['before']:.2f} → "
+              f"{r['error_db']['after']:.2f} | {fnd} |")
+
+
+def consistency(res: dict) -> dict:
+    """The cross-ride summary (printed and returned)."""
+    ok = {n: r for n, r in res["sessions"].items() if "findings" in r}
+    n = len(ok)
+    out = {"n_rides": n, "causes": {}, "frequencies": {}, "calibration": {}, "noise": {}, "coherence": {}}
+    print(f"\n## Consistency over {n} rides\n")
+    if not n:
+        return out
+    counts = {}
+    for r in ok.values():
+        for c in {f["cause"] for f in r["findings"]}:
+            counts[c] = counts.get(c, 0) + 1
+    print("Causes named (rides naming it / rides): " + ", ".join(f"{c} {k}/{n}" for c, k in
+                                                                 sorted(counts.items(), key=lambda kv: -kv[1])))
+    out["causes"] = counts
+    never = [c for c in ("rider_input", "orientation_leak", "sensor_noise", "unmodelled_mode", "periodic_excitation")
+             if c not in counts]
+    if never:
+        print("Never named: " + ", ".join(never))
+    # Frequencies of recurring causes.
+    print("\nFrequencies (cause: median, spread = max |f/median − 1|, within ±5 %?):")
+    for c in sorted(counts):
+        fs_ = [(name, f["frequency_hz"], f) for name, r in ok.items() for f in r["findings"]
+               if f["cause"] == c and f["frequency_hz"]]
+        if len(fs_) < 2:
+            continue
+        vals = np.array([x[1] for x in fs_])
+        med = float(np.median(vals))
+        spread = float(np.max(np.abs(vals / med - 1)))
+        inside = int(np.sum(np.abs(vals / med - 1) <= FREQ_TOL))
+        line = (f"  {c}: {len(vals)} rides, median {med:.2f} Hz, range {vals.min():.2f}-{vals.max():.2f} Hz, "
+                f"spread {spread:.1%}, {inside}/{len(vals)} within ±5 %")
+        key = SPEED_SCALED.get(c)
+        if key:
+            lam = np.array([x[2]["parameters"].get(key, np.nan) for x in fs_])
+            lm = float(np.nanmedian(lam))
+            line += (f"; speed-scaled: {key} median {lm:.4g}, spread {float(np.nanmax(np.abs(lam / lm - 1))):.1%}, "
+                     f"{int(np.sum(np.abs(lam / lm - 1) <= FREQ_TOL))}/{len(lam)} within ±5 %")
+        print(line)
+        out["frequencies"][c] = {"median_hz": med, "spread": spread, "within": inside, "n": len(vals),
+                                 "values_hz": vals.tolist()}
+    # Calibration parameters: estimates inside each other's intervals.
+    print("\nCalibration estimates (parameter: estimate [95 % interval] per ride; pairs where each estimate lies "
+          "inside the other's interval):")
+    by_param = {}
+    for name, r in ok.items():
+        for f in r["findings"]:
+            if f.get("parameter"):
+                est = f["parameters"].get(f["parameter"], f.get("identified"))
+                by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"]))
+    for p, rows in sorted(by_param.items()):
+        txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [no interval]") for _, e, iv, _ in rows)
+        pairs = good = 0
+        for i in range(len(rows)):
+            for j in range(i + 1, len(rows)):
+                (_, ei, ivi, _), (_, ej, ivj, _) = rows[i], rows[j]
+                if ivi and ivj:
+                    pairs += 1
+                    good += ivj[0] <= ei <= ivj[1] and ivi[0] <= ej <= ivi[1]
+        ivs = [iv for _, _, iv, _ in rows if iv]
+        outside = [name for name, e, iv, _ in rows if iv and not iv[0] <= e <= iv[1]]
+        common = bool(ivs) and max(iv[0] for iv in ivs) <= min(iv[1] for iv in ivs)
+        print(f"  {p} ({rows[0][3]}, {len(rows)} rides): {txt}; consistent pairs {good}/{pairs}; "
+              f"one value inside all intervals: {'yes' if common else 'no'}"
+              + (f"; estimate outside its own interval: {', '.join(outside)}" if outside else ""))
+        out["calibration"][p] = {"rows": rows, "consistent_pairs": [good, pairs], "common_value": common,
+                                 "outside_own_interval": outside}
+    # Noise floors.
+    part = next(iter(ok.values()))["part"]
+    dens, src = DATASHEET_NOISE.get(part, DATASHEET_NOISE[DEFAULT_PART])
+    print(f"\nSensor noise: accelerometer named in the files: {part}; data sheet {src}")
+    floors = [(name, c, v) for name, r in ok.items() for f in r["findings"] if f["cause"] == "sensor_noise"
+              for c, v in (f.get("density_ug") or {}).items()]
+    for name, c, v in floors:
+        bound = ok[name].get("data", {}).get("psd_floor_bound_m_s2_rthz")
+        print(f"  {name} {c}: fitted floor {v:.0f} µg/√Hz = {v * 9.80665e-6 / dens:.1f} × the data sheet"
+              + (f"; the data's own lowest PSD level in the band is {bound / 9.80665e-6:.0f} µg/√Hz" if bound else ""))
+    if not floors:
+        print("  no ride got a sensor_noise finding")
+    bounds = [r["data"]["psd_floor_bound_m_s2_rthz"] / 9.80665e-6 for r in ok.values() if "data" in r]
+    if bounds:
+        print(f"  lowest measured PSD level in the band (an upper bound on any white floor): median "
+              f"{np.median(bounds):.0f} µg/√Hz, range {min(bounds):.0f}-{max(bounds):.0f} "
+              f"({np.median(bounds) * 9.80665e-6 / dens:.1f} × the data sheet)")
+    out["noise"] = {"part": part, "datasheet_ug": dens / 9.80665e-6, "floors": floors, "psd_floor_bound_ug": bounds}
+    # Orientation leakage seen by the data themselves.
+    print("\nLow-band coherence of the projected vertical with the other axes (longest segment, 0.5 Hz bins; "
+          "H0 threshold Bonferroni 5 % over bins × axes):")
+    for name, r in ok.items():
+        dd = r.get("data")
+        if not dd or not dd["coherence"]:
+            continue
+        best = max(dd["coherence"].items(), key=lambda kv: kv[1][0])
+        over = [k for k, (g, _) in dd["coherence"].items() if g > dd["coherence_threshold"]]
+        named = {f["cause"] for f in r["findings"]} & {"orientation_leak", "rider_input"}
+        lk = dd.get("leak")
+        print(f"  {name}: max γ² {best[1][0]:.2f} ({best[0]} at {best[1][1]:.1f} Hz), threshold "
+              f"{dd['coherence_threshold']:.2f}, band {dd['coherence_band_hz'][0]:.0f}-{dd['coherence_band_hz'][1]:.1f} Hz;"
+              f" axes above: {', '.join(over) or 'none'}; diagnosis named: {', '.join(sorted(named)) or 'neither'}"
+              + (f"; gyro-predicted leak g(1-cos θ), θ {lk['theta_rms_deg']:.2f}° rms: {lk['leak_over_vertical_db_median']:.0f} dB "
+                 f"(max {lk['leak_over_vertical_db_max']:.0f} dB) re the measured vertical" if lk else ""))
+        out["coherence"][name] = {"max": best[1][0], "axis": best[0], "threshold": dd["coherence_threshold"],
+                                  "above": over, "named": sorted(named), "leak": lk}
+    # Road and error.
+    cls = [r["road"]["class"] for r in ok.values()]
+    eb = np.array([r["error_db"]["before"] for r in ok.values()])
+    ea = np.array([r["error_db"]["after"] for r in ok.values()])
+    print(f"\nRoad classes: {', '.join(f'{c} {cls.count(c)}' for c in sorted(set(cls)))}; error before median "
+          f"{np.median(eb):.2f} dB (range {eb.min():.2f}-{eb.max():.2f}), after median {np.median(ea):.2f} dB "
+          f"(range {ea.min():.2f}-{ea.max():.2f})")
+    tilts = [t for r in ok.values() for t in r.get("data", {}).get("tilt", []) if t is not None]
+    if tilts:
+        print(f"Mount tilt (projection on gravity): median {np.median(tilts):.1f}°, range {min(tilts):.1f}-{max(tilts):.1f}°")
+    secs = [r["seconds"] for r in res["sessions"].values()]
+    print(f"Diagnosis wall time per ride (one process each): median {np.median(secs):.1f} s")
+    return out
+
+
+def print_sensitivity(res: dict) -> None:
+    if not res["sensitivity"]:
+        return
+    a = res["assumptions"]
+    print(f"\n## Sensitivity to the assumed operating point ({a['pressure_bar']:g} bar, {a['rider_mass_kg']:g} kg)\n")
+    for name, variants in res["sensitivity"].items():
+        base = res["sessions"][name]
+        causes0 = sorted({f["cause"] for f in base["findings"]})
+        print(f"{name} at the assumption: road {base['road']['class']}, error {base['error_db']['before']:.2f} → "
+              f"{base['error_db']['after']:.2f} dB, causes {', '.join(causes0)}")
+        for k, v in variants.items():
+            if "error" in v:
+                print(f"  {k}: FAILED {v['error']}")
+                continue
+            causes = sorted({f["cause"] for f in v["findings"]})
+            diff = sorted(set(causes) ^ set(causes0))
+            print(f"  {k}: road {v['road']['class']}, error {v['error_db']['before']:.2f} → {v['error_db']['after']:.2f} dB,"
+                  f" causes {', '.join(causes)}" + (f" (changed: {', '.join(diff)})" if diff else " (same causes)")
+                  + "; " + "; ".join(_finding_text(f) for f in v["findings"]))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--data", type=Path, required=True, help="the set's data/pavement_data folder")
+    ap.add_argument("--sessions", nargs="*", help="session folder names (default: all at > 150 Hz)")
+    ap.add_argument("--all-rates", action="store_true", help="also the ≈ 99 Hz sessions")
+    ap.add_argument("--pressure", type=float, default=2.5, help="assumed tire pressure [bar] (default 2.5)")
+    ap.add_argument("--mass", type=float, default=75.0, help="assumed rider mass [kg] (default 75)")
+    ap.add_argument("--sensitivity", type=int, default=2, help="rerun this many rides at 2.0/3.0 bar, 60/90 kg")
+    ap.add_argument("--json", type=Path, help="write all results here")
+    args = ap.parse_args(argv)
+    if not args.data.is_dir():
+        print(f"skip: {args.data} not found (the escooter_pavements data are not shipped; see the docstring)")
+        return 0
+    import freqscoot
+
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parent)
+    print(f"freqscoot {getattr(freqscoot, '__version__', '?')} (git {head.stdout.strip() or '?'}); "
+          f"assumed {args.pressure:g} bar, {args.mass:g} kg, phone at handlebar")
+    res = run_all(args)
+    if not res:
+        return 0
+    print_table(res)
+    res["summary"] = consistency(res)
+    print_sensitivity(res)
+    if args.json:
+        from freqscoot.files import write_text
+        write_text(args.json, json.dumps(res, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
