@@ -167,31 +167,36 @@ def data_checks(acc, gnss, meta: Path, pitch_hz: float):
 def predicted_leak(run, seg, band):
     """Gravity leakage into the projected vertical predicted from the gyroscope, against the data.
 
-    The vertical is the projection on the record's mean gravity direction ĝ. A sensor that
-    tilts by θ(t) away from its mean attitude sees gravity at an angle θ from ĝ, so the
-    projection reads g·cos θ instead of g: the leak is ``g·(1 − cos θ) ≈ g·θ²/2`` -- second order
-    in the angle (the first-order ``g·sin θ`` goes into the horizontals). θ² = θ_x² + θ_y², the
-    tilt angles being the integrals of the levelled-frame rates about the two horizontal axes
-    (high-passed at 0.1 Hz, zero-phase, to remove the gyro's bias drift; rotation about the
-    vertical does not tilt). Returned: the rms angle [deg], and the leak's PSD over the
-    measured vertical's, median and maximum over ``band`` [dB] (0.5 Hz Welch on segment ``seg``).
+    The vertical is the projection on the record's mean gravity direction ĝ; a sensor tilting by
+    θ(t) from its mean attitude reads ``g·cos θ`` there, a leak ``g·(1 − cos θ) ≈ g·θ²/2``, second
+    order in the angle (the first-order ``g·sin θ`` goes into the horizontals). θ from the
+    integrated rates: :func:`freqscoot.diagnosis.causes.rider.leak_bound_psd` (an upper bound:
+    all three rates count). Returned: the rms tilt [deg] (the two levelled horizontal rates), and
+    the bound's PSD over the measured vertical's, median and maximum over ``band`` [dB]
+    (0.5 Hz Welch on segment ``seg``); None if the diagnosis has no such bound.
     """
-    from scipy.signal import butter, sosfiltfilt
+    from types import SimpleNamespace
+
+    from scipy.integrate import cumulative_trapezoid
+    from scipy.signal import detrend
 
     from freqscoot.spectra.welch import welch_psd
-
+    try:
+        from freqscoot.diagnosis.causes.rider import leak_bound_psd
+    except ImportError:
+        return None
     fs = run.sample_rate_hz
     a, b = seg
-    sos = butter(2, 0.1, btype="highpass", fs=fs, output="sos")
-    th = [sosfiltfilt(sos, np.cumsum(run.axes[f"handlebar_gyro_{k}"][a:b]) / fs) for k in "xy"]
-    theta = np.sqrt(th[0] ** 2 + th[1] ** 2)
-    leak = 9.80665 * (1.0 - np.cos(theta))
-    wl = welch_psd(leak, fs, resolution_hz=0.5)
-    wv = welch_psd(np.asarray(run.channels["handlebar"][a:b]), fs, resolution_hz=0.5)
-    f = np.asarray(wl.frequency_hz)
+    x = np.asarray(run.channels["handlebar"][a:b])
+    wv = welch_psd(x, fs, resolution_hz=0.5)
+    f = np.asarray(wv.frequency_hz)
     sel = (f >= band[0]) & (f <= band[1])
-    ratio_db = 10 * np.log10(np.asarray(wl.psd)[sel] / np.asarray(wv.psd)[sel])
-    return {"theta_rms_deg": float(np.degrees(np.sqrt(np.mean(theta ** 2)))),
+    rec = SimpleNamespace(axes={k: v[a:b] for k, v in run.axes.items()}, sample_rate_hz=fs, segment_ranges=((0, b - a),))
+    ctx = SimpleNamespace(record=rec, f=f[sel], df=float(f[1] - f[0]))
+    bound = leak_bound_psd(ctx, "handlebar")
+    theta = [detrend(cumulative_trapezoid(run.axes[f"handlebar_gyro_{k}"][a:b], dx=1 / fs, initial=0.0)) for k in "xy"]
+    ratio_db = 10 * np.log10(bound / np.asarray(wv.psd)[sel])
+    return {"theta_rms_deg": float(np.degrees(np.sqrt(np.mean(theta[0] ** 2 + theta[1] ** 2)))),
             "leak_over_vertical_db_median": float(np.median(ratio_db)), "leak_over_vertical_db_max": float(ratio_db.max())}
 
 
@@ -401,7 +406,7 @@ def consistency(res: dict) -> dict:
         print(f"  {name}: max γ² {best[1][0]:.2f} ({best[0]} at {best[1][1]:.1f} Hz), threshold "
               f"{dd['coherence_threshold']:.2f}, band {dd['coherence_band_hz'][0]:.0f}-{dd['coherence_band_hz'][1]:.1f} Hz;"
               f" axes above: {', '.join(over) or 'none'}; diagnosis named: {', '.join(sorted(named)) or 'neither'}"
-              + (f"; gyro-predicted leak g(1-cos θ), θ {lk['theta_rms_deg']:.2f}° rms: {lk['leak_over_vertical_db_median']:.0f} dB "
+              + (f"; gyro bound on the leak g(1-cos θ), θ {lk['theta_rms_deg']:.2f}° rms: {lk['leak_over_vertical_db_median']:.0f} dB "
                  f"(max {lk['leak_over_vertical_db_max']:.0f} dB) re the measured vertical" if lk else ""))
         out["coherence"][name] = {"max": best[1][0], "axis": best[0], "threshold": dd["coherence_threshold"],
                                   "above": over, "named": sorted(named), "leak": lk}

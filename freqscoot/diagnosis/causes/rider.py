@@ -17,6 +17,24 @@ differ in *where* the content is and what it is coherent with:
   sec. 9.2.3); without them, it is an excess on a channel while the deck — which does
   not steer — shows none.
 
+How large the leak can be, from the gyroscope (where the run has one, ``<location>_gyro_*``):
+a sensor tilting by θ(t) about its mean attitude sees gravity at θ from the mean direction.
+A vertical *projected on the mean gravity direction* (the reader's triaxial projection; the
+channel has horizontals ``<location>_x``) then reads ``g·cos θ``: the leak is
+``g·(1 − cos θ) ≈ g·θ²/2``, second order in the angle — the first-order ``g·sin θ`` goes into
+the horizontals, so coherence with them shows the vehicle's own pitch motion, not a leak. A
+single-axis sensor on a mount tilted by θ₀ reads ``g·cos(θ₀ + θ)``, whose first-order part
+``g·sin θ₀·(n̂·θ)`` has a PSD bounded by ``g²·Σ_k S_θk`` (and is coherent with the rates: the coherence test
+below applies). θ² is bounded by the sum of the squared integrals of
+all three rates, per gap-free segment with its linear trend removed (a constant gyro bias --
+a BMI160's zero-rate offset is up to ±3 °/s -- integrates to a ramp; the angle random walk,
+0.007 °/s/√Hz, stays below 0.1° over minutes); slow attitude changes are kept, since against
+the record's mean gravity direction they leak too. The yaw rate adds to the bound, never
+removes from it. A fitted low-band term
+with more power in the low band than ``LEAK_MARGIN`` × the bound's is more than gravity can
+leak: that channel is not accepted as ``orientation_leak`` (the bound is in the evidence); on
+a projected vertical within the bound, the bound is the test (no coherence is required).
+
 Significance: per channel, the likelihood ratio of the fitted term (2 parameters) over
 the residual dispersion (quasi-likelihood) must exceed the χ²₂ point of the cause's
 share of the family-wise false-alarm rate per channel (:mod:`freqscoot.diagnosis.significance`).
@@ -40,6 +58,11 @@ from .base import Candidate
 #: accepted (the excess extends higher: not rider motion); the bottom lies below the
 #: trusted band and cannot be resolved, so it is allowed.
 CUTOFF_RANGE = (0.3, 4.0)
+#: Factor [-] by which the fitted term's low-band power may exceed the gyro bound: the 95 %
+#: upper chi-square point of a Welch PSD over a few bins (assumption: ≥ 40 degrees of freedom
+#: in the low band, where χ²₀.₉₇₅/ν ≈ 1.5) rounded up to 2 (3 dB).
+LEAK_MARGIN = 2.0
+_G = 9.80665
 _FC = np.geomspace(CUTOFF_RANGE[0], CUTOFF_RANGE[1], 10)
 _LEVELS = np.linspace(-6.0, 8.0, 57)       # ln(P / Ŝ at the lowest bin)
 
@@ -125,13 +148,64 @@ def _axis_coherence(ctx: Context, channel: str, fmax: float) -> dict | None:
     return {"max_coherence": best, "threshold": float(1.0 - alpha ** (1.0 / (n_d - 1.0))), "axes": others}
 
 
+def leak_bound_psd(ctx: Context, channel: str) -> np.ndarray | None:
+    """Upper bound [(m/s²)²/Hz] at ``ctx.f`` on the gravity leak into ``channel`` from its gyro (module
+    docstring), or None when the run has no rates for the channel's location."""
+    from scipy.integrate import cumulative_trapezoid
+    from scipy.signal import detrend
+
+    from ...spectra.welch import pooled_welch_psd
+
+    rec = ctx.record
+    axes = getattr(rec, "axes", None) or {}
+    rates = [np.asarray(axes[k], dtype=float) for k in (f"{channel}_gyro_{a}" for a in "xyz") if k in axes]
+    if not rates:
+        return None
+    fs = rec.sample_rate_hz
+    projected = f"{channel}_x" in axes
+    n = rates[0].size
+    ranges = tuple(getattr(rec, "segment_ranges", ())) or ((0, n),)
+    pieces = []
+    for a, b in ranges:
+        if b - a < 16:
+            continue
+        # Trapezoidal integral, linear trend (the bias) removed.
+        theta = np.stack([detrend(cumulative_trapezoid(w[a:b], dx=1.0 / fs, initial=0.0)) for w in rates])
+        # Projected: g(1 − cos|θ|). Single-axis: the first-order leak g·(n·θ) with |n| = sin θ₀ ≤ 1 has
+        # PSD ≤ g²·Σ_k S_θk (Cauchy-Schwarz), so the rows are g·θ_k and their PSDs are summed.
+        pieces.append(_G * (1.0 - np.cos(np.sqrt(np.sum(theta ** 2, axis=0))))[None, :] if projected else _G * theta)
+    if not pieces:
+        return None
+    w = pooled_welch_psd(pieces, fs, resolution_hz=ctx.df)
+    psd = np.asarray(w.psd).reshape(-1, np.asarray(w.frequency_hz).size).sum(axis=0)
+    return np.interp(ctx.f, w.frequency_hz, psd)
+
+
+def _leak_ratio(ctx: Context, channel: str, fit: dict, f_top: float) -> float | None:
+    """Low-band (≤ ``f_top``) power of the fitted term over that of :func:`leak_bound_psd` [-], or None."""
+    bound = leak_bound_psd(ctx, channel)
+    if bound is None:
+        return None
+    sel = ctx.f <= f_top
+    term = fit["P"] * low_shape(ctx.f[sel], fit["fc"])
+    return float(np.sum(term) / max(float(np.sum(bound[sel])), 1e-300))
+
+
 def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
     """Low-frequency excess on a rotating sensor: coherent with its other axes, or absent on the deck."""
     fits = low_band_fit(ctx, state, "orientation_leak")
     sig = _significant(fits)
     f_top = 1.5 * _pitch_hz(state.config)
-    chans, ev = [], {}
+    chans, ev, bounds = [], {}, {}
     for c in sig:
+        ratio = _leak_ratio(ctx, c, fits[c], f_top)
+        if ratio is not None:
+            bounds[c] = {"term_over_gyro_bound": ratio, "margin": LEAK_MARGIN}
+            if ratio > LEAK_MARGIN:
+                continue                      # more than gravity can leak at the measured rotation
+            if f"{c}_x" in (getattr(ctx.record, "axes", None) or {}):
+                chans.append(c)               # projected vertical: a θ² leak is not coherent with θ; the bound decides
+                continue
         coh = _axis_coherence(ctx, c, f_top)
         if coh is not None:
             ev[c] = coh
@@ -142,4 +216,5 @@ def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
     if not chans:
         return None
     return _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
-                      {"axis_coherence": ev, "detector": "axis coherence" if ev else "excess absent on the deck"})
+                      {"axis_coherence": ev, "detector": "axis coherence" if ev else "excess absent on the deck",
+                       "gyro_leak_bound": {c: bounds[c] for c in chans if c in bounds}})
