@@ -18,7 +18,7 @@ is run as a user would (a fresh process). The sidecar gives what the set does no
 * ``tire_pressure_bar`` and ``rider_mass_kg`` (``--pressure``, ``--mass``): the set records
   neither. Assumption: 2.5 bar (the paper's nominal case) and 75 kg (an adult rider); the
   sensitivity of the conclusions to both is measured on ``--sensitivity`` sessions by rerunning
-  at 2.0/3.0 bar and 60/90 kg.
+  at 1.5/2.0 bar (the tire law's measured range ends at 2.5 bar) and 60/90 kg.
 * the mount: the three accelerometer axes as one triaxial sensor at ``handlebar`` (the set says
   "handlebar or stem", not which; the model's handlebar point is the nearest of its four), and
   the gyroscope file, when present, in a ``[gyro]`` table (its rates are rotated into the
@@ -66,8 +66,9 @@ DATASHEET_NOISE = {"bmi160": (180e-6 * 9.80665, "Bosch BMI160 data sheet BST-BMI
 DEFAULT_PART = "bmi160"
 #: Agreement of a recurring frequency across rides (issue #8 item 7).
 FREQ_TOL = 0.05
-#: The sensitivity variants (assumption check): pressure [bar], rider mass [kg].
-VARIANTS = (("pressure", 2.0), ("pressure", 3.0), ("mass", 60.0), ("mass", 90.0))
+#: The sensitivity variants (assumption check): pressure [bar] within the tire law's measured
+#: range (1.5-2.5 bar, paper Table 1; the model refuses others without a [tires.law]), rider mass [kg].
+VARIANTS = (("pressure", 1.5), ("pressure", 2.0), ("mass", 60.0), ("mass", 90.0))
 #: Causes whose frequency scales with speed (compare their speed-free parameter instead).
 SPEED_SCALED = {"road_cutoff": "lambda_min_m", "periodic_excitation": None, "tire_enveloping": None}
 
@@ -222,6 +223,7 @@ def findings_of(d: dict) -> list[dict]:
         out.append({"cause": fd["cause"], "frequency_hz": fd.get("frequency_hz"), "channels": fd.get("channels", []),
                     "parameters": e.get("parameters", {}), "interval_95": ev.get("interval_95"),
                     "parameter": ev.get("parameter"), "identified": ev.get("identified_estimate"),
+                    "model_value": e.get("parameters", {}).get("model_value"),
                     "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
                     "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
                     "mode": ev.get("mode")})
@@ -345,6 +347,12 @@ def consistency(res: dict) -> dict:
             lm = float(np.nanmedian(lam))
             line += (f"; speed-scaled: {key} median {lm:.4g}, spread {float(np.nanmax(np.abs(lam / lm - 1))):.1%}, "
                      f"{int(np.sum(np.abs(lam / lm - 1) <= FREQ_TOL))}/{len(lam)} within ±5 %")
+        if c == "road_cutoff":
+            # The reported frequency is the model's v/λ_min; the fitted cut-off is v/λ_min,fit.
+            fit = np.array([ok[x[0]]["speed"]["mean_kmh"] / 3.6 / x[2]["parameters"]["lambda_min_m"] for x in fs_])
+            top = np.array([ok[x[0]]["band_hz"][1] for x in fs_])
+            line += (f"; fitted cut-off v_mean/λ_min,fit {np.min(fit):.0f}-{np.max(fit):.0f} Hz, above the band's top "
+                     f"({top.min():.0f} Hz) in {int(np.sum(fit > top))}/{fit.size} rides")
         print(line)
         out["frequencies"][c] = {"median_hz": med, "spread": spread, "within": inside, "n": len(vals),
                                  "values_hz": vals.tolist()}
@@ -356,24 +364,31 @@ def consistency(res: dict) -> dict:
         for f in r["findings"]:
             if f.get("parameter"):
                 est = f["parameters"].get(f["parameter"], f.get("identified"))
-                by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"]))
+                by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"],
+                                                                 f.get("model_value")))
     for p, rows in sorted(by_param.items()):
-        txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [no interval]") for _, e, iv, _ in rows)
+        txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [no interval]") for _, e, iv, *_ in rows)
         pairs = good = 0
         for i in range(len(rows)):
             for j in range(i + 1, len(rows)):
-                (_, ei, ivi, _), (_, ej, ivj, _) = rows[i], rows[j]
+                (_, ei, ivi, *_), (_, ej, ivj, *_) = rows[i], rows[j]
                 if ivi and ivj:
                     pairs += 1
                     good += ivj[0] <= ei <= ivj[1] and ivi[0] <= ej <= ivi[1]
-        ivs = [iv for _, _, iv, _ in rows if iv]
-        outside = [name for name, e, iv, _ in rows if iv and not iv[0] <= e <= iv[1]]
+        ivs = [iv for _, _, iv, *_ in rows if iv]
+        outside = [name for name, e, iv, *_ in rows if iv and not iv[0] <= e <= iv[1]]
+        model = rows[0][4]
+        covers_model = sum(1 for *_, iv, _, m in rows if iv and m is not None and iv[0] <= m <= iv[1])
+        ests = np.array([e for _, e, *_ in rows], dtype=float)
         common = bool(ivs) and max(iv[0] for iv in ivs) <= min(iv[1] for iv in ivs)
-        print(f"  {p} ({rows[0][3]}, {len(rows)} rides): {txt}; consistent pairs {good}/{pairs}; "
+        print(f"  {p} ({rows[0][3]}, {len(rows)} rides; model {model if model is None else f'{model:.4g}'}): {txt}; "
+              f"median {np.median(ests):.4g}; intervals containing the model's value {covers_model}/{len(ivs)}; "
+              f"consistent pairs {good}/{pairs}; "
               f"one value inside all intervals: {'yes' if common else 'no'}"
               + (f"; estimate outside its own interval: {', '.join(outside)}" if outside else ""))
         out["calibration"][p] = {"rows": rows, "consistent_pairs": [good, pairs], "common_value": common,
-                                 "outside_own_interval": outside}
+                                 "outside_own_interval": outside, "model_value": model,
+                                 "intervals_containing_model": [covers_model, len(ivs)], "median": float(np.median(ests))}
     # Noise floors.
     part = next(iter(ok.values()))["part"]
     dens, src = DATASHEET_NOISE.get(part, DATASHEET_NOISE[DEFAULT_PART])
@@ -453,7 +468,7 @@ def main(argv=None) -> int:
     ap.add_argument("--all-rates", action="store_true", help="also the ≈ 99 Hz sessions")
     ap.add_argument("--pressure", type=float, default=2.5, help="assumed tire pressure [bar] (default 2.5)")
     ap.add_argument("--mass", type=float, default=75.0, help="assumed rider mass [kg] (default 75)")
-    ap.add_argument("--sensitivity", type=int, default=2, help="rerun this many rides at 2.0/3.0 bar, 60/90 kg")
+    ap.add_argument("--sensitivity", type=int, default=2, help="rerun this many rides at 1.5/2.0 bar, 60/90 kg")
     ap.add_argument("--json", type=Path, help="write all results here")
     args = ap.parse_args(argv)
     if not args.data.is_dir():

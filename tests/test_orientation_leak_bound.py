@@ -57,3 +57,14 @@ def test_no_rates_no_bound():
     ctx = _ctx(True)
     ctx.record.axes = {"handlebar_x": ctx.record.axes["handlebar_x"]}
     assert leak_bound_psd(ctx, "handlebar") is None
+
+
+def test_yaw_does_not_tilt_in_the_levelled_frame_but_counts_in_raw_axes():
+    ctx = _ctx(True)
+    ax = ctx.record.axes
+    ax["handlebar_gyro_z"], ax["handlebar_gyro_x"] = ax["handlebar_gyro_x"], np.zeros_like(ax["handlebar_gyro_x"])
+    assert np.max(leak_bound_psd(ctx, "handlebar")) == 0.0      # the reader's frame: z is the vertical
+    ax["handlebar_z"] = np.zeros_like(ax["handlebar_x"])         # raw sensor axes (a bench run): all count
+    ctx2 = _ctx(True)
+    assert _line_variance(ctx, leak_bound_psd(ctx, "handlebar"), 2 * F0) == pytest.approx(
+        _line_variance(ctx2, leak_bound_psd(ctx2, "handlebar"), 2 * F0), rel=1e-6)

@@ -77,7 +77,7 @@ def _in_gaps(t_g: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.ndarray, origin_s: float,
-              locations, resolve, time_column, seconds) -> GyroColumns | None:
+              locations, column_of, time_column, seconds) -> GyroColumns | None:
     """The ``[gyro]`` table's columns on the run's raw instants [rad/s], or None without a table.
 
     Parameters
@@ -94,8 +94,9 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
         What was subtracted from the run's time column [s].
     locations : dict
         ``{location: [accelerometer columns]}`` of the run (a gyro needs a triaxial one).
-    resolve, time_column, seconds : callable
-        The run reader's column-name resolution, time-column detection and time conversion.
+    column_of, time_column, seconds : callable
+        The run reader's column lookup (:func:`~freqscoot.measured.io.mapped_column`), time-column
+        detection and time conversion.
 
     Raises
     ------
@@ -137,11 +138,7 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
         field = f"gyro.{key}"
         if loc not in LOCATIONS:
             raise FreqscootError(field, loc, f"unknown location; allowed: {', '.join(LOCATIONS)}")
-        col = resolve(key, columns)
-        if col is None:
-            raise FreqscootError(field, loc, f"column {key!r} not in {source}; columns: {', '.join(columns)}")
-        if col == tname:
-            raise FreqscootError(field, loc, f"column {key!r} is the time column")
+        col = column_of(field, key, loc, columns, source, tname)
         mapping.setdefault(loc, []).append(col)
     samples, used, notes = {}, [], []
     for loc, cols in mapping.items():

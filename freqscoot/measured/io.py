@@ -332,6 +332,17 @@ def _resolve(name: str, columns: dict) -> str | None:
     return hits[0] if len(hits) == 1 else None
 
 
+def mapped_column(field: str, name: str, location: str, columns: dict, source: str, time_name: str | None) -> str:
+    """The column a sidecar table entry ``name = location`` means (:func:`_resolve`); one-line errors
+    naming ``field`` if it is missing from ``source`` or is the time column."""
+    col = _resolve(name, columns)
+    if col is None:
+        raise FreqscootError(field, location, f"column {name!r} not in {source}; columns: {', '.join(columns)}")
+    if col == time_name:
+        raise FreqscootError(field, location, f"column {name!r} is the time column")
+    return col
+
+
 def _time_column(sidecar: dict, columns: dict, source: str) -> str | None:
     from freqscoot.measured.formats import app_layout, base_name, time_factor
 
@@ -380,11 +391,7 @@ def _channel_map(sidecar: dict, columns: dict, time_name: str | None, source: st
             field = f"channels.{column}"
             if location not in LOCATIONS and location != _SPEED:
                 raise FreqscootError(field, location, f"unknown location; allowed: {', '.join(LOCATIONS)} (or 'speed')")
-            col = _resolve(column, columns)
-            if col is None:
-                raise FreqscootError(field, location, f"column {column!r} not in {source}; columns: {', '.join(columns)}")
-            if col == time_name:
-                raise FreqscootError(field, location, f"column {column!r} is the time column")
+            col = mapped_column(field, column, location, columns, source, time_name)
             if location == _SPEED and _SPEED in mapping:
                 raise FreqscootError(field, location, f"speed already mapped from column {mapping[_SPEED][0]!r}")
             mapping.setdefault(location, []).append(col)
@@ -593,7 +600,7 @@ def read_run(
         notes.append(note("rate", f"no time column: time built from {time_label} ({rate:g} Hz)", rate_hz=rate))
 
     locations = [loc for loc in mapping if loc != _SPEED]
-    gyro = read_gyro(sidecar, meta_path, columns, time_s, origin_s, mapping, _resolve, _time_column, _seconds)
+    gyro = read_gyro(sidecar, meta_path, columns, time_s, origin_s, mapping, mapped_column, _time_column, _seconds)
     if gyro is not None:
         used += gyro.run_columns
         notes += gyro.notes

@@ -26,11 +26,12 @@ the horizontals, so coherence with them shows the vehicle's own pitch motion, no
 single-axis sensor on a mount tilted by θ₀ reads ``g·cos(θ₀ + θ)``, whose first-order part
 ``g·sin θ₀·(n̂·θ)`` has a PSD bounded by ``g²·Σ_k S_θk`` (and is coherent with the rates: the coherence test
 below applies). θ² is bounded by the sum of the squared integrals of
-all three rates, per gap-free segment with its linear trend removed (a constant gyro bias --
+the rates about the two horizontal axes of the levelled frame (all three in raw sensor axes),
+per gap-free segment with its linear trend removed (a constant gyro bias --
 a BMI160's zero-rate offset is up to ±3 °/s -- integrates to a ramp; the angle random walk,
 0.007 °/s/√Hz, stays below 0.1° over minutes); slow attitude changes are kept, since against
-the record's mean gravity direction they leak too. The yaw rate adds to the bound, never
-removes from it. A fitted low-band term
+the record's mean gravity direction they leak too (a lean into a coordinated turn does not, so
+the bound is conservative there). Rotation about the vertical (yaw, steering) does not tilt. A fitted low-band term
 with more power in the low band than ``LEAK_MARGIN`` × the bound's is more than gravity can
 leak: that channel is not accepted as ``orientation_leak`` (the bound is in the evidence); on
 a projected vertical within the bound, the bound is the test (no coherence is required).
@@ -158,7 +159,11 @@ def leak_bound_psd(ctx: Context, channel: str) -> np.ndarray | None:
 
     rec = ctx.record
     axes = getattr(rec, "axes", None) or {}
-    rates = [np.asarray(axes[k], dtype=float) for k in (f"{channel}_gyro_{a}" for a in "xyz") if k in axes]
+    # In the reader's levelled frame (horizontals ``_x``/``_y``, no ``_z``) only the rates about the
+    # horizontal axes tilt the sensor; in raw sensor axes (a ``_z`` axis) all three count (a bound).
+    levelled = f"{channel}_x" in axes and f"{channel}_z" not in axes
+    names = "xy" if levelled else "xyz"
+    rates = [np.asarray(axes[k], dtype=float) for k in (f"{channel}_gyro_{a}" for a in names) if k in axes]
     if not rates:
         return None
     fs = rec.sample_rate_hz
