@@ -68,3 +68,28 @@ def test_yaw_does_not_tilt_in_the_levelled_frame_but_counts_in_raw_axes():
     ctx2 = _ctx(True)
     assert _line_variance(ctx, leak_bound_psd(ctx, "handlebar"), 2 * F0) == pytest.approx(
         _line_variance(ctx2, leak_bound_psd(ctx2, "handlebar"), 2 * F0), rel=1e-6)
+
+
+def test_single_channel_low_band_excess_goes_to_rider_input_only_when_the_gyro_rules_leakage_out(monkeypatch):
+    """The decision rule of fit_rider_input / fit_orientation_leak on a one-channel run (the fits stubbed:
+    this checks which cause the gyro bound hands a significant excess to, not the fits)."""
+    from freqscoot.diagnosis.causes import rider
+
+    ctx = _ctx(True)
+    ctx.channels = ("handlebar",)
+    fit = {"handlebar": {"P": 1.0, "fc": 2.0, "lr": 100.0, "threshold": 10.0, "at_upper_edge": False}}
+    monkeypatch.setattr(rider, "low_band_fit", lambda *a: fit)
+    monkeypatch.setattr(rider, "_pitch_hz", lambda cfg: 4.6)
+    monkeypatch.setattr(rider, "_candidate", lambda ctx, st, cause, *a: cause)
+    state = SimpleNamespace(config=None)
+    bound = rider.leak_bound_psd(ctx, "handlebar")
+    sel = ctx.f <= 1.5 * 4.6
+    term = np.sum(rider.low_shape(ctx.f[sel], 2.0))
+    # A term 100× the leak bound: not gravity, so the rider's.
+    fit["handlebar"]["P"] = 100 * np.sum(bound[sel]) / term
+    assert rider.fit_rider_input(ctx, state) == "rider_input"
+    assert rider.fit_orientation_leak(ctx, state) is None
+    # A term half the bound: gravity can leak that much, so not (necessarily) the rider's.
+    fit["handlebar"]["P"] = 0.5 * np.sum(bound[sel]) / term
+    assert rider.fit_rider_input(ctx, state) is None
+    assert rider.fit_orientation_leak(ctx, state) == "orientation_leak"

@@ -8,7 +8,10 @@ differ in *where* the content is and what it is coherent with:
 
 * ``rider_input``: a force on the vehicle (kicks, weight shifts, sway) moves the deck:
   the excess is significant on the deck channel (and at least one other); where the
-  deck is not measured, on at least two channels.
+  deck is not measured, on at least two channels; on a run with one channel only (a
+  phone on the handlebar), on that channel when its gyroscope rules gravity leakage out
+  (the fitted term above ``LEAK_MARGIN`` × the bound below) -- the low-band excess a
+  road cannot make and gravity cannot leak is then the rider's (steering, sway, kicks).
 * ``orientation_leak``: a sensor that turns with the handlebar (or tilts with the frame)
   sees ``g·sin θ(t)`` of gravity in its projected vertical. With the run's other axes
   (``<location>_x/_y/_z``, ``<location>_gyro_*``; :attr:`MeasuredRun.axes` where the reader
@@ -116,13 +119,18 @@ def fit_rider_input(ctx: Context, state: ModelState) -> Candidate | None:
     """Low-frequency excess on the deck (and another channel): the rider's own motion."""
     fits = low_band_fit(ctx, state, "rider_input")
     sig = _significant(fits)
+    evidence = {}
     if "deck" in ctx.channels:
         ok = "deck" in sig and len(sig) >= 2
+    elif len(ctx.channels) == 1 and sig:
+        ratio = _leak_ratio(ctx, sig[0], fits[sig[0]], 1.5 * _pitch_hz(state.config))
+        ok = ratio is not None and ratio > LEAK_MARGIN
+        evidence = {"gyro_leak_bound": {sig[0]: {"term_over_gyro_bound": ratio, "margin": LEAK_MARGIN}}}
     else:
         ok = len(sig) >= 2
     if not ok:
         return None
-    return _candidate(ctx, state, "rider_input", "rider_motion", sig, fits, {})
+    return _candidate(ctx, state, "rider_input", "rider_motion", sig, fits, evidence)
 
 
 def _axis_coherence(ctx: Context, channel: str, fmax: float) -> dict | None:
