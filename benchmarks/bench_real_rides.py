@@ -162,7 +162,8 @@ def data_checks(acc, gnss, meta: Path, pitch_hz: float):
     return {"leak": leak, "duration_s": run.duration_s, "rate_hz": fs, "n_segments": len(run.segment_ranges),
             "psd_floor_bound_m_s2_rthz": floor_bound, "coherence": coh, "coherence_threshold": thr,
             "coherence_band_hz": [1.0, top], "axes": list(run.axes), "speed": run.speed_distribution,
-            "tilt": [n.numbers.get("tilt_deg") for n in run.notes if n.kind == "tilt"]}
+            "tilt": [n.numbers.get("tilt_deg") for n in run.notes if n.kind == "tilt"],
+            "moving_deg": [n.numbers.get("moving_deg") for n in run.notes if n.kind == "tilt"]}
 
 
 def predicted_leak(run, seg, band):
@@ -226,7 +227,8 @@ def findings_of(d: dict) -> list[dict]:
                     "model_value": e.get("parameters", {}).get("model_value"),
                     "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
                     "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
-                    "mode": ev.get("mode")})
+                    "mode": ev.get("mode"), "model_cutoff_hz": ev.get("model_cutoff_hz"),
+                    "leak_bound": {c: v.get("term_over_gyro_bound") for c, v in (ev.get("gyro_leak_bound") or {}).items()}})
     return out
 
 
@@ -235,6 +237,8 @@ def _finding_text(f: dict) -> str:
     iv = f" 95% [{f['interval_95'][0]:.4g}, {f['interval_95'][1]:.4g}]" if f.get("interval_95") else ""
     mode = f" [{f['mode']} mode, model {f['model_mode_hz']:.1f} Hz]" if f.get("model_mode_hz") else ""
     crit = "" if f.get("gain_criterion_met") is not False else " (gain criterion not met)"
+    if f.get("leak_bound"):
+        crit += " [fitted term / gyro leak bound: " + ", ".join(f"{v:.3g}" for v in f["leak_bound"].values() if v) + "]"
     return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){crit}"
 
 
@@ -324,6 +328,15 @@ def consistency(res: dict) -> dict:
     print("Causes named (rides naming it / rides): " + ", ".join(f"{c} {k}/{n}" for c, k in
                                                                  sorted(counts.items(), key=lambda kv: -kv[1])))
     out["causes"] = counts
+    met = {}
+    for r in ok.values():
+        for f in r["findings"]:
+            m = met.setdefault(f["cause"], [0, 0])
+            m[0] += f.get("gain_criterion_met") is True
+            m[1] += 1
+    print("Findings meeting the gain criterion (issue #8 item 5; accepted by the information criterion and the "
+          "held-out half regardless): " + ", ".join(f"{c} {k}/{n_}" for c, (k, n_) in sorted(met.items())))
+    out["gain_criterion_met"] = met
     never = [c for c in ("rider_input", "orientation_leak", "sensor_noise", "unmodelled_mode", "periodic_excitation")
              if c not in counts]
     if never:
@@ -348,6 +361,8 @@ def consistency(res: dict) -> dict:
             line += (f"; speed-scaled: {key} median {lm:.4g}, spread {float(np.nanmax(np.abs(lam / lm - 1))):.1%}, "
                      f"{int(np.sum(np.abs(lam / lm - 1) <= FREQ_TOL))}/{len(lam)} within ±5 %")
         if c == "road_cutoff":
+            same = sum(1 for x in fs_ if x[2].get("model_cutoff_hz") and abs(x[1] / x[2]["model_cutoff_hz"] - 1) < 1e-9)
+            line += f"; reported frequency = the model's own v/λ_min in {same}/{len(fs_)}"
             # The reported frequency is the model's v/λ_min; the fitted cut-off is v/λ_min,fit.
             fit = np.array([ok[x[0]]["speed"]["mean_kmh"] / 3.6 / x[2]["parameters"]["lambda_min_m"] for x in fs_])
             top = np.array([ok[x[0]]["band_hz"][1] for x in fs_])
@@ -425,6 +440,15 @@ def consistency(res: dict) -> dict:
                  f"(max {lk['leak_over_vertical_db_max']:.0f} dB) re the measured vertical" if lk else ""))
         out["coherence"][name] = {"max": best[1][0], "axis": best[0], "threshold": dd["coherence_threshold"],
                                   "above": over, "named": sorted(named), "leak": lk}
+    co = out["coherence"]
+    if co:
+        g = [v["max"] for v in co.values()]
+        lk = [v["leak"] for v in co.values() if v.get("leak")]
+        print(f"  summary: max γ² {min(g):.2f}-{max(g):.2f}, above the H0 threshold in "
+              f"{sum(1 for v in co.values() if v['above'])}/{len(co)} rides"
+              + (f"; gyro leak bound re the measured vertical: median {min(x['leak_over_vertical_db_median'] for x in lk):.0f}"
+                 f" to {max(x['leak_over_vertical_db_median'] for x in lk):.0f} dB, largest bin "
+                 f"{max(x['leak_over_vertical_db_max'] for x in lk):.0f} dB" if lk else ""))
     # Road and error.
     cls = [r["road"]["class"] for r in ok.values()]
     eb = np.array([r["error_db"]["before"] for r in ok.values()])
@@ -434,7 +458,10 @@ def consistency(res: dict) -> dict:
           f"(range {ea.min():.2f}-{ea.max():.2f})")
     tilts = [t for r in ok.values() for t in r.get("data", {}).get("tilt", []) if t is not None]
     if tilts:
-        print(f"Mount tilt (projection on gravity): median {np.median(tilts):.1f}°, range {min(tilts):.1f}-{max(tilts):.1f}°")
+        moving = [t for r in ok.values() for t in r.get("data", {}).get("moving_deg", []) if t is not None]
+        print(f"Mount tilt (projection on gravity): median {np.median(tilts):.1f}°, range {min(tilts):.1f}-{max(tilts):.1f}°"
+              + (f"; gravity direction moves by at most {max(moving):.1f}° within a ride (per-window projection above "
+                 f"5°: {sum(1 for m in moving if m > 5.0)}/{len(moving)} rides)" if moving else ""))
     secs = [r["seconds"] for r in res["sessions"].values()]
     print(f"Diagnosis wall time per ride (one process each): median {np.median(secs):.1f} s")
     return out
