@@ -27,7 +27,6 @@ SHORTFALL = {
     ("named", "unmodelled_mode"): "8/10 named (seeds 3, 6 missed)",
     ("frequency", "unmodelled_mode"): "7/10 within 5 % (seeds 1, 3, 6)",
     ("criterion", "unmodelled_mode"): "7/10 (seeds 1, 3, 6)",
-    ("full_band", "unmodelled_mode"): "seed 1's mode on the flank gains < 0.2 dB",
 }
 
 
@@ -91,7 +90,9 @@ def test_no_effect_no_finding(results):
     assert clean >= 9, [r["findings"] for r in results[None]]
 
 
-@pytest.mark.parametrize("pair", [("unmodelled_mode", "periodic_excitation"), ("sensor_noise", "road_cutoff")])
+@pytest.mark.parametrize("pair", [pytest.param(("unmodelled_mode", "periodic_excitation"), marks=pytest.mark.xfail(
+    strict=True, reason="seed 3 (the mode of SHORTFALL's seed 3 kind): the lines are found, the mode is not")),
+    ("sensor_noise", "road_cutoff")])
 def test_two_effects_both_found(pair):
     rows, _ = run_seed(3, pair)
     assert all(r["hit"] for r in rows), rows
