@@ -89,7 +89,10 @@ def matched_filter(ctx, r, idx, g, J=None) -> np.ndarray:
     XtW = X.T * W[None, :]
     A = XtW @ X
     A = A + (1e-9 * np.trace(A) + 1e-12) * np.eye(A.shape[0])
-    Gp = G - X @ np.linalg.solve(A, XtW @ G)                       # template with the continuum projected out
+    rw = r[:, idx].ravel()
+    coef = np.linalg.solve(A, XtW @ np.column_stack([G, rw]))     # one solve: template columns and the data
+    Gp = G - X @ coef[:, :nch]                                     # template with the continuum projected out
+    e0 = rw - X @ coef[:, nch]                                     # continuum-only residual
     U = (W[:, None] * Gp).reshape(nch, nw, nch)                    # (channel rows, window, tested channel)
     num = np.einsum("cwk,cw->k", U, r[:, idx])
     RU = U.copy()
@@ -99,8 +102,6 @@ def matched_filter(ctx, r, idx, g, J=None) -> np.ndarray:
     # Quasi-likelihood: the scatter is the larger of the estimator's and the residual's own
     # in the window (continuum and template fitted), so a misfit the continuum cannot
     # follow widens the null instead of passing for a peak.
-    rw = r[:, idx].ravel()
-    e0 = rw - X @ np.linalg.solve(A, XtW @ rw)                      # continuum-only residual
     a = num / np.maximum(np.einsum("ik,ik->k", Gp * W[:, None], Gp), 1e-300)
     E = (e0[:, None] - Gp * a[None, :]).reshape(nch, nw, nch)
     rss = np.einsum("kwk,kw->k", E * E, ctx.weight[:, idx])        # tested channel's own rows

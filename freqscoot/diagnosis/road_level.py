@@ -23,7 +23,7 @@ from scipy.special import polygamma, psi
 
 from ..analysis import check_stable
 from ..model.assembly import OUTPUTS, assemble
-from ..model.response import road_power
+from ..model.response import modal_form, road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
@@ -107,69 +107,73 @@ class Context:
 
     def transfer(self, cfg) -> np.ndarray:
         """``|h_c(f)|²`` [(m/s²)²/m²·Hz/Hz] on the fine grid, (n_channels, n_fine)."""
+        return self.transfer_speeds(cfg, {}, np.array([[float(cfg["speed_kmh"]) / 3.6]]))[0, 0]
+
+    def transfer_speeds(self, cfg, overrides: dict, speeds_m_s) -> np.ndarray:
+        """``|h_c(f; v)|²`` on the fine grid, (K, B, n_channels, n_fine), for a batch of
+        configurations at K speeds each.
+
+        ``overrides`` {config path: (B,) values} replaces parameters of ``cfg`` (one
+        :func:`~freqscoot.model.assembly.assemble` call for the batch); ``speeds_m_s`` (K, B)
+        [m/s]. Speed enters the model only through the wheelbase delay ``τ = p/v``, so the
+        modal form is built once per configuration and the K delays are one broadcast of
+        :func:`~freqscoot.model.response.road_power` (double precision):
+        ``|H_f + H_r·e^{−j2πfτ}|²``, :func:`freqscoot.psd`'s form. Cached when there are no
+        overrides (fits that move only the road, modes, lines or noise).
+        """
+        speeds = np.atleast_2d(np.asarray(speeds_m_s, dtype=float))
         flat = self.flat(cfg)
-        key = (self.f_fine.size, float(self.f_fine[0]), float(self.df), self.channels, tuple(sorted(flat.items())))
-        T = self._cache.get(key)
-        if T is None:
-            check_stable(assemble(flat))
-            T = self.transfer_batch(cfg, {})[0]
+        key = None
+        if not overrides:
+            key = (self.f_fine.size, float(self.df), self.channels, tuple(np.round(speeds.ravel(), 12)),
+                   tuple(sorted((k, v) for k, v in flat.items() if k != "speed_kmh")))
+            hit = self._cache.get(key)
+            if hit is not None:
+                return hit
+        par = dict(flat)
+        par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items() if k != "speed_kmh"})
+        model = assemble(par)
+        if not overrides:
+            check_stable(model)
+        idx = [OUTPUTS.index(c) for c in self.channels]
+        B = max([np.size(v) for v in overrides.values()], default=1)
+        wheelbase = np.broadcast_to(np.asarray(par["wheelbase_m"], dtype=float), (B,))
+        T = road_power(modal_form(model), self.f_fine, wheelbase[None, :] / speeds, idx, np.float64)
+        T = T.reshape(speeds.shape + T.shape[-2:])
+        if key is not None:
             if len(self._cache) > 256:
                 self._cache.clear()
             self._cache[key] = T
         return T
 
-    def transfer_batch(self, cfg, overrides: dict) -> np.ndarray:
-        """``|h_c(f)|²`` on the fine grid for a batch of configurations, (B, n_channels, n_fine).
-
-        ``overrides`` {config path: (B,) values} replaces parameters of ``cfg``; the batch
-        is one :func:`~freqscoot.model.assembly.assemble` call and one batched modal
-        response (:func:`~freqscoot.model.response.road_power`, double precision), as
-        :mod:`freqscoot.metrics` evaluates sweeps: ``|H_f + H_r·e^{−j2πfτ}|²``
-        (:func:`freqscoot.psd`'s form).
-        """
-        par = dict(self.flat(cfg))
-        par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items()})
-        model = assemble(par)
-        idx = [OUTPUTS.index(c) for c in self.channels]
-        T = road_power(model, self.f_fine, np.atleast_1d(model.delay_s), idx, np.float64)
-        return T.reshape((-1,) + T.shape[-2:])
-
     def unit_batch(self, state: ModelState, overrides: dict | None = None, speed_scale=None) -> np.ndarray:
         """Broadband model at unit road level on the fine grid for a batch, (B, n_channels, n_fine).
 
-        ``overrides`` {config path: (B,) values} as for :meth:`transfer_batch`; ``speed_scale``
+        ``overrides`` {config path: (B,) values} as for :meth:`transfer_speeds`; ``speed_scale``
         (B,) [-] scales the speed of each member with the road's cut-off ``λ_min`` and the
         contact-patch length (so those stay where they are in frequency and only the
         wheelbase delay ``p/v`` moves: the speed scan). A ride with a speed trace is the
-        time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`).
-        The state's added modes multiply the result.
+        time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`,
+        weights as there). The state's added modes multiply the result.
         """
-        from ..spectra.speed_mixture import mix_over_speeds
+        from ..spectra.speed_mixture import check_speed_bins
 
         overrides = dict(overrides or {})
         ratios, weights = self.speed_bins if self.speed_bins is not None else (np.ones(1), np.ones(1))
+        ratios, weights = check_speed_bins(ratios, weights)
         sizes = [np.size(v) for v in overrides.values()] + ([np.size(speed_scale)] if speed_scale is not None else [])
         B = max(sizes, default=1)
         x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))
-        v0 = state.speed_m_s
-
-        def member(ratio):
-            if speed_scale is None and "speed_kmh" not in overrides:
-                v = v0 * ratio
-                if overrides:
-                    T = self.transfer_batch(state.config, {**overrides, "speed_kmh": np.full(B, v * 3.6)})
-                else:   # one configuration: cached per speed (fits that move only road, modes, lines)
-                    cfg = state.config if ratio == 1.0 else state.config.replace(speed_kmh=v * 3.6)
-                    T = self.transfer(cfg)[None]
-                return T * self.road(state, speed_m_s=v)[None, None, :]
-            over = dict(overrides)
-            over["speed_kmh"] = np.broadcast_to(np.asarray(overrides.get("speed_kmh", v0 * 3.6), dtype=float), (B,)) * ratio * x
-            T = self.transfer_batch(state.config, over)
-            G = np.stack([self.road(state.with_(lambda_min_m=state.lambda_min_m * xi, envelope_m=state.envelope_m * xi),
-                                    speed_m_s=vi / 3.6) for xi, vi in zip(x, over["speed_kmh"])])
-            return T * G[:, None, :]
-
-        M = mix_over_speeds(member, ratios, weights) if self.speed_bins is not None else member(1.0)
+        v_member = np.broadcast_to(np.asarray(overrides.get("speed_kmh", state.speed_m_s * 3.6), dtype=float),
+                                   (B,)) / 3.6 * x
+        speeds = ratios[:, None] * v_member[None, :]                           # (K, B) [m/s]
+        T = self.transfer_speeds(state.config, overrides, speeds)              # (K, B, nch, n_fine)
+        if speed_scale is None and "speed_kmh" not in overrides:               # one road per speed bin
+            G = np.stack([self.road(state, speed_m_s=v) for v in speeds[:, 0]])[:, None, :]
+        else:
+            G = np.stack([[self.road(state.with_(lambda_min_m=state.lambda_min_m * xi, envelope_m=state.envelope_m * xi),
+                                     speed_m_s=v) for xi, v in zip(x, row)] for row in speeds])
+        M = np.einsum("k,kbcf,kbf->bcf", weights, T, G)
         for m in state.modes:
             p = np.array([m.participation.get(c, 0.0) for c in self.channels])[:, None]
             M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)[None]

@@ -81,13 +81,15 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     f0s, zetas, z, r = _peak_statistic(ctx, state)
     if f0s.size == 0:
         return []
+    thr = normal_threshold(per_test_alpha("unmodelled_mode", z.size))
+    if not np.any(z > thr):
+        return []
     base = getattr(ctx, "base_config", state.config)
     if base is not state.config:
         # A peak must also stand against the model as the user gave it (same road, lines,
         # floors): a calibration move that opens a hole next to a mode of the data is that
         # mode's calibration, not a mode the model lacks.
         z = np.minimum(z, _peak_statistic(ctx, ctx.fit_level(state.with_(config=base)))[2])
-    thr = normal_threshold(per_test_alpha("unmodelled_mode", z.size))
     model_modes = [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(state.config.flat()))
                    if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
     # The model's modes as the user gave them, and as calibrated so far.
