@@ -189,7 +189,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining)
-    _refresh_calibration_modes(state, findings)
+    _refresh_calibration_modes(ctx.base_config, state, findings)
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
                      getattr(source, "speed_distribution", None))
 
@@ -222,14 +222,15 @@ def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, exten
     return state, err
 
 
-def _refresh_calibration_modes(state: ModelState, findings) -> None:
+def _refresh_calibration_modes(base, state: ModelState, findings) -> None:
     """A calibration finding's frequency is its mode's in the final calibrated model (earlier
-    steps may have been dropped or joined since it was accepted)."""
-    from .causes.calibration import attributed_mode
+    steps may have been dropped or joined since it was accepted): the mode of the model as
+    given (``base``) that the parameter is tied to, followed by shape."""
+    from .causes.calibration import attributed_mode, followed_mode
 
     for f in findings:
         if f["cause"] in CALIBRATION_CAUSES:
-            hit = attributed_mode(state.config, f["evidence"]["element"])
-            if hit is not None and hit[1] is not None:
-                f["frequency_hz"] = hit[1].frequency_hz
-                f["evidence"]["fitted_mode_hz"] = hit[1].frequency_hz
+            m = followed_mode(attributed_mode(base, f["evidence"]["element"])[1], state.config)
+            if m is not None:
+                f["frequency_hz"] = m.frequency_hz
+                f["evidence"]["fitted_mode_hz"] = m.frequency_hz

@@ -82,6 +82,18 @@ def attributed_mode(cfg, element: str):
     return best
 
 
+def followed_mode(mode, cfg):
+    """The mode of ``cfg`` with ``mode``'s shape (one-to-one mass-weighted MAC,
+    :func:`freqscoot.model.matching.match_modes`), or None: a calibrated model's mode is
+    the model's mode followed by shape, not the one that carries the same label (labels
+    swap where two modes veer, e.g. wheel-hop and rider modes near 20 Hz)."""
+    from ...model.matching import match_modes
+
+    if mode is None:
+        return None
+    return match_modes([mode], mode_list(assemble(cfg.flat())), min_mac=0.0)[0].mode
+
+
 def scan_parameter(ctx: Context, state: ModelState, path: str, lo: float, hi: float) -> tuple:
     """Best value of ``path`` in [lo, hi]: a log scan in one batch, refined by the parabola
     through the best point and its neighbours (in log θ).
@@ -117,7 +129,7 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
     chi, path, element, v0, val, source, f_lo_hi = best
     new = ctx.fit_level(state.with_(config=state.config.replace(**{path: val})))
     share0, m0 = attributed_mode(state.config, element)
-    _, m1 = attributed_mode(new.config, element)
+    m1 = followed_mode(m0, new.config)
     label = m1.label if m1 is not None else None
     pct = 100.0 * (v0 / val - 1.0)
     quantity = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping",
