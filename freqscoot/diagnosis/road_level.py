@@ -94,6 +94,7 @@ class Context:
         # Shareable between contexts with the same bins (e.g. the two halves of a record).
         self._cache: dict = {} if cache is None else cache
         self._flat: dict = {}
+        self._broadband: dict = {}
 
     # -- model evaluation
     def flat(self, cfg) -> dict:
@@ -225,8 +226,23 @@ class Context:
         return G
 
     def broadband_unit(self, state: ModelState) -> np.ndarray:
-        """Broadband model at unit road level, Welch-smoothed, on the bins (n_channels, nb)."""
-        return self.smooth(self.unit_batch(state)[0])
+        """Broadband model at unit road level, Welch-smoothed, on the bins (n_channels, nb).
+
+        Memoised on what it depends on (the configuration object, road shape, patch length,
+        added modes; not the level, lines or floors): the level and additive fits call it
+        hundreds of times per diagnosis for a handful of distinct states.
+        """
+        key = (id(state.config), float(state.waviness), float(state.lambda_min_m), float(state.envelope_m),
+               tuple((m.frequency_hz, m.damping_ratio, tuple(sorted(m.participation.items()))) for m in state.modes))
+        hit = self._broadband.get(key)
+        if hit is not None and hit[0] is state.config:
+            return hit[1]
+        B = self.smooth(self.unit_batch(state)[0])
+        B.setflags(write=False)                     # shared between callers
+        if len(self._broadband) > 128:
+            self._broadband.clear()
+        self._broadband[key] = (state.config, B)
+        return B
 
     def smooth(self, M_fine: np.ndarray) -> np.ndarray:
         """Expected Welch estimate at the bins of a fine-grid PSD: the full Hann kernel."""
