@@ -208,12 +208,13 @@ def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, exten
     dropped = True
     while dropped:
         dropped = False
+        chi_now = ctx.chi2(state)
         for i, f in enumerate(findings[:-1]):
             if f["cause"] not in CALIBRATION_CAUSES:
                 continue
             path = f["evidence"]["parameter"]
             st = ctx.fit_level(state.with_(config=state.config.replace(**{path: base[path]})))
-            if ctx.chi2(st) - ctx.chi2(state) < penalty:
+            if ctx.chi2(st) - chi_now < penalty:
                 for lst in (findings, extensions, steps):
                     lst.pop(i)
                 remaining.append(f["cause"])

@@ -27,6 +27,7 @@ from ..model.response import modal_form, road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
+from ..spectra.speed_mixture import check_speed_bins
 from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, low_shape,
                        mode_factor, welch_kernel_matrix)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
@@ -70,7 +71,9 @@ class Context:
         self.spectra = spectra
         # Varying speed (issue #9): (v_k / v_mean, w_k) of the ride; the road input is the
         # time-weighted mixture over them at the state's speed (None: one steady speed).
-        self.speed_bins = speed_bins
+        self.speed_bins = None if speed_bins is None else check_speed_bins(*speed_bins)
+        #: The model as the user gave it (set by :meth:`initial_state`).
+        self.base_config = None
         #: The time record (``channels`` {location: (n,)} [m/s²], ``sample_rate_hz``) for
         #: detectors that need more than the Welch spectrum (the harmonic F-test); or None.
         self.record = record
@@ -157,11 +160,8 @@ class Context:
         time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`,
         weights as there). The state's added modes multiply the result.
         """
-        from ..spectra.speed_mixture import check_speed_bins
-
         overrides = dict(overrides or {})
         ratios, weights = self.speed_bins if self.speed_bins is not None else (np.ones(1), np.ones(1))
-        ratios, weights = check_speed_bins(ratios, weights)
         sizes = [np.size(v) for v in overrides.values()] + ([np.size(speed_scale)] if speed_scale is not None else [])
         B = max(sizes, default=1)
         x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))

@@ -84,7 +84,7 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     thr = normal_threshold(per_test_alpha("unmodelled_mode", z.size))
     if not np.any(z > thr):
         return []
-    base = getattr(ctx, "base_config", state.config)
+    base = ctx.base_config or state.config
     if base is not state.config:
         # A peak must also stand against the model as the user gave it (same road, lines,
         # floors): a calibration move that opens a hole next to a mode of the data is that
@@ -93,7 +93,6 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     model_modes = [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(state.config.flat()))
                    if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
     # The model's modes as the user gave them, and as calibrated so far.
-    base = getattr(ctx, "base_config", state.config)
     own_modes = model_modes + [(m.frequency_hz, m.damping_ratio) for m in mode_list(assemble(base.flat()))
                                if ctx.f[0] < m.frequency_hz < ctx.f[-1]]
     crit = -normal_threshold(DIP_ALPHA / max(1, len(model_modes) * len(ctx.channels)))
