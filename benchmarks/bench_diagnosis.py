@@ -20,6 +20,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import time  # noqa: E402
 
+from freqscoot.errors import FreqscootError  # noqa: E402
 from freqscoot.diagnosis import diagnose  # noqa: E402
 from freqscoot.diagnosis.generator import hidden_effect_run  # noqa: E402
 from freqscoot.diagnosis.scoring import markdown_summary, own_model_rows, run_bench, summary_rows  # noqa: E402
@@ -74,15 +75,24 @@ def bench_table(seeds, clean_seeds):
     return table
 
 
-def size_table(seeds, scales=(0.1, 0.25, 0.5, 0.75, 1.0)):
-    print("| cause | size scale s | hit rate | median gain [dB] | gain criterion met |\n|---|---|---|---|---|")
-    for cause in BENCH_EFFECTS:
+def size_table(seeds, scales=(0.1, 0.25, 0.5, 0.75, 1.0), causes=BENCH_EFFECTS):
+    """Detection and gain against effect size; a seed whose bench simulation fails (the
+    nonlinear tire iteration not converging under large rider pushes) is counted apart."""
+    print("| cause | size scale s | hit rate | median gain [dB] | gain criterion met | simulation failed |\n"
+          "|---|---|---|---|---|---|")
+    for cause in causes:
         for s_ in scales:
-            rows = [run_bench(s, (cause,), sizes=s_)[0]["named"][0] for s in seeds]
+            rows, failed = [], 0
+            for s in seeds:
+                try:
+                    rows.append(run_bench(s, (cause,), sizes=s_)[0]["named"][0])
+                except FreqscootError:
+                    failed += 1
             gains = sorted(r["judged_gain_db"] for r in rows if r["judged_gain_db"] is not None)
             med = gains[len(gains) // 2] if gains else None
             print(f"| {cause} | {s_:g} | {sum(r['hit'] for r in rows)}/{len(rows)} | "
-                  f"{'–' if med is None else format(med, '.2f')} | {sum(r['criterion_met'] for r in rows)}/{len(rows)} |")
+                  f"{'–' if med is None else format(med, '.2f')} | {sum(r['criterion_met'] for r in rows)}/{len(rows)} "
+                  f"| {failed} |", flush=True)
 
 
 def main():
@@ -92,6 +102,8 @@ def main():
     ap.add_argument("--skip-table", action="store_true")
     ap.add_argument("--skip-own", action="store_true")
     ap.add_argument("--sizes", action="store_true")
+    ap.add_argument("--causes", nargs="+", default=list(BENCH_EFFECTS), choices=list(BENCH_EFFECTS),
+                    help="bench effects of the --sizes curves")
     args = ap.parse_args()
     timing()
     if not args.skip_table:
@@ -105,7 +117,7 @@ def main():
             print(markdown_summary(own_model_rows(OWN_EFFECTS, range(args.seeds))))
             print(f"\n({args.seeds} seeds per cause; {time.perf_counter() - t:.0f} s)\n")
     if args.sizes:
-        size_table(range(args.seeds))
+        size_table(range(args.seeds), causes=args.causes)
 
 
 if __name__ == "__main__":

@@ -171,6 +171,33 @@ def test_named_frame_mode_in_own_linearised_response():
     assert f_peak == pytest.approx(e.frequency_hz, rel=2 * zeta ** 2 + 5 * (f[1] - f[0]) / 40 + 0.01)
 
 
+def test_battery_pack_on_soft_mounts_keeps_mass_and_statics_and_peaks_at_its_mode():
+    """The default ``unmodelled_mode``: the pack split off the rigid frame leaves total mass,
+    static loads and the tires' share of gravity as they were; its coupled mode is the
+    truth's frequency (direct solve of the dynamic stiffness)."""
+    b = bench_run(3, ("unmodelled_mode",), {"unmodelled_mode": 1.0}, duration_s=4.0, fs=500.0)
+    e = b.truth.named[0]
+    p = e.parameters
+    assert p["element"] == "battery_mount" and 25.0 <= p["target_hz"] <= 70.0
+    par = b.truth.parameters
+    battery = {"mass_kg": p["flex_mass_kg"], "x_m": p["x_m"], "mount_hz": p["uncoupled_hz"], "mount_zeta": p["mount_zeta"]}
+    rigid, st = build(par, 2.5), build(par, 2.5, battery=battery)
+    assert st.dofs[-1] == "battery" and st.n == rigid.n + 1
+    heave = np.array([0.0 if d in ("frame_pitch", "rider_pitch", "deck_bend", "stem_bend") else 1.0 for d in st.dofs])
+    heave0 = heave[:-1]
+    assert heave @ st.M @ heave == pytest.approx(heave0 @ rigid.M @ heave0, rel=1e-12)   # total mass
+    q = np.linalg.solve(st.K, -G * st.M @ heave)
+    tire = sum(-st.elements[f"tire_{w}"][1] * (st.elements[f"tire_{w}"][0] @ q) for w in ("front", "rear"))
+    assert tire == pytest.approx(st.geometry["load_front_n"] + st.geometry["load_rear_n"], rel=1e-9)
+    i = st.dofs.index("battery")
+    f = np.linspace(0.7 * e.frequency_hz, 1.3 * e.frequency_hz, 3001)
+    H = np.array([np.linalg.solve(st.K - (2 * np.pi * x) ** 2 * st.M + 2j * np.pi * x * st.C, np.eye(st.n)[i])[i]
+                  for x in f])
+    zeta = p["damping_ratio"]
+    assert zeta < 0.25                                     # a resonance, not a broad change
+    assert f[np.argmax(np.abs(H))] == pytest.approx(e.frequency_hz, rel=2 * zeta ** 2 + 0.02)
+
+
 def test_deterministic_per_seed_and_effects_leave_the_rest():
     kw = dict(duration_s=4.0, fs=500.0)
     a, b = bench_run(11, **kw), bench_run(11, **kw)

@@ -101,23 +101,33 @@ def _stream(seed: int, key: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key,)))
 
 
-def _tune_mode(par, pressure, element, target_hz, flex_mass):
-    """Uncoupled bending frequency that puts the coupled ``element`` mode at ``target_hz`` (secant in log f)."""
-    key = "deck_hz" if element == "deck_bending" else "stem_hz"
-    mass_key = "deck_flex_mass_kg" if element == "deck_bending" else "stem_flex_mass_kg"
+def _mode_kwargs(p: dict, f0: float) -> dict:
+    """``build`` keywords of the ``unmodelled_mode`` element at uncoupled frequency ``f0`` [Hz]."""
+    if p["element"] == "battery_mount":
+        return {"battery": {"mass_kg": p["flex_mass_kg"], "x_m": p["x_m"], "mount_hz": f0,
+                            "mount_zeta": p["mount_zeta"]}}
+    if p["element"] == "deck_bending":
+        return {"deck_hz": f0, "deck_flex_mass_kg": p["flex_mass_kg"]}
+    return {"stem_hz": f0, "stem_flex_mass_kg": p["flex_mass_kg"]}
 
-    def coupled(f0):
-        st = build(par, pressure, **{key: f0, mass_key: flex_mass})
-        return st.mode_of(element)["frequency_hz"], st
 
-    x0, x1 = np.log(target_hz), np.log(target_hz * 1.3)
-    y0, y1 = np.log(coupled(np.exp(x0))[0]) - np.log(target_hz), np.log(coupled(np.exp(x1))[0]) - np.log(target_hz)
+def _tune_mode(par, pressure, p):
+    """Uncoupled frequency [Hz] of the ``unmodelled_mode`` element that puts its coupled mode
+    (the mode holding most of the element's strain energy) at ``p["target_hz"]`` (secant in log f)."""
+    target = p["target_hz"]
+
+    def err(x):
+        st = build(par, pressure, **_mode_kwargs(p, np.exp(x)))
+        return np.log(st.mode_of(p["element"])["frequency_hz"]) - np.log(target)
+
+    x0, x1 = np.log(target), np.log(target * 1.3)
+    y0, y1 = err(x0), err(x1)
     for _ in range(30):
         if abs(y1) < 1e-5 or y1 == y0:
             break
         x0, x1, y0 = x1, x1 - y1 * (x1 - x0) / (y1 - y0), y1
-        y1 = np.log(coupled(np.exp(x1))[0]) - np.log(target_hz)
-    return np.exp(x1), key, mass_key
+        y1 = err(x1)
+    return float(np.exp(x1))
 
 
 def _wheel_hop(st):
@@ -206,10 +216,15 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
     # Structure (with a softened node under unmodelled_mode).
     build_kw = {}
     if "unmodelled_mode" in eff:
-        p = eff["unmodelled_mode"][1]
-        f0, key, mass_key = _tune_mode(par, pressure, p["element"], p["target_hz"], p["flex_mass_kg"])
-        build_kw = {key: f0, mass_key: p["flex_mass_kg"]}
-        p["uncoupled_hz"] = float(f0)
+        s_mode, p = eff["unmodelled_mode"]
+        if p["element"] not in ("battery_mount", "stem_bending", "deck_bending"):
+            raise FreqscootError("effect_parameters['unmodelled_mode']['element']", p["element"],
+                                 "must be battery_mount, stem_bending or deck_bending")
+        if p["element"] != "battery_mount" and "flex_mass_kg" not in (effect_parameters or {}).get("unmodelled_mode", {}):
+            p["node_mass_kg"] = par["handlebar_node_mass_kg" if p["element"] == "stem_bending" else "deck_node_mass_kg"]
+            p["flex_mass_kg"] = fx.effect_size("unmodelled_mode", s_mode, node_mass_kg=p["node_mass_kg"])
+        p["uncoupled_hz"] = _tune_mode(par, pressure, p)
+        build_kw = _mode_kwargs(p, p["uncoupled_hz"])
     st = build(par, pressure, **build_kw)
 
     speed_error = eff["speed_mismatch"][1]["speed_error"] if "speed_mismatch" in eff else 0.0

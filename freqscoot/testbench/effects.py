@@ -14,8 +14,10 @@ effective rolling radius), not at the logged ``v/(πD)``:
 =====================  =======================================================  ==========================
 cause                  physical form on the bench                                size (unit, s = 1)
 =====================  =======================================================  ==========================
-unmodelled_mode        stem or deck node softened (folding joint, thin deck):   mass on the bending spring
-                       its *coupled* mode lands at a drawn 25-70 Hz              (kg, the whole node)
+unmodelled_mode        the battery pack on soft elastomer mounts in the deck    pack mass on the mounts
+                       (rubber-isolated pack): its *coupled* mode lands at a     (kg, 3.5)
+                       drawn 25-70 Hz, mount ζ 0.03-0.08. Optionally (element=
+                       stem/deck_bending) a softened stem or deck node instead
 periodic_excitation    radial run-out of one wheel, orders 1..K with decaying   first-order run-out
                        random amplitudes, at the true wheel rotation frequency   (m, 1.0e-3)
                        v_true / (2π·R_e), R_e = R − δ₀/3
@@ -47,7 +49,9 @@ NARROW = ("periodic_excitation", "unmodelled_mode", "speed_mismatch", "sensor_no
 
 #: (size name, unit, size at s = 1, source of the largest realistic size).
 SIZE = {
-    "unmodelled_mode": ("flex_mass_kg", "kg", None, "the whole stem/deck node mass (drawn 1-2 / 0.6-1.4 kg)"),
+    "unmodelled_mode": ("flex_mass_kg", "kg", 3.5,
+                        "assumption: 36 V packs of 7.8-15 Ah weigh about 2.5-4 kg; for a softened stem/deck node "
+                        "the whole node mass (drawn 1-2 / 0.6-1.4 kg)"),
     "periodic_excitation": ("runout_m", "m", 1.0e-3,
                             "assumption: radial run-out of cheap scooter tires and rims up to about 1 mm"),
     "sensor_noise": ("noise_density_m_s2_rthz", "m/s²/√Hz", 0.9e-3 * 9.80665,
@@ -76,7 +80,7 @@ def effect_size(cause: str, scale: float, *, node_mass_kg: float | None = None) 
     s = check_range(f"sizes[{cause!r}]", scale, 0.0, 1.0)
     top = SIZE[cause][2]
     if cause == "unmodelled_mode":
-        return s * float(node_mass_kg)
+        return s * float(top if node_mass_kg is None else node_mass_kg)
     if cause == "sensor_noise":
         lo = 20e-6 * 9.80665
         return float(lo * (top / lo) ** s)
@@ -103,10 +107,17 @@ def check_effects(effects) -> tuple:
 def draw_effect(cause: str, scale: float, rng: np.random.Generator, par: dict) -> dict:
     """Parameters of one effect (SI) at size scale ``scale``, drawn from ``rng``."""
     if cause == "unmodelled_mode":
-        element = ("stem_bending", "deck_bending")[int(rng.random() < 0.35)]
-        node = par["handlebar_node_mass_kg"] if element == "stem_bending" else par["deck_node_mass_kg"]
-        return {"element": element, "target_hz": float(np.exp(rng.uniform(np.log(25.0), np.log(70.0)))),
-                "flex_mass_kg": effect_size(cause, scale, node_mass_kg=node), "node_mass_kg": node}
+        # A resonance the rider does not touch: a node under the hands or feet (stem, deck)
+        # softened to 25-70 Hz couples with the palm tissue and the legs' apparent mass into
+        # modes of ζ 0.15-0.75 (bench seeds 0-9) or moves a wheel-hop mode: a broad change,
+        # not a resonance. Those elements stay selectable through ``effect_parameters``.
+        target = float(np.exp(rng.uniform(np.log(25.0), np.log(70.0))))
+        x_frac = float(rng.uniform(0.25, 0.75))
+        zeta = float(rng.uniform(0.03, 0.08))   # assumption: elastomer mounts, loss factor η = 2ζ ≈ 0.06-0.16
+        return {"element": "battery_mount", "target_hz": target,
+                "flex_mass_kg": effect_size(cause, scale), "node_mass_kg": None,
+                "x_m": par["deck_start_m"] + x_frac * (par["deck_end_m"] - par["deck_start_m"]),
+                "mount_zeta": zeta}
     if cause == "periodic_excitation":
         runout = effect_size(cause, scale)
         return {"wheel": ("front", "rear")[int(rng.integers(2))], "runout_m": runout,

@@ -19,6 +19,7 @@ rider_2       m     secondary branch, in parallel with the first on the feet
 rider_pitch   rad   rider body pitch on the ankles (inverted pendulum: gravity destabilises)
 hands         m     both hands, on the palm tissue at the grips
 arms          m     forearms + half the upper arms, between wrists and shoulders
+battery       m     (only with ``battery=``) the battery pack on elastomer mounts in the deck
 ============  ====  =================================================================
 
 Elements (force = k·d + c·ḋ on a relative displacement d = b·q): tires (wheel to road,
@@ -164,7 +165,8 @@ def _tire_law(load_n: float, pressure_bar: float, factor: float, exponent: float
 
 
 def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_hz: float | None = None,
-          deck_flex_mass_kg: float | None = None, stem_flex_mass_kg: float | None = None) -> Structure:
+          deck_flex_mass_kg: float | None = None, stem_flex_mass_kg: float | None = None,
+          battery: dict | None = None) -> Structure:
     """Assemble the bench structure from drawn parameters (:func:`~.parameters.draw_parameters`).
 
     Parameters
@@ -178,10 +180,16 @@ def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_
     deck_flex_mass_kg, stem_flex_mass_kg : float, optional
         Part of the node mass on the bending spring [kg] (default all of it); the rest
         stays on the rigid frame, so the total mass does not change.
+    battery : dict, optional
+        A battery pack on elastomer mounts, split off the rigid frame (total mass and statics
+        unchanged): ``mass_kg`` [kg], ``x_m`` [m from the rear axle], ``mount_hz`` (uncoupled
+        mount frequency [Hz]), ``mount_zeta`` [-]. Adds the DOF ``battery`` and the element
+        ``battery_mount``. Without it the pack is part of the rigid frame.
     """
-    n = len(DOFS)
+    dofs = DOFS + (("battery",) if battery else ())
+    n = len(dofs)
     e = np.eye(n)
-    ix = {d: i for i, d in enumerate(DOFS)}
+    ix = {d: i for i, d in enumerate(dofs)}
     p = par["wheelbase_m"]
     x_cg = par["frame_cg_frac"] * p
     x_d0, x_d1 = par["deck_start_m"], par["deck_end_m"]
@@ -229,6 +237,13 @@ def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_
         (e[ix["hands"]], m_hands), (e[ix["arms"]], m_arms),
     ]
     M = sum(m * np.outer(b, b) for b, m in mass_rows)
+    if battery:
+        # The pack leaves the rigid frame (its share m_b·r rᵀ at x_b) and rides its own DOF.
+        r_b, m_b = rigid(battery["x_m"]), battery["mass_kg"]
+        M = M - m_b * np.outer(r_b, r_b) + m_b * np.outer(e[ix["battery"]], e[ix["battery"]])
+        if np.any(np.linalg.eigvalsh(M) <= 0):
+            raise FreqscootError("battery", battery, "leaves the rigid frame without positive mass/inertia: "
+                                 "lighter pack or nearer the frame CoG")
 
     # Static loads: rigid-body statics on the two contact points (x·W moments about the rear axle).
     fh = par["handlebar_load_frac"]
@@ -271,6 +286,9 @@ def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_
         "forearm": (e[ix["arms"]] - e[ix["hands"]], k_fore, c_fore),
         "shoulder": (shoulder - e[ix["arms"]], par["shoulder_stiffness_N_m"], par["shoulder_damping_Ns_m"]),
     }
+    if battery:
+        elements["battery_mount"] = (e[ix["battery"]] - rigid(battery["x_m"]),
+                                     *spring(battery["mass_kg"], battery["mount_hz"], battery["mount_zeta"]))
     K = sum(k * np.outer(b, b) for b, k, _ in elements.values())
     C = sum(c * np.outer(b, b) for b, _, c in elements.values())
     K = K.copy()
@@ -290,4 +308,4 @@ def build(par: dict, pressure_bar: float, *, deck_hz: float | None = None, stem_
                 / (m_frame + m_deck_node + m_bar_node + par["wheel_front_mass_kg"] + par["wheel_rear_mass_kg"]),
                 "heights_m": {"front_hub": par["tire_radius_m"], "rear_hub": par["tire_radius_m"],
                               "deck": 0.12, "handlebar": par["handlebar_height_m"]}}
-    return Structure(M, C, K, Gm, rows, elements, tires, geometry)
+    return Structure(M, C, K, Gm, rows, elements, tires, geometry, dofs)
