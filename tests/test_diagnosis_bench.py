@@ -59,8 +59,9 @@ def test_no_other_narrow_finding(named, cause):
 
 
 @pytest.mark.parametrize("cause", ["periodic_excitation", pytest.param("speed_mismatch", marks=pytest.mark.xfail(
-    strict=True, reason="0/10: the speed step gains 1.1-2.5 dB over its band, 4.8-5.6 dB before, 2.7-4.0 dB after: "
-                        "the bench's calibration differences share the band and the step is judged before they are in"))])
+    strict=True, reason="0/10: the speed step gains 1.1-2.5 dB over its band (1.1-2.8 dB judged on the final model: "
+                        "4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural differences that no "
+                        "calibration of the model covers stay in the band, 2.5-4.3 dB above the estimator floor"))])
 def test_gain_criterion(named, cause):
     ok = sum(r["criterion_met"] for r in named[cause])
     assert ok >= 9, [(r["judged_gain_db"], r["finding_band_error_before_db"], r["finding_band_error_after_db"])

@@ -122,3 +122,16 @@ def test_generator_is_seeded():
     a, b = hidden_effect_run(5, "random", duration_s=10), hidden_effect_run(5, "random", duration_s=10)
     assert a.truth == b.truth
     assert np.array_equal(a.run.channels["deck"], b.run.channels["deck"])
+
+
+def test_final_model_gain_of_the_last_finding_is_its_step_gain():
+    """``evidence.final_model_*`` removes one finding's extension from the final model; for
+    the last accepted finding that is the state it was accepted on, so both judgements agree
+    (an invariant of ``_without_step``), and every finding carries both."""
+    _, res = run_seed(2, ("stiffness_mismatch", "periodic_excitation"))
+    assert len(res["findings"]) >= 2
+    for f in res["findings"]:
+        assert {"final_model_gain_db", "final_model_gain_criterion_met"} <= set(f["evidence"])
+    ev = res["findings"][-1]["evidence"]
+    assert ev["final_model_gain_db"] == pytest.approx(ev["gain_db_finding_band"], abs=0.05)
+    assert ev["final_model_error_after_db"] == pytest.approx(ev["finding_band_error_after_db"], abs=0.05)

@@ -150,6 +150,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     err0 = ctx.error_db(state0)
     err = err0
     findings, extensions, steps = [], [], []
+    befores: dict = {}                  # id(candidate) -> the state it was accepted on
     remaining = list(names)
     # Broad causes (road, calibration) first, until none passes; then every cause. A narrow
     # finding is then judged against the model as well calibrated as the data allow, not
@@ -186,10 +187,12 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         extensions.append({"name": cand.extension, "cause": cand.cause, "parameters": cand.parameters,
                            "gain_db": float(np.mean([gains[c] for c in cand.channels]))})
         steps.append((cand, new_err))
+        befores[id(cand)] = state
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining)
     _refresh_calibration_modes(ctx.base_config, state, findings)
+    _final_model_gains(ctx, state, findings, [(c, befores[id(c)]) for c, _ in steps])
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
                      getattr(source, "speed_distribution", None))
 
@@ -221,6 +224,54 @@ def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, exten
                 state, err, dropped = st, ctx.error_db(st), True
                 break
     return state, err
+
+
+def _without_step(final: ModelState, before: ModelState, after: ModelState) -> ModelState:
+    """``final`` with what one accepted step changed (``before`` → ``after``) put back:
+    the configuration paths it moved, the road shape, and the modes, lines, floors or
+    low-frequency terms it added (the road level is re-fitted by the caller)."""
+    fb, fa = before.config.flat(), after.config.flat()
+    moved = {k: fb[k] for k in fa if fa[k] != fb.get(k) and k in fb}
+    kw = {"config": final.config.replace(**moved)} if moved else {}
+    for name in ("waviness", "lambda_min_m", "envelope_m"):
+        if getattr(after, name) != getattr(before, name):
+            kw[name] = getattr(before, name)
+    added = [m for m in after.modes if m not in before.modes]
+    if added:
+        kw["modes"] = tuple(m for m in final.modes if m not in added)
+    if after.lines is not before.lines:
+        kw["lines"] = before.lines
+    for name in ("noise", "low"):
+        b, a, f = getattr(before, name), getattr(after, name), dict(getattr(final, name))
+        for c, v in a.items():
+            if v is b.get(c):
+                continue                  # not this step's
+            if c in b:
+                f[c] = b[c]
+            else:
+                f.pop(c, None)
+        kw[name] = f
+    return final.with_(**kw)
+
+
+def _final_model_gains(ctx: Context, final: ModelState, findings, steps) -> None:
+    """Each finding's gain judged on the final model (``evidence.final_model_*``): the
+    finding band and errors of :func:`~freqscoot.diagnosis.gain.finding_band_gain` between
+    the final model without that finding's extension and the final model. The step figures
+    judge a finding against the model as it stood when it was accepted, whose other
+    differences (calibrations accepted later) share the band; these judge what the final
+    explanation loses without it."""
+    for f, (cand, before) in zip(findings, steps):
+        without = ctx.fit_level(_without_step(final, before, cand.state))
+        fb = finding_band_gain(ctx, without, final, cand.channels)
+        e_wo, e_fin = ctx.error_db(without), ctx.error_db(final)
+        full = [float(np.mean(list(e.values()))) for e in (e_wo, e_fin)]
+        f["evidence"].update({"final_model_full_band_error_before_db": full[0],
+                              "final_model_full_band_error_after_db": full[1],"final_model_gain_db": fb["gain_db"],
+                              "final_model_error_before_db": fb["error_before_db"],
+                              "final_model_error_after_db": fb["error_after_db"],
+                              "final_model_independent_bins": fb["independent_bins"],
+                              "final_model_gain_criterion_met": fb["criterion_met"]})
 
 
 def _refresh_calibration_modes(base, state: ModelState, findings) -> None:
