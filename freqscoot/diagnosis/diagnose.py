@@ -101,32 +101,6 @@ def _jsonable(x):
     return x
 
 
-#: Fraction [-] of the first zero of the longer tire's contact-patch filter (at the run's
-#: slowest speed) where the default band ends. Below about 0.9 of the zero the parabolic
-#: patch's gain falls smoothly, like the diagnosis's Gaussian patch filter; from the zero on
-#: it has side lobes (−24 dB and lower, with zeros between), which the road models here do
-#: not carry, and which a resonance test reads as peaks. At 23 km/h the limit lies above
-#: 100 Hz; at 6 km/h near 27 Hz (contact length 79 mm).
-PATCH_ZERO_FRACTION = 0.9
-
-
-def patch_band_top(cfg, speed_bins=None) -> float:
-    """Top of the default band [Hz]: :data:`PATCH_ZERO_FRACTION` × the first zero of the longer
-    tire's contact-patch filter (:func:`freqscoot.enveloping.first_zero_n`, contact lengths
-    from the model's static deflections) at the run's slowest speed (its lowest speed bin
-    holding ≥ 1 % of the time, when it has a speed trace)."""
-    from ..enveloping import first_zero_n, pressure_of, wheel_lengths
-    from ..model.assembly import static_state
-
-    flat = cfg.flat()
-    L = max(float(x) for x in wheel_lengths(flat, static_state(flat)))
-    v = float(cfg["speed_kmh"]) / 3.6
-    if speed_bins is not None:
-        ratios, weights = speed_bins
-        v *= float(np.min(np.asarray(ratios)[np.asarray(weights) >= 0.01 * np.sum(weights)]))
-    return float(PATCH_ZERO_FRACTION * first_zero_n(L, pressure_of(flat)) * v)
-
-
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
              max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
              intervals: bool = True, broad_first: bool = False) -> Diagnosis:
@@ -165,17 +139,6 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     cfg = operating_config(config, run)
     axes = dict(getattr(run, "axes", None) or {}) if axes is None else dict(axes)
     notes = tuple(getattr(run, "notes", ()))
-    top = patch_band_top(cfg, speed_ratios(run))
-    if band[1] > top:
-        if band == BAND_HZ:
-            band = (band[0], top)
-            notes += (f"band limited to {band[0]:g}-{top:.1f} Hz: above it the road reaches the sensors through "
-                      "the tire's contact-patch filter near its first zero and its side lobes, which the "
-                      "diagnosis's road models do not carry (PATCH_ZERO_FRACTION of the first zero at the "
-                      "slowest speed)",)
-        else:
-            notes += (f"the band given reaches {band[1]:g} Hz, above {top:.1f} Hz where the tire's contact-patch "
-                      "filter nears its first zero: peaks and dips there may be its side lobes",)
     source = run
     rec = Record(run.channels, float(run.sample_rate_hz), axes, tuple(getattr(run, "segment_ranges", ())))
     cache: dict = {}
