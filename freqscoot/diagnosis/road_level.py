@@ -22,7 +22,8 @@ import numpy as np
 from scipy.special import polygamma, psi
 
 from ..analysis import check_stable
-from ..model.assembly import OUTPUTS, assemble
+from ..enveloping import wheel_gains
+from ..model.assembly import OUTPUTS, assemble, static_state
 from ..model.response import modal_form, road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
@@ -142,7 +143,11 @@ class Context:
         idx = [OUTPUTS.index(c) for c in self.channels]
         B = max([np.size(v) for v in overrides.values()], default=1)
         wheelbase = np.broadcast_to(np.asarray(par["wheelbase_m"], dtype=float), (B,))
-        T = road_power(modal_form(model), self.f_fine, wheelbase[None, :] / speeds, idx, np.float64)
+        # Under short_wavelength = "enveloping" each tire feels the road averaged over its own
+        # contact patch (freqscoot.enveloping; lengths from each member's static deflection),
+        # as in freqscoot.psd: per-wheel gains at each speed, (K, B, n_fine) each.
+        gains = wheel_gains(par, static_state(par), self.f_fine, speeds)
+        T = road_power(modal_form(model), self.f_fine, wheelbase[None, :] / speeds, idx, np.float64, gains)
         T = T.reshape(speeds.shape + T.shape[-2:])
         if key is not None:
             if len(self._cache) > 256:

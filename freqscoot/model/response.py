@@ -167,7 +167,8 @@ def road_power(model: "LinearModel | ModalForm", f, tau_s, outputs=None, dtype=n
     T = _pair_sum(mf, f, outputs, dtype)
     if gains is not None:
         # Real gains scale (re, im) of each input alike: (…, 2, 1, 1, nf) over (input, ny, re/im, f).
-        T *= np.stack([np.asarray(g, dtype=dtype) for g in gains], axis=-2)[..., :, None, None, :]
+        # Gains may carry leading batch axes that T lacks (speeds × members): broadcast, not in place.
+        T = T * np.stack([np.asarray(g, dtype=dtype) for g in gains], axis=-2)[..., :, None, None, :]
     phi = np.asarray(2 * np.pi * np.asarray(f, dtype=float) * np.asarray(tau_s)[..., None], dtype=dtype)
     co, si = np.cos(phi)[..., None, :], np.sin(phi)[..., None, :]              # (…, 1, nf)
     fr, fi, rr, ri = T[..., 0, :, 0, :], T[..., 0, :, 1, :], T[..., 1, :, 0, :], T[..., 1, :, 1, :]
