@@ -314,3 +314,19 @@ def test_nonlinear_tire_steady_state_matches_ode_integration():
     err_nl = np.std(disp(nl) - z) / np.std(z)
     err_lin = np.std(disp(lin) - z) / np.std(z)
     assert err_nl < 1e-4 < 0.01 < err_lin
+
+
+def test_the_sensors_own_floor_is_not_a_false_finding():
+    from freqscoot.testbench.grading import FLOOR_AGREEMENT, floor_is_the_sensors, grade
+    b = bench_run(2, (), duration_s=2.0, fs=500.0)
+    bg = next(e for e in b.truth.background if e.cause == "sensor_noise").parameters["noise_density_m_s2_rthz"]
+
+    def diag(factor):
+        floors = {c: (factor * bg[c]) ** 2 for c in ("deck", "handlebar")}
+        return {"findings": [{"cause": "sensor_noise", "channels": list(floors), "frequency_hz": None, "evidence": {}}],
+                "extensions": [{"cause": "sensor_noise", "parameters": {"floor_m2_s4_per_hz": floors}, "gain_db": 1.0}]}
+    inside, outside = 0.9 * FLOOR_AGREEMENT, 1.1 * FLOOR_AGREEMENT
+    assert floor_is_the_sensors(b.truth, diag(inside)) and floor_is_the_sensors(b.truth, diag(1 / inside))
+    assert not floor_is_the_sensors(b.truth, diag(outside)) and not floor_is_the_sensors(b.truth, diag(1 / outside))
+    assert grade(b.truth, diag(1.0))["false_narrow"] == []
+    assert grade(b.truth, diag(outside))["false_narrow"] == ["sensor_noise"]

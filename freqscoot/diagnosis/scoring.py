@@ -134,7 +134,11 @@ def grade_bench(bench, result: dict) -> dict:
     truth = bench.truth
     named = set(truth.causes)
     by_cause = {f["cause"]: (f, e) for f, e in zip(result["findings"], result["extensions"])}
-    extra = [f["cause"] for f in result["findings"] if f["cause"] in NARROW_CAUSES and f["cause"] not in named]
+    from ..testbench.grading import floor_is_the_sensors
+
+    own_floor = floor_is_the_sensors(truth, result)     # the sensors' own floor is no false finding
+    extra = [f["cause"] for f in result["findings"] if f["cause"] in NARROW_CAUSES and f["cause"] not in named
+             and not (f["cause"] == "sensor_noise" and own_floor)]
     rows = []
     for eff in truth.named:
         f, e = by_cause.get(eff.cause, (None, None))
@@ -160,7 +164,8 @@ def grade_bench(bench, result: dict) -> dict:
                 fitted.append({"parameter": p, "fitted": float(v), "bench": cal[p].bench_value,
                                "model": cal[p].model_value, "ratio_to_bench": float(v) / cal[p].bench_value})
     return {"named": rows, "narrow_findings": [f["cause"] for f in result["findings"] if f["cause"] in BENCH_NARROW
-                                               and f["cause"] not in named],
+                                               and f["cause"] not in named
+                                               and not (f["cause"] == "sensor_noise" and own_floor)],
             "calibration": fitted}
 
 

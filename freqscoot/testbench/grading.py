@@ -12,7 +12,8 @@ What is graded
   ``|f_found − f_true| / f_true`` where the effect has a frequency, the finding's channels
   against the truth's, and its gains;
 * **false narrow findings**: findings of a narrow cause (:data:`~freqscoot.testbench.NARROW`)
-  the run does not hold (``sensor_noise`` counts as false only where no floor was set);
+  the run does not hold (``sensor_noise`` counts as false only where no floor was set, and
+  not where its floors are the sensors' own background noise, :func:`floor_is_the_sensors`);
 * **extra findings**: every finding whose cause the run does not hold as a named effect;
 * **fitted parameters against the truth** (:func:`fitted_parameters`): stiffness and
   damping factors, speed, waviness, contact length, noise floors, cut-off, frequencies;
@@ -32,6 +33,30 @@ ROAD_CAUSES = frozenset({"road_cutoff", "road_waviness", "tire_enveloping"})
 
 def _truth_dict(truth) -> dict:
     return truth.to_dict() if isinstance(truth, Truth) else truth
+
+
+#: Largest ratio [-] between a fitted floor's density and the sensor's true one at which a
+#: ``sensor_noise`` finding on a run without the named effect is the sensor's own floor (the
+#: bench's background noise, 20-80 µg/√Hz, which shows where the road input is low: slow,
+#: smooth runs) rather than a false finding. Assumption: the level to within 6 dB in PSD.
+FLOOR_AGREEMENT = 2.0
+
+
+def floor_is_the_sensors(truth, diagnosis: dict) -> bool:
+    """Whether the diagnosis's ``sensor_noise`` floors are the bench sensors' own: on every
+    channel they name, density within :data:`FLOOR_AGREEMENT` of the true one (background
+    noise, plus the named effect's where it is on)."""
+    t = _truth_dict(truth)
+    back = {e["cause"]: e for e in t["background"]}
+    noise = dict(back["sensor_noise"]["parameters"]["noise_density_m_s2_rthz"])
+    for e in t["named"]:
+        if e["cause"] == "sensor_noise":
+            for c in e["parameters"]["channels"]:
+                noise[c] = float(np.hypot(noise[c], e["parameters"]["noise_density_m_s2_rthz"]))
+    ext = next((e for e in diagnosis.get("extensions", []) if e["cause"] == "sensor_noise"), None)
+    floors = (ext or {}).get("parameters", {}).get("floor_m2_s4_per_hz") or {}
+    return bool(floors) and all(1.0 / FLOOR_AGREEMENT <= np.sqrt(v) / noise[c] <= FLOOR_AGREEMENT
+                                for c, v in floors.items())
 
 
 def fitted_parameters(truth, diagnosis: dict) -> list[dict]:
@@ -124,7 +149,10 @@ def grade(truth, diagnosis: dict) -> dict:
                      "gain_db": gain if f is not None else None,
                      "gain_db_extension": exts.get(e["cause"], {}).get("gain_db"),
                      "size": e["size"], "size_unit": e["size_unit"], "size_scale": e["size_scale"]})
-    false_narrow = [g["cause"] for g in findings if g["cause"] in NARROW and g["cause"] not in held]
+    # A floor at the sensors' true density is their own noise, there in every run: not false.
+    own_floor = floor_is_the_sensors(t, diagnosis)
+    false_narrow = [g["cause"] for g in findings if g["cause"] in NARROW and g["cause"] not in held
+                    and not (g["cause"] == "sensor_noise" and own_floor)]
     # Narrow findings that sit within 5 % of a background frequency (the rider's pitch mode):
     # still false (the bench names what a run holds), but said, as the likely reason.
     bg = [e["frequency_hz"] for e in t["background"] if e["frequency_hz"]]
