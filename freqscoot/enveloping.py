@@ -114,6 +114,17 @@ def patch_gain(n, length_m, pressure: str = "parabolic", dtype=np.float64):
     return np.where(small, series, big).astype(x.dtype, copy=False).reshape(x.shape)
 
 
+def first_zero_n(length_m, pressure: str = "parabolic"):
+    """Spatial frequency [cycles/m] of the first zero of :func:`patch_gain`: ``1/L`` for a
+    uniform patch, ``4.4934/(π·L)`` for a parabolic one (the first root of tan z = z)."""
+    L = np.asarray(length_m, dtype=float)
+    if pressure == "uniform":
+        return 1.0 / L
+    if pressure != "parabolic":
+        raise FreqscootError("enveloping_pressure", pressure, f"must be one of {', '.join(PRESSURES)}")
+    return 4.493409457909064 / (np.pi * L)
+
+
 def pressure_weights(s, pressure: str = "parabolic"):
     """Contact pressure at positions ``s`` across the patch, in units of L (|s| <= ½), relative [-]."""
     s = np.asarray(s, dtype=float)

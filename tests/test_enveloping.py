@@ -127,3 +127,14 @@ def test_metrics_report_their_operating_point_and_sensitivity():
     r = subprocess.run([sys.executable, "-m", "freqscoot", "metrics", "--config", CASE], capture_output=True, text=True)
     assert r.stdout.startswith("operating point: 23 km/h, class A road, road cut at λ_min = 0.1 m")
     assert json.loads(json.dumps(s)) == s                 # what --sensitivity --json prints
+
+
+@pytest.mark.parametrize("pressure", ["parabolic", "uniform"])
+def test_first_zero_is_where_the_patch_gain_changes_sign(pressure):
+    from freqscoot.enveloping import first_zero_n
+    L = 0.073
+    n0 = first_zero_n(L, pressure)
+    g = patch_gain(np.array([0.999 * n0, n0, 1.001 * n0]), L, pressure)
+    assert g[0] > 0 > g[2] and abs(g[1]) < 1e-9
+    n = np.linspace(1e-3, 0.999 * n0, 500)
+    assert np.all(patch_gain(n, L, pressure) > 0)           # the first zero, not a later one

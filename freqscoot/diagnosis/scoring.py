@@ -169,14 +169,26 @@ def grade_bench(bench, result: dict) -> dict:
             "calibration": fitted}
 
 
+#: Riding conditions of test-bench runs per named effect where the default (23 km/h on a
+#: class A/B road) hides it. A plausible accelerometer floor (≤ 1 mg/√Hz) lies 25-40 dB
+#: below a ride's PSDs at 23 km/h (0.0 dB change in the 30-100 Hz median for 0.9 mg/√Hz,
+#: bench seeds 0-1); it shows where the road input is low: a slow run on a smooth floor
+#: (6 km/h, class A: +5 to +9 dB). Its null runs are made under the same condition.
+QUIET = {"road_class": "A", "speed_kmh": 6.0}
+BENCH_CONDITIONS = {"sensor_noise": QUIET}
+
+
 def run_bench(seed: int, effects=(), *, duration_s: float = 60.0, fs: float = 1000.0, sizes=None,
-              intervals: bool = True) -> tuple:
-    """Make, diagnose and grade one test-bench run: ``(grade, result, cpu seconds of the diagnosis)``."""
+              intervals: bool = True, **conditions) -> tuple:
+    """Make, diagnose and grade one test-bench run: ``(grade, result, cpu seconds of the diagnosis)``.
+
+    ``conditions``: riding conditions of :func:`freqscoot.testbench.bench_run` (``road_class``,
+    ``speed_kmh``, ``triaxial``, …), e.g. :data:`QUIET`."""
     import time
 
     from ..testbench import bench_run
 
-    b = bench_run(seed, effects, sizes, duration_s=duration_s, fs=fs)
+    b = bench_run(seed, effects, sizes, duration_s=duration_s, fs=fs, **conditions)
     t = time.process_time()
     res = diagnose(b.run, None, axes=b.axes, intervals=intervals).to_dict()
     return grade_bench(b, res), res, time.process_time() - t
