@@ -7,61 +7,81 @@ truth. The false-alarm design rate is 1 % per run (:mod:`freqscoot.diagnosis.sig
 over 20 runs the issue's "at most one run with a narrow finding" then fails by chance with
 probability < 2 % if the design holds.
 
-Seeds: 20 without a named effect, 10 per named effect for the effects the bench makes
-visible in the 1-100 Hz band at its default sizes (lines, a speed error). The time budget
-of these tests (≤ 3 min on one core at ~3 s per run) holds 20 + 2 × 10 runs; the other
-named effects are in benchmarks/bench_diagnosis.py's table (see the README's diagnosis
-notes for why they are not asserted here).
+Seeds: 20 without a named effect under each riding condition used (23 km/h on a class A/B
+road; 6 km/h on a class A road, :data:`~freqscoot.diagnosis.scoring.QUIET`, where a plausible
+sensor floor shows), 10 per named effect. Every criterion of the issue is asserted for every
+named effect of the bench; where the diagnosis falls short the test is a strict xfail whose
+reason gives the measured count (``python benchmarks/bench_diagnosis.py`` prints the same
+table), so a change that meets it shows as an unexpected pass. The road cut-off has its own
+file (tests/test_diagnosis_road_cutoff.py).
 """
 
 import numpy as np
 import pytest
 
-from freqscoot.diagnosis.scoring import run_bench
+from freqscoot.diagnosis.scoring import BENCH_CONDITIONS, QUIET, run_bench
 
 CLEAN_SEEDS = range(100, 120)
 EFFECT_SEEDS = range(10)
-ASSERTED = ("periodic_excitation", "speed_mismatch")
+EFFECTS = ("periodic_excitation", "speed_mismatch", "unmodelled_mode", "sensor_noise", "rider_input",
+           "orientation_leak")
+#: Effects with a frequency of their own (the true wheel rotation, the wheelbase ripple at the
+#: true speed, the coupled mode).
+WITH_FREQUENCY = ("periodic_excitation", "speed_mismatch", "unmodelled_mode")
+
+#: (criterion, cause) -> the measured shortfall (strict xfail).
+SHORTFALL = {}
+
+
+def _known(criterion, causes):
+    return [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=SHORTFALL[(criterion, c)]))
+            if (criterion, c) in SHORTFALL else c for c in causes]
 
 
 @pytest.fixture(scope="module")
 def clean():
-    return [run_bench(s, (), intervals=False)[0] for s in CLEAN_SEEDS]
+    return {"road": [run_bench(s, (), intervals=False)[0] for s in CLEAN_SEEDS],
+            "quiet": [run_bench(s, (), intervals=False, **QUIET)[0] for s in CLEAN_SEEDS]}
 
 
 @pytest.fixture(scope="module")
 def named():
-    return {c: [run_bench(s, (c,), intervals=False)[0]["named"][0] for s in EFFECT_SEEDS] for c in ASSERTED}
+    return {c: [run_bench(s, (c,), intervals=False, **BENCH_CONDITIONS.get(c, {}))[0]["named"][0]
+                for s in EFFECT_SEEDS] for c in EFFECTS}
 
 
-def test_no_named_effect_at_most_one_run_with_a_narrow_finding(clean):
-    runs = [g["narrow_findings"] for g in clean]
+@pytest.mark.parametrize("condition", _known("clean", ["road", "quiet"]))
+def test_no_named_effect_at_most_one_run_with_a_narrow_finding(clean, condition):
+    runs = [g["narrow_findings"] for g in clean[condition]]
     assert sum(bool(r) for r in runs) <= 1, runs
 
 
-@pytest.mark.parametrize("cause", ASSERTED)
+@pytest.mark.parametrize("cause", _known("hit", EFFECTS))
 def test_right_cause(named, cause):
-    assert sum(r["hit"] for r in named[cause]) >= 9
+    assert sum(r["hit"] for r in named[cause]) >= 9, [r["hit"] for r in named[cause]]
 
 
-@pytest.mark.parametrize("cause", ASSERTED)
+@pytest.mark.parametrize("cause", _known("frequency", WITH_FREQUENCY))
 def test_frequency_from_the_data_within_5_percent(named, cause):
     """Against the bench's true frequency (wheel rotation at the true speed and rolling
-    radius; the wheelbase ripple at the true speed), not the logged v/(πD) or v/p."""
+    radius; the wheelbase ripple at the true speed; the coupled mode), not the logged v/(πD) or v/p."""
     ok = sum(r["frequency_error"] is not None and r["frequency_error"] <= 0.05 for r in named[cause])
     assert ok >= 9, [r["frequency_error"] for r in named[cause]]
 
 
-@pytest.mark.parametrize("cause", ASSERTED)
+@pytest.mark.parametrize("cause", _known("floor", ["sensor_noise"]))
+def test_sensor_floor_fitted_at_the_true_density(named, cause):
+    """Grade what the fit returns: the floors within FLOOR_AGREEMENT of the sensors' densities."""
+    assert sum(r["floor_right"] for r in named[cause]) >= 9, [r["floor_right"] for r in named[cause]]
+
+
+@pytest.mark.parametrize("cause", _known("other", EFFECTS))
 def test_no_other_narrow_finding(named, cause):
     assert sum(not r["extra_narrow_findings"] for r in named[cause]) >= 9, [r["extra_narrow_findings"]
                                                                               for r in named[cause]]
 
 
-@pytest.mark.parametrize("cause", ["periodic_excitation", pytest.param("speed_mismatch", marks=pytest.mark.xfail(
-    strict=True, reason="0/10: the speed step gains 1.1-2.5 dB over its band (1.1-2.8 dB judged on the final model: "
-                        "4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural differences that no "
-                        "calibration of the model covers stay in the band, 2.5-4.3 dB above the estimator floor"))])
+@pytest.mark.parametrize("cause", _known("criterion", EFFECTS))
 def test_gain_criterion(named, cause):
     ok = sum(r["criterion_met"] for r in named[cause])
     assert ok >= 9, [(r["judged_gain_db"], r["finding_band_error_before_db"], r["finding_band_error_after_db"])

@@ -155,6 +155,9 @@ def grade_bench(bench, result: dict) -> dict:
             row[k] = f["evidence"].get(k) if f else None
         j = issue_band_errors(eff.cause, row)
         row.update(criterion_met=bool(j["criterion_met"]), judged_gain_db=j["gain_db"])
+        if eff.cause == "sensor_noise":
+            # What the fit returns: the floors at the sensors' true densities (within FLOOR_AGREEMENT).
+            row["floor_right"] = f is not None and own_floor
         rows.append(row)
     cal = {c.parameter: c for c in truth.calibration}
     fitted = []
