@@ -29,7 +29,7 @@ from ..linearity import psd_deviation_db
 from ..road import classify, temporal_psd
 from ..spectra.speed_mixture import check_speed_bins
 from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, low_shape,
-                       mode_factor, welch_kernel_matrix)
+                       mode_factor, rolloff_factor, welch_kernel_matrix)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
                       resolved_weight)
 
@@ -150,7 +150,8 @@ class Context:
             self._cache[key] = T
         return T
 
-    def unit_batch(self, state: ModelState, overrides: dict | None = None, speed_scale=None) -> np.ndarray:
+    def unit_batch(self, state: ModelState, overrides: dict | None = None, speed_scale=None,
+                   roads=None) -> np.ndarray:
         """Broadband model at unit road level on the fine grid for a batch, (B, n_channels, n_fine).
 
         ``overrides`` {config path: (B,) values} as for :meth:`transfer_speeds`; ``speed_scale``
@@ -158,18 +159,23 @@ class Context:
         contact-patch length (so those stay where they are in frequency and only the
         wheelbase delay ``p/v`` moves: the speed scan). A ride with a speed trace is the
         time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`,
-        weights as there). The state's added modes multiply the result.
+        weights as there). ``roads`` (B,) states whose road shape (waviness, λ_min, roll-off,
+        contact patch) each member takes in place of ``state``'s, on ``state``'s configuration
+        (the road-shape scans; not with ``speed_scale``). The state's added modes multiply the result.
         """
         overrides = dict(overrides or {})
         ratios, weights = self.speed_bins if self.speed_bins is not None else (np.ones(1), np.ones(1))
         sizes = [np.size(v) for v in overrides.values()] + ([np.size(speed_scale)] if speed_scale is not None else [])
+        sizes += [len(roads)] if roads is not None else []
         B = max(sizes, default=1)
         x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))
         v_member = np.broadcast_to(np.asarray(overrides.get("speed_kmh", state.speed_m_s * 3.6), dtype=float),
                                    (B,)) / 3.6 * x
         speeds = ratios[:, None] * v_member[None, :]                           # (K, B) [m/s]
         T = self.transfer_speeds(state.config, overrides, speeds)              # (K, B, nch, n_fine)
-        if speed_scale is None and "speed_kmh" not in overrides:               # one road per speed bin
+        if roads is not None:                                                 # one road per member
+            G = np.stack([[self.road(r, speed_m_s=v) for r, v in zip(roads, row)] for row in speeds])
+        elif speed_scale is None and "speed_kmh" not in overrides:             # one road per speed bin
             G = np.stack([self.road(state, speed_m_s=v) for v in speeds[:, 0]])[:, None, :]
         else:
             G = np.stack([[self.road(state.with_(lambda_min_m=state.lambda_min_m * xi, envelope_m=state.envelope_m * xi),
@@ -211,16 +217,24 @@ class Context:
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
-        and the speed.
+        and the speed. With a finite ``state.cutoff_slope`` Δw the road continues beyond
+        ``v/λ_min`` as ``(f λ_min / v)^(−Δw)`` times the ISO 8608 line
+        (:func:`~freqscoot.diagnosis.expected.rolloff_factor`).
         """
         v = state.speed_m_s if speed_m_s is None else float(speed_m_s)
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
+        hard = not np.isfinite(state.cutoff_slope)
         if f is None:
             f, h = self.f_fine, self.cell
-            G = temporal_psd(np.clip(f, lo, hi), v, 1.0, state.waviness)
-            G = G * np.clip((hi - (f - 0.5 * h)) / h, 0.0, 1.0) * np.clip((f + 0.5 * h - lo) / h, 0.0, 1.0)
+            G = temporal_psd(np.clip(f, lo, hi if hard else None), v, 1.0, state.waviness)
+            G = G * np.clip((f + 0.5 * h - lo) / h, 0.0, 1.0)
+            # A hard cut weights its cell by the part inside the band; a finite roll-off is
+            # continuous at the break and is evaluated at the cell centres.
+            G = G * (np.clip((hi - (f - 0.5 * h)) / h, 0.0, 1.0) if hard else
+                     rolloff_factor(f / v, state.lambda_min_m, state.cutoff_slope))
         else:
-            G = temporal_psd(f, v, 1.0, state.waviness, state.lambda_min_m, float(state.config["lambda_max_m"]))
+            G = temporal_psd(f, v, 1.0, state.waviness, None, float(state.config["lambda_max_m"]))
+            G = G * rolloff_factor(np.asarray(f) / v, state.lambda_min_m, state.cutoff_slope)
         if state.envelope_m > 0:
             G = G * envelope_factor(f / v, state.envelope_m)
         return G
@@ -232,7 +246,8 @@ class Context:
         added modes; not the level, lines or floors): the level and additive fits call it
         hundreds of times per diagnosis for a handful of distinct states.
         """
-        key = (id(state.config), float(state.waviness), float(state.lambda_min_m), float(state.envelope_m),
+        key = (id(state.config), float(state.waviness), float(state.lambda_min_m), float(state.cutoff_slope),
+               float(state.envelope_m),
                tuple((m.frequency_hz, m.damping_ratio, tuple(sorted(m.participation.items()))) for m in state.modes))
         hit = self._broadband.get(key)
         if hit is not None and hit[0] is state.config:

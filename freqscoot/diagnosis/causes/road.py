@@ -24,26 +24,80 @@ def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
                      ctx.channels, None, 1, {"residual_slope_db_per_decade": slope})
 
 
-def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
-    """Smaller λ_min: the data has road content above the model's v/λ_min (paper Section 4)."""
+#: Longest road cut-off wavelength λ_c [m] the scan tries. Assumption: a road's short-wavelength
+#: end lies below 0.4 m (the paper uses λ_min = 0.1 m); a break at longer wavelengths is a
+#: change of the road's exponent over its main band (``road_waviness``, two-slope roads).
+CUTOFF_LAMBDA_MAX_M = 0.4
+#: Extra exponents Δw [-] of the road beyond its cut-off the scan tries (``inf``: the paper's
+#: hard cut at λ_min, Section 4). Assumption: a cut-off steepens the road at least as a
+#: first-order smoothing of the profile does (Δw = 2); less is a change of the exponent
+#: (``road_waviness``).
+CUTOFF_SLOPES = (2.0, 3.0, 4.0, 6.0, 8.0, float("inf"))
+#: Cut-off frequencies of the coarse scan (log-spaced from v/CUTOFF_LAMBDA_MAX_M to 1.5× the
+#: band top, where a cut-off no longer shows in the band) and of its refinement around the best.
+CUTOFF_GRID_POINTS = 32
+CUTOFF_REFINE_POINTS = 12
+
+
+def _cutoff_chi2(ctx: Context, state: ModelState, f_cut, slopes):
+    """Road level and chi-square for the road cut at ``f_cut`` [Hz] with roll-off ``slopes``
+    Δw [-] (equal-length arrays; one batched evaluation, :meth:`Context.chi2_level_batch`)."""
     v = state.speed_m_s
-    f_cut = v / state.lambda_min_m
-    if f_cut >= ctx.f[-1]:
+    roads = [state.with_(lambda_min_m=float(v / fc), cutoff_slope=float(dw)) for fc, dw in zip(f_cut, slopes)]
+    return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))
+
+
+def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
+    """The road's short-wavelength end where the data show it, shorter or longer than the model's λ_min.
+
+    The road follows ISO 8608 (paper Eq. 2) up to the cut-off frequency ``f_c = v/λ_c`` and
+    falls faster beyond it by ``(f/f_c)^(−Δw)`` (:func:`~freqscoot.diagnosis.expected.rolloff_factor`,
+    the split power law of measured road spectra; ``Δw = ∞`` is the paper's hard cut at
+    λ_min, Section 4). ``f_c`` is scanned on both sides of the model's ``v/λ_min``, from
+    ``v/CUTOFF_LAMBDA_MAX_M`` to 1.5× the band top, jointly with Δw over
+    :data:`CUTOFF_SLOPES`, in batched evaluations (road level fitted per member), then refined
+    around the best.
+
+    **The cut-off the data show** is defined as the break ``f_c`` of the fitted split power
+    law: the frequency where the road content leaves the ISO 8608 line, i.e. the corner where
+    the asymptotes below and above meet (for a Butterworth-like knee ``1/(1 + (f/f_c)^{2m})``
+    this is also its −3 dB point; for a hard cut it is the cut). It is the finding's
+    ``frequency_hz`` [Hz] where it lies inside the band. Where the fitted ``f_c`` lies at or
+    above the band top, the data hold road content through the whole band and the cut-off
+    does not show; ``frequency_hz`` is then the model's ``v/λ_min``, above which the data
+    hold road content the model lacks. The model's cut-off is in the evidence as
+    ``model_cutoff_hz``, the fitted one as ``data_cutoff_hz`` [Hz] (None: above the band).
+    Two parameters (f_c and Δw).
+    """
+    v = state.speed_m_s
+    f_model = v / state.lambda_min_m
+    f_top = float(ctx.f[-1])
+    f_lo = v / CUTOFF_LAMBDA_MAX_M
+    if f_lo >= f_top:
         return None
-    above = ctx.f > f_cut
-    excess = float(np.mean(ctx.residual(state)[:, above]) * _DB)
-    # Candidate cut-offs from just above the model's to beyond the band (= no cut-off in band).
-    grid = v / np.geomspace(f_cut * 1.02, ctx.f[-1] * 1.5, 40)
-
-    def obj(lmin):
-        return ctx.chi2(ctx.fit_level(state.with_(lambda_min_m=float(lmin))))
-
-    vals = [obj(x) for x in grid]
-    lmin = float(grid[int(np.argmin(vals))])
-    new = ctx.fit_level(state.with_(lambda_min_m=lmin))
-    return Candidate("road_cutoff", "lambda_min", new, {"lambda_min_m": lmin, "model_lambda_min_m": state.lambda_min_m},
-                     _helped(ctx, state, new) or ctx.channels, f_cut,
-                     1, {"model_cutoff_hz": f_cut, "excess_above_cutoff_db": excess})
+    grid = np.geomspace(f_lo, 1.5 * f_top, CUTOFF_GRID_POINTS)
+    fc = np.repeat(grid, len(CUTOFF_SLOPES))
+    dw = np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
+    _, chi = _cutoff_chi2(ctx, state, fc, dw)
+    i = int(np.argmin(chi))
+    slope = float(dw[i])
+    j = int(np.searchsorted(grid, fc[i]))
+    fine = np.geomspace(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)], CUTOFF_REFINE_POINTS)
+    _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, slope))
+    f_fit = float(fine[int(np.argmin(chi_f))]) if np.min(chi_f) < chi[i] else float(fc[i])
+    in_band = f_fit < f_top
+    if not in_band and f_model >= f_top:
+        return None                              # neither cut-off shows in the band
+    new = ctx.fit_level(state.with_(lambda_min_m=v / f_fit, cutoff_slope=slope))
+    above = ctx.f > min(f_model, f_fit)
+    excess = float(np.mean(ctx.residual(state)[:, above]) * _DB) if np.any(above) else 0.0
+    return Candidate("road_cutoff", "lambda_min", new,
+                     {"lambda_min_m": v / f_fit, "model_lambda_min_m": state.lambda_min_m,
+                      "cutoff_slope": slope if np.isfinite(slope) else None},
+                     _helped(ctx, state, new) or ctx.channels, f_fit if in_band else f_model, 2,
+                     {"model_cutoff_hz": f_model, "data_cutoff_hz": f_fit if in_band else None,
+                      "cutoff_slope": slope if np.isfinite(slope) else None, "hard_cut": not np.isfinite(slope),
+                      "excess_above_cutoff_db": excess})
 
 
 def fit_tire_enveloping(ctx: Context, state: ModelState) -> Candidate | None:
