@@ -11,8 +11,8 @@ At channel c and frequency f [Hz] the model acceleration PSD [(m/s²)²/Hz] is
 * ``G(f) = G_d(n0)·(n/n0)^(−w)/v · E(n)`` with ``n = f/v`` [cycles/m] inside
   ``[1/λ_max, 1/λ_min]`` and zero outside (paper Eq. 2; ISO 8608). ``G_d(n0)`` [m³] is
   always fitted; ``w`` (``road_waviness``) and ``λ_min`` (``road_cutoff``) on evidence.
-  ``road_cutoff`` may also give the road a finite roll-off beyond ``1/λ_min`` instead of the
-  paper's hard cut: a split power law, ``G_d(n) · (n λ_min)^(−Δw)`` for ``n > 1/λ_min``
+  ``road_cutoff`` may also give the road a finite roll-off about ``1/λ_min`` instead of the
+  paper's hard cut: a smoothly broken power law, ``G_d(n) · (1 + (n λ_min)²)^(−Δw/2)``
   (:func:`rolloff_factor`; ``Δw = ∞`` is the hard cut).
   ``E(n) = exp(−(2π n a)²)`` is the contact-patch (``tire_enveloping``) filter on the
   road PSD: a Gaussian contact pressure distribution of standard deviation ``a`` [m]
@@ -87,7 +87,7 @@ class ModelState:
     #: channel -> (P [(m/s²)²/Hz], f_c [Hz]): low-frequency content the road does not make
     #: (``rider_input``, ``orientation_leak``), ``P / (1 + (f/f_c)⁴)``.
     low: dict = field(default_factory=dict)
-    #: Δw [-], the road's extra exponent beyond ``1/λ_min`` (:func:`rolloff_factor`);
+    #: Δw [-], the road's extra exponent well beyond ``1/λ_min`` (:func:`rolloff_factor`);
     #: ``inf`` is the paper's hard cut at λ_min (Section 4).
     cutoff_slope: float = float("inf")
 
@@ -109,20 +109,22 @@ def low_shape(f, fc_hz: float):
 
 
 def rolloff_factor(n, lambda_min_m: float, slope: float):
-    """Road PSD factor [-] of the split power law beyond the cut-off: ``(n λ_min)^(−Δw)`` for
-    ``n > 1/λ_min``, 1 below, at spatial frequency n [cycles/m]; ``slope`` Δw [-], ``inf`` = 0
-    above (the paper's hard cut at λ_min, Section 4).
+    """Road PSD factor [-] of a finite cut-off at spatial frequency n [cycles/m]:
+    ``(1 + (n λ_min)²)^(−Δw/2)``, ``slope`` Δw [-]; ``inf``: 1 up to ``1/λ_min`` and 0 above
+    (the paper's hard cut at λ_min, Section 4).
 
-    A road spectrum that follows ISO 8608 (paper Eq. 2) down to a wavelength λ_min and falls
-    faster beyond it is the two-slope ("split") form fitted to measured profiles (Dodds &
-    Robson 1973, J. Sound Vib. 31:175-183; Andrén 2006, Int. J. Vehicle Design 40:2-14); the
-    break n = 1/λ_min is where the road stops following the ISO line, the corner of the two
-    asymptotes.
+    A smoothly broken power law: the road follows ISO 8608 (paper Eq. 2) well below
+    ``1/λ_min`` and falls faster by ``n^(−Δw)`` well above it, the two-slope form of measured
+    road spectra (Dodds & Robson 1973, J. Sound Vib. 31:175-183; Andrén 2006, Int. J.
+    Vehicle Design 40:2-14) with the break rounded over about an octave. Physically it is the
+    profile smoothed by Δw/2 first-order (exponential-kernel) averages of length
+    ``λ_min/(2π)`` along the road, each of power transfer ``1/(1 + (2π n ℓ)²)``. The break
+    ``1/λ_min`` is the corner where the asymptotes below and above meet.
     """
     x = np.asarray(n, dtype=float) * lambda_min_m
     if not np.isfinite(slope):
         return np.where(x <= 1.0, 1.0, 0.0)
-    return np.where(x <= 1.0, 1.0, np.maximum(x, 1.0) ** (-float(slope)))
+    return (1.0 + x * x) ** (-0.5 * float(slope))
 
 
 def envelope_factor(n, a_m: float):

@@ -217,9 +217,8 @@ class Context:
         On the fine grid (``f`` None) each cell is weighted by the fraction of it inside the
         road band ``[v/λ_max, v/λ_min]``, so the cut-off sits exactly where it is, not at the
         nearest cell centre, and the side-lobe leakage above it varies smoothly with λ_min
-        and the speed. With a finite ``state.cutoff_slope`` Δw the road continues beyond
-        ``v/λ_min`` as ``(f λ_min / v)^(−Δw)`` times the ISO 8608 line
-        (:func:`~freqscoot.diagnosis.expected.rolloff_factor`).
+        and the speed. With a finite ``state.cutoff_slope`` Δw the road is the ISO 8608 line
+        times ``(1 + (f λ_min / v)²)^(−Δw/2)`` (:func:`~freqscoot.diagnosis.expected.rolloff_factor`).
         """
         v = state.speed_m_s if speed_m_s is None else float(speed_m_s)
         lo, hi = v / float(state.config["lambda_max_m"]), v / state.lambda_min_m
@@ -229,7 +228,7 @@ class Context:
             G = temporal_psd(np.clip(f, lo, hi if hard else None), v, 1.0, state.waviness)
             G = G * np.clip((f + 0.5 * h - lo) / h, 0.0, 1.0)
             # A hard cut weights its cell by the part inside the band; a finite roll-off is
-            # continuous at the break and is evaluated at the cell centres.
+            # smooth and is evaluated at the cell centres.
             G = G * (np.clip((hi - (f - 0.5 * h)) / h, 0.0, 1.0) if hard else
                      rolloff_factor(f / v, state.lambda_min_m, state.cutoff_slope))
         else:

@@ -41,7 +41,8 @@ def fitted_parameters(truth, diagnosis: dict) -> list[dict]:
     None) for every extension parameter the bench has a truth for: any calibration
     parameter (``tires.damping_front_Ns_m`` …, by name), ``speed_kmh`` (true speed),
     ``waviness`` (the high-n slope of the bench road), ``lambda_min_m`` (the road knee λ_c
-    or, without a cut-off effect, None), ``patch_sigma_m`` (against the Gaussian σ with the
+    or, without a cut-off effect, None), ``cutoff_slope`` (the extra exponent Δw beyond it: 4
+    for the bench's fourth-order knee), ``patch_sigma_m`` (against the Gaussian σ with the
     same second moment as the bench's parabolic averaging, ``a/√5``), ``floor_m2_s4_per_hz``
     per channel (against the channel's white density², the in-band PSD of the noise),
     ``frequency_hz`` of an added mode and ``fundamental_hz`` of lines.
@@ -75,6 +76,10 @@ def fitted_parameters(truth, diagnosis: dict) -> list[dict]:
         if "lambda_min_m" in par:
             add(cause, "lambda_min_m", par["lambda_min_m"],
                 named["road_cutoff"]["parameters"]["lambda_c_m"] if "road_cutoff" in named else None)
+        if "cutoff_slope" in par:
+            # The bench's knee 1/(1 + (n·λ_c)⁴) (simulate.road_spectrum) falls as an extra n⁻⁴
+            # beyond λ_c: the split power law's Δw = 4 (None fitted: the hard cut, Δw = ∞).
+            add(cause, "cutoff_slope", par["cutoff_slope"], 4.0 if "road_cutoff" in named else None)
         if "patch_sigma_m" in par:
             a = (named.get("tire_enveloping") or {}).get("parameters", {}).get("averaging_half_length_m") \
                 or back["tire_enveloping"]["parameters"]["contact_half_length_m"]

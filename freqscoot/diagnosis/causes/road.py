@@ -24,14 +24,16 @@ def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
                      ctx.channels, None, 1, {"residual_slope_db_per_decade": slope})
 
 
-#: Longest road cut-off wavelength λ_c [m] the scan tries. Assumption: a road's short-wavelength
-#: end lies below 0.4 m (the paper uses λ_min = 0.1 m); a break at longer wavelengths is a
-#: change of the road's exponent over its main band (``road_waviness``, two-slope roads).
-CUTOFF_LAMBDA_MAX_M = 0.4
+#: Longest road cut-off wavelength λ_c [m] the scan tries: 1/2.83 m, the short end of the
+#: spatial-frequency range over which ISO 8608 classifies roads (0.011-2.83 cycles/m). Within
+#: that range a road is described by its level and exponent (a break there is a change of
+#: exponent, ``road_waviness``); its short-wavelength end lies beyond it (the paper: 0.1 m).
+CUTOFF_LAMBDA_MAX_M = 1.0 / 2.83
 #: Extra exponents Δw [-] of the road beyond its cut-off the scan tries (``inf``: the paper's
-#: hard cut at λ_min, Section 4). Assumption: a cut-off steepens the road at least as a
-#: first-order smoothing of the profile does (Δw = 2); less is a change of the exponent
-#: (``road_waviness``).
+#: hard cut at λ_min, Section 4). Assumption: a cut-off steepens the road at least as one
+#: first-order smoothing of the profile does (Δw = 2; less is a change of the exponent,
+#: ``road_waviness``); at Δw = 8 the road is 28 dB down one octave above the break, at the
+#: residual's ±30 dB clip, so steeper roll-offs are the hard cut.
 CUTOFF_SLOPES = (2.0, 3.0, 4.0, 6.0, 8.0, float("inf"))
 #: Cut-off frequencies of the coarse scan (log-spaced from v/CUTOFF_LAMBDA_MAX_M to 1.5× the
 #: band top, where a cut-off no longer shows in the band) and of its refinement around the best.
@@ -50,24 +52,32 @@ def _cutoff_chi2(ctx: Context, state: ModelState, f_cut, slopes):
 def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     """The road's short-wavelength end where the data show it, shorter or longer than the model's λ_min.
 
-    The road follows ISO 8608 (paper Eq. 2) up to the cut-off frequency ``f_c = v/λ_c`` and
-    falls faster beyond it by ``(f/f_c)^(−Δw)`` (:func:`~freqscoot.diagnosis.expected.rolloff_factor`,
-    the split power law of measured road spectra; ``Δw = ∞`` is the paper's hard cut at
-    λ_min, Section 4). ``f_c`` is scanned on both sides of the model's ``v/λ_min``, from
+    The road follows ISO 8608 (paper Eq. 2) well below the cut-off frequency ``f_c = v/λ_c``
+    and falls faster by ``(f/f_c)^(−Δw)`` well above it: ``× (1 + (f/f_c)²)^(−Δw/2)``
+    (:func:`~freqscoot.diagnosis.expected.rolloff_factor`, a smoothly broken power law, the
+    two-slope form of measured road spectra; ``Δw = ∞`` is the paper's hard cut at λ_min,
+    Section 4). ``f_c`` is scanned on both sides of the model's ``v/λ_min``, from
     ``v/CUTOFF_LAMBDA_MAX_M`` to 1.5× the band top, jointly with Δw over
     :data:`CUTOFF_SLOPES`, in batched evaluations (road level fitted per member), then refined
-    around the best.
+    around the best. A cut-off inside the band is kept only where it beats the road running
+    through the band (the best break beyond the band top) by ``2·ln n_eff``, the information
+    criterion's price of its two parameters; a best break on the scan's lower edge is not
+    accepted (as the calibrations' range edges): the road is then taken to run through the band.
 
-    **The cut-off the data show** is defined as the break ``f_c`` of the fitted split power
-    law: the frequency where the road content leaves the ISO 8608 line, i.e. the corner where
-    the asymptotes below and above meet (for a Butterworth-like knee ``1/(1 + (f/f_c)^{2m})``
-    this is also its −3 dB point; for a hard cut it is the cut). It is the finding's
+    **The cut-off the data show** is defined as the break ``f_c`` of the fitted roll-off: the
+    corner frequency where its asymptotes, the ISO 8608 line below and the steeper power law
+    above, meet (for a Butterworth-type knee ``1/(1 + (f/f_c)^{2m})`` the corner is also its
+    −3 dB point; for a hard cut it is the cut). Not the −3 dB point of the fitted shape: with
+    the log residual clipped at ±30 dB and the vehicle's own misfit beside the road's, a
+    fitted shape's −3 dB point moves with the shape family (a Gaussian fitted to a
+    fourth-order knee at 25-30 Hz over 1-100 Hz puts it 20-36 % high; a hard cut lands
+    near the knee's −30 dB point). It is the finding's
     ``frequency_hz`` [Hz] where it lies inside the band. Where the fitted ``f_c`` lies at or
     above the band top, the data hold road content through the whole band and the cut-off
     does not show; ``frequency_hz`` is then the model's ``v/λ_min``, above which the data
     hold road content the model lacks. The model's cut-off is in the evidence as
     ``model_cutoff_hz``, the fitted one as ``data_cutoff_hz`` [Hz] (None: above the band).
-    Two parameters (f_c and Δw).
+    Two parameters (f_c and Δw) with the cut-off in the band; one (λ_min moved out of it) without.
     """
     v = state.speed_m_s
     f_model = v / state.lambda_min_m
@@ -79,12 +89,24 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     fc = np.repeat(grid, len(CUTOFF_SLOPES))
     dw = np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
     _, chi = _cutoff_chi2(ctx, state, fc, dw)
-    i = int(np.argmin(chi))
+    # A cut-off inside the band must beat the road running through the band (the best
+    # cut-off beyond the top) by the information criterion's price of its two parameters.
+    beyond = fc >= f_top
+    inside = ~beyond & (chi < np.min(chi[beyond]) - 2.0 * np.log(ctx.n_eff))
+    i = int(np.argmin(np.where(inside, chi, np.inf))) if np.any(inside) else int(np.argmin(np.where(beyond, chi, np.inf)))
+    f_fit = float(fc[i])
+    if inside[i]:
+        j = int(np.searchsorted(grid, fc[i]))
+        fine = np.geomspace(grid[max(j - 1, 0)], min(grid[min(j + 1, grid.size - 1)], f_top), CUTOFF_REFINE_POINTS)
+        _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, dw[i]))
+        if np.min(chi_f) < chi[i]:
+            f_fit = float(fine[int(np.argmin(chi_f))])
+        if f_fit <= grid[0] * (1.0 + 1e-9):
+            # Best on the scan's lower edge: the roll-off is not this form's (as the
+            # calibrations' range edges); the road is taken to run through the band.
+            i = int(np.argmin(np.where(beyond, chi, np.inf)))
+            f_fit = float(fc[i])
     slope = float(dw[i])
-    j = int(np.searchsorted(grid, fc[i]))
-    fine = np.geomspace(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)], CUTOFF_REFINE_POINTS)
-    _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, slope))
-    f_fit = float(fine[int(np.argmin(chi_f))]) if np.min(chi_f) < chi[i] else float(fc[i])
     in_band = f_fit < f_top
     if not in_band and f_model >= f_top:
         return None                              # neither cut-off shows in the band
@@ -94,7 +116,7 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     return Candidate("road_cutoff", "lambda_min", new,
                      {"lambda_min_m": v / f_fit, "model_lambda_min_m": state.lambda_min_m,
                       "cutoff_slope": slope if np.isfinite(slope) else None},
-                     _helped(ctx, state, new) or ctx.channels, f_fit if in_band else f_model, 2,
+                     _helped(ctx, state, new) or ctx.channels, f_fit if in_band else f_model, 2 if in_band else 1,
                      {"model_cutoff_hz": f_model, "data_cutoff_hz": f_fit if in_band else None,
                       "cutoff_slope": slope if np.isfinite(slope) else None, "hard_cut": not np.isfinite(slope),
                       "excess_above_cutoff_db": excess})
