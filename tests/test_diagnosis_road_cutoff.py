@@ -4,13 +4,14 @@
 with a smoothly broken power-law roll-off (``causes/road.py``). On the project's own model (a hard cut
 in the data, the paper's form) the finding's frequency is the data's cut-off whether it lies
 below or above the model's. On the test bench (a smooth 4th-order knee the fit does not
-share) the cause is named, but the fitted break is not within 5 % of the knee: the strict
-xfail below carries the measured numbers.
+share) the cause is named and its frequency is the data's, but within 5 % of the knee in
+only 4 of 10 runs: the strict xfail below carries the measured numbers.
 """
 
 import numpy as np
 import pytest
 
+from freqscoot.analysis import POINTS
 from freqscoot.config import CASES, load_config
 from freqscoot.diagnosis import diagnose
 from freqscoot.diagnosis.expected import ModelState, rolloff_factor
@@ -22,6 +23,7 @@ from freqscoot.diagnosis.spectra import measured_spectra
 from freqscoot.road import temporal_psd
 from freqscoot.simulation import simulate
 from freqscoot.testbench import bench_run
+from freqscoot.testbench.grading import grade
 
 BENCH_SEEDS = range(10)
 
@@ -52,21 +54,26 @@ def test_context_road_rolloff_matches_iso_line():
     assert np.allclose(ctx.road(st.with_(cutoff_slope=np.inf), f), np.where(f <= v / 0.1, iso, 0.0))
 
 
+#: The accelerometers' white noise density in the own-model runs [m/s²/√Hz]: 150 µg/√Hz, a
+#: phone-class MEMS sensor (the generator draws 50-300 µg/√Hz).
+NOISE_DENSITY = 150e-6 * 9.80665
+
+
 def _own_run(data_lambda_min_m: float, seed: int):
     """The paper's 2.5 bar / 23 km/h time-domain reference on a road cut at ``data_lambda_min_m``
-    (a hard cut, the model's own form) with the generator's accelerometer noise."""
+    (a hard cut, the model's own form) with white accelerometer noise of NOISE_DENSITY."""
     cfg = load_config(CASES[0])
     rng = np.random.default_rng(seed)
     res = simulate(cfg.replace(lambda_min_m=data_lambda_min_m), 60.0, 1000.0, int(rng.integers(2 ** 31)),
                    road_class="A")
-    return _as_run(res.outputs, res.time_s, 1000.0, cfg, CASES[0], rng)
+    return _as_run(res.outputs, res.time_s, 1000.0, cfg, CASES[0], rng, dict.fromkeys(POINTS, NOISE_DENSITY))
 
 
 @pytest.mark.parametrize("data_lambda_min_m", [0.16, 0.075], ids=["below_model", "above_model"])
 def test_own_model_cutoff_at_the_data(data_lambda_min_m):
     """Model λ_min = 0.1 m (63.9 Hz); the data's road ends at 39.9 Hz (below) or 85.2 Hz
-    (above): the finding names the data's cut-off within 5 %, the model's in evidence, and
-    no narrow cause."""
+    (above): the finding names the data's cut-off within 5 %, the model's in evidence. The
+    only narrow cause named is the sensor noise the run holds, at its density within ±3 dB."""
     cfg = load_config(CASES[0])
     v = float(cfg["speed_kmh"]) / 3.6
     res = diagnose(_own_run(data_lambda_min_m, seed=1), cfg, intervals=False).to_dict()
@@ -74,7 +81,11 @@ def test_own_model_cutoff_at_the_data(data_lambda_min_m):
     assert f["frequency_hz"] == pytest.approx(v / data_lambda_min_m, rel=0.05)
     assert f["evidence"]["model_cutoff_hz"] == pytest.approx(v / 0.1)
     assert f["evidence"]["data_cutoff_hz"] == pytest.approx(f["frequency_hz"])
-    assert not [x["cause"] for x in res["findings"] if x["cause"] in NARROW_CAUSES]
+    assert {x["cause"] for x in res["findings"] if x["cause"] in NARROW_CAUSES} <= {"sensor_noise"}
+    for e in res["extensions"]:
+        if e["cause"] == "sensor_noise":
+            floors = np.array(list(e["parameters"]["floor_m2_s4_per_hz"].values()))
+            assert np.all(np.abs(10 * np.log10(floors / NOISE_DENSITY ** 2)) < 3.0), floors
 
 
 @pytest.fixture(scope="module")
@@ -85,19 +96,32 @@ def bench_rows():
         res = diagnose(b.run, None, axes=b.axes, intervals=False).to_dict()
         g = grade_bench(b, res)
         f = next((x for x in res["findings"] if x["cause"] == "road_cutoff"), None)
-        rows.append({"hit": g["named"][0]["hit"], "error": g["named"][0]["frequency_error"],
-                     "narrow": g["narrow_findings"], "found": f and f["frequency_hz"],
-                     "model": f and f["evidence"]["model_cutoff_hz"]})
+        knee = b.truth.named[0].frequency_hz
+        rows.append({"seed": seed, "hit": g["named"][0]["hit"], "error": g["named"][0]["frequency_error"],
+                     "narrow": g["narrow_findings"], "knee": knee, "found": f and f["frequency_hz"],
+                     "model": f and f["evidence"]["model_cutoff_hz"],
+                     "params": {r["parameter"]: r for r in grade(b.truth, res)["parameters"] if r["cause"] == "road_cutoff"}})
     return rows
 
 
-def test_bench_cutoff_named_below_the_model(bench_rows):
-    """The bench's knee (25-50 Hz) lies below the model's 63.9 Hz: the cause is named in ≥ 9/10
-    and the frequency reported is the data's, below the model's cut-off, not the model's."""
+def test_bench_cutoff_named_at_the_data(bench_rows):
+    """The bench's knee (25-50 Hz) lies below the model's 63.9 Hz: the cause is named in ≥ 9/10,
+    the frequency reported is the data's (below the model's cut-off) and nearer the knee than
+    the model's cut-off is, in ≥ 9/10; the grader pairs the fitted λ_min and Δw with the knee's."""
     assert sum(r["hit"] for r in bench_rows) >= 9, bench_rows
-    assert sum(r["hit"] and r["found"] < 0.95 * r["model"] for r in bench_rows) >= 9, bench_rows
+    closer = [r["hit"] and r["found"] < 0.95 * r["model"] and abs(r["found"] - r["knee"]) < abs(r["model"] - r["knee"])
+              for r in bench_rows]
+    assert sum(closer) >= 9, bench_rows
+    for r in bench_rows:
+        if r["hit"]:
+            assert r["params"]["lambda_min_m"]["true"] == pytest.approx(r["model"] * 0.1 / r["knee"])
+            assert r["params"]["cutoff_slope"]["true"] == 4.0
 
 
-@pytest.mark.xfail(strict=True, reason="measured on seeds 0-9: PLACEHOLDER")
+@pytest.mark.xfail(strict=True, reason=(
+    "measured on seeds 0-9: 4/10 within 5 % (seeds 0, 1, 4, 5: +1.3, -4.6, +1.4, -0.2 %), median |error| "
+    "9.7 %; the three knees at 25-29 Hz are placed 14-38 % high (seeds 2, 7, 8: 32.8, 37.5, 34.6 Hz), seeds 3, 6, 9 "
+    "+8, -11, +13 %: the bench's own high-frequency misfit (contact patch, frame, sensor) shares the band with the knee"))
 def test_bench_cutoff_frequency_within_5_percent(bench_rows):
+    """The issue's criterion: frequency within 5 % of the bench's knee in ≥ 9/10."""
     assert sum(r["error"] is not None and r["error"] <= 0.05 for r in bench_rows) >= 9, bench_rows
