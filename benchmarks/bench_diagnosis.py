@@ -23,7 +23,8 @@ import time  # noqa: E402
 from freqscoot.errors import FreqscootError  # noqa: E402
 from freqscoot.diagnosis import diagnose  # noqa: E402
 from freqscoot.diagnosis.generator import hidden_effect_run  # noqa: E402
-from freqscoot.diagnosis.scoring import markdown_summary, own_model_rows, run_bench, summary_rows  # noqa: E402
+from freqscoot.diagnosis.scoring import (BENCH_CONDITIONS, QUIET, markdown_summary, own_model_rows,  # noqa: E402
+                                        run_bench, summary_rows)
 from freqscoot.testbench import bench_run  # noqa: E402
 
 #: Named effects of the bench that the diagnosis has a cause for.
@@ -58,20 +59,28 @@ def timing():
 
 
 def bench_table(seeds, clean_seeds):
+    """One row per bench effect (under its riding condition, ``scoring.BENCH_CONDITIONS``),
+    and the runs without one under each condition used."""
     table = []
     for cause in BENCH_EFFECTS:
         graded, times = [], []
         for s in seeds:
-            g, _, t = run_bench(s, (cause,))
+            g, _, t = run_bench(s, (cause,), **BENCH_CONDITIONS.get(cause, {}))
             graded.append(g)
             times.append(t)
-        table.append(summary_rows(cause, graded, times))
-    graded, times = [], []
-    for s in clean_seeds:
-        g, _, t = run_bench(s, ())
-        graded.append(g)
-        times.append(t)
-    table.append(summary_rows("none", graded, times))
+        row = summary_rows(cause, graded, times)
+        if cause in BENCH_CONDITIONS:
+            row["cause"] += " (quiet run)"
+        table.append(row)
+    for label, cond in (("none", {}), ("none (quiet run)", QUIET)):
+        graded, times = [], []
+        for s in clean_seeds:
+            g, _, t = run_bench(s, (), **cond)
+            graded.append(g)
+            times.append(t)
+        row = summary_rows("none", graded, times)
+        row["cause"] = label
+        table.append(row)
     return table
 
 
@@ -85,7 +94,7 @@ def size_table(seeds, scales=(0.1, 0.25, 0.5, 0.75, 1.0), causes=BENCH_EFFECTS):
             rows, failed = [], 0
             for s in seeds:
                 try:
-                    rows.append(run_bench(s, (cause,), sizes=s_)[0]["named"][0])
+                    rows.append(run_bench(s, (cause,), sizes=s_, **BENCH_CONDITIONS.get(cause, {}))[0]["named"][0])
                 except FreqscootError:
                     failed += 1
             gains = sorted(r["judged_gain_db"] for r in rows if r["judged_gain_db"] is not None)

@@ -27,6 +27,23 @@ MIN_NOISE_RELATIVE = 1e-12
 #: cut-off, nonlinearity, calibration misfit), not noise: the 6.5-8.4 mg/√Hz fitted to
 #: phone rides (issue #8) is refused.
 MAX_NOISE_DENSITY = 1e-3 * 9.80665
+#: Shortest span [octaves] of contiguous bins over which a floor must exceed the rest of the
+#: model for it to be a white floor: under a spectrum that falls with frequency a floor, once
+#: reached, dominates the band above it. A level that only fills the model's notches (the
+#: tires' contact-patch zeros, the wheelbase filter's) dominates a notch's width — a few
+#: bins, a few % of the frequency — and is content the model lacks there, not noise.
+MIN_FLOOR_SPAN_OCTAVES = 1.0 / 3.0
+
+
+def floor_span_octaves(f: np.ndarray, floor: float, rest: np.ndarray) -> float:
+    """Longest contiguous stretch [octaves] of bins ``f`` [Hz] where ``floor`` exceeds ``rest``
+    (the model without the floor, (nb,) [(m/s²)²/Hz])."""
+    above = np.concatenate([[False], floor > rest, [False]])
+    edges = np.flatnonzero(np.diff(above.astype(int)))
+    if edges.size == 0:
+        return 0.0
+    starts, stops = edges[0::2], edges[1::2] - 1
+    return float(np.max(np.log2(f[stops] / f[starts]))) if starts.size else 0.0
 
 
 def noise_floor_minimum(S: np.ndarray) -> float:
@@ -74,7 +91,9 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
         if c not in noise or c in state.noise or noise[c] >= 0.99 * MAX_NOISE_DENSITY ** 2:
             continue
         lr[c] = float((before[i] - after[i]) / max(1.0, after[i] / max(n_ch - 1.0, 1.0)))
-    keep = {c: noise[c] for c, x in lr.items() if x > thr}
+    rest = ctx.evaluate(st.with_(noise={}))
+    span = {c: floor_span_octaves(ctx.f, noise[c], rest[ctx.channels.index(c)]) for c in lr}
+    keep = {c: noise[c] for c, x in lr.items() if x > thr and span[c] >= MIN_FLOOR_SPAN_OCTAVES}
     if not keep:
         return None
     new = ctx.fit_level(state.with_(noise={**state.noise, **keep}))
@@ -82,6 +101,7 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
     share = {c: float(np.mean(keep[c] > ctx.evaluate(new)[i] * 0.5)) for i, c in enumerate(ctx.channels) if c in keep}
     return Candidate("sensor_noise", "noise_floor", new, {"floor_m2_s4_per_hz": keep}, tuple(keep), None, len(keep),
                      {"floor_db_re_1_m2_s4_per_hz": {c: float(_DB * np.log(v)) for c, v in keep.items()},
+                      "floor_span_octaves": {c: span[c] for c in keep}, "min_floor_span_octaves": MIN_FLOOR_SPAN_OCTAVES,
                       "band_fraction_floor_dominated": share,
                       "likelihood_ratio": {c: lr[c] for c in keep}, "likelihood_ratio_threshold": thr,
                       "density_ug_per_rthz": {c: float(np.sqrt(v) / 9.80665e-6) for c, v in keep.items()},
