@@ -5,7 +5,7 @@ with a smoothly broken power-law roll-off (``causes/road.py``). On the project's
 in the data, the paper's form) the finding's frequency is the data's cut-off whether it lies
 below or above the model's. On the test bench (a smooth 4th-order knee the fit does not
 share) the cause is named and its frequency is the data's, but within 5 % of the knee in
-only 4 of 10 runs: the strict xfail below carries the measured numbers.
+only 2 of 10 runs (7 of 10 within 10 %): the strict xfail below carries the measured numbers.
 """
 
 import numpy as np
@@ -119,9 +119,9 @@ def test_bench_cutoff_named_at_the_data(bench_rows):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured on seeds 0-9: 4/10 within 5 % (seeds 0, 1, 4, 5: +1.3, -4.6, +1.4, -0.2 %), median |error| "
-    "9.7 %; the three knees at 25-29 Hz are placed 14-38 % high (seeds 2, 7, 8: 32.8, 37.5, 34.6 Hz), seeds 3, 6, 9 "
-    "+8, -11, +13 %: the bench's own high-frequency misfit (contact patch, frame, sensor) shares the band with the knee"))
+    "measured on seeds 0-9: 2/10 within 5 % (seeds 0, 4: -1.2, -1.6 %), 7/10 within 10 %, median |error| 8.1 %; "
+    "the knees at 25-27 Hz are placed 26-27 % high (seeds 7, 8: 34.4, 32.4 Hz), seed 6 17 % low: the bench's own "
+    "high-frequency misfit (contact patch, frame, sensor) shares the band with the knee"))
 def test_bench_cutoff_frequency_within_5_percent(bench_rows):
     """The issue's criterion: frequency within 5 % of the bench's knee in ≥ 9/10."""
     assert sum(r["error"] is not None and r["error"] <= 0.05 for r in bench_rows) >= 9, bench_rows

@@ -186,12 +186,15 @@ class Context:
             M = M * mode_factor(self.f_fine[None, :], m.frequency_hz, m.damping_ratio, p)[None]
         return M
 
-    def chi2_level_batch(self, state: ModelState, M: np.ndarray, iterations: int = 6) -> tuple:
+    def chi2_level_batch(self, state: ModelState, M: np.ndarray, iterations: int = 6, floors=None) -> tuple:
         """Road level fitted and chi-square for each member of a batch ``M`` (B, nch, n_fine),
         the broadband model at unit road level on the fine grid (:meth:`unit_batch`).
 
         The state's additive terms are kept. Returns ``(log_gd (B,), chi2 (B,))``, the batch
-        form of :meth:`fit_level` followed by :meth:`chi2`.
+        form of :meth:`fit_level` followed by :meth:`chi2`. ``floors`` (nch, nf) [(m/s²)²/Hz]:
+        candidate white floors per channel; each member's chi-square is then the smallest over
+        adding none or one of them per channel (the level fitted without): a fit of the
+        broadband model that a sensor floor must not steer.
         """
         Bu = np.maximum(M @ self.kernel.T, 0.0)                                  # (B, nch, nb)
         A = self.additive(state)[None]
@@ -207,6 +210,12 @@ class Context:
             if np.all(np.abs(step) < 1e-6):
                 break
         Mt = np.exp(lg)[:, None, None] * Bu + A
+        if floors is not None:                       # (B, nch, nb, 1 + nf), the first without a floor
+            N = np.concatenate([np.zeros((len(self.channels), 1)), np.asarray(floors, dtype=float)], axis=1)
+            r = np.clip(self.lnS[None, :, :, None] - np.log(np.maximum(Mt[..., None] + N[None, :, None, :], 1e-300)),
+                        -_CLIP, _CLIP)
+            per = np.min(np.sum(self.weight[None, :, :, None] * r * r, axis=2), axis=2)      # (B, nch)
+            return lg, np.sum(per, axis=1) / self.var / BIN_CORRELATION
         r = np.clip(self.lnS[None] - np.log(np.maximum(Mt, 1e-300)), -_CLIP, _CLIP)
         return lg, np.sum(self.weight * r * r, axis=(1, 2)) / self.var / BIN_CORRELATION
 

@@ -8,6 +8,7 @@ import numpy as np
 from ..expected import ModelState
 from ..road_level import Context
 from .base import _DB, Candidate, _helped, _scan
+from .sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 
 
 def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
@@ -41,12 +42,29 @@ CUTOFF_GRID_POINTS = 32
 CUTOFF_REFINE_POINTS = 12
 
 
-def _cutoff_chi2(ctx: Context, state: ModelState, f_cut, slopes):
+#: Candidate sensor floors per channel the cut-off scan profiles out (log-spaced over the
+#: sensor's plausible range, :mod:`.sensor`).
+CUTOFF_FLOOR_POINTS = 16
+
+
+def _sensor_floors(ctx: Context, state: ModelState) -> np.ndarray:
+    """(nch, CUTOFF_FLOOR_POINTS) plausible white floors [(m/s²)²/Hz] per channel, from
+    :func:`~.sensor.noise_floor_minimum` to ``MAX_NOISE_DENSITY²``; none where the state has one."""
+    out = np.zeros((len(ctx.channels), CUTOFF_FLOOR_POINTS))
+    for i, c in enumerate(ctx.channels):
+        lo = noise_floor_minimum(ctx.spectra.psd[i])
+        if c not in state.noise and lo < MAX_NOISE_DENSITY ** 2:
+            out[i] = np.geomspace(lo, MAX_NOISE_DENSITY ** 2, CUTOFF_FLOOR_POINTS)
+    return out
+
+
+def _cutoff_chi2(ctx: Context, state: ModelState, f_cut, slopes, floors=None):
     """Road level and chi-square for the road cut at ``f_cut`` [Hz] with roll-off ``slopes``
-    Δw [-] (equal-length arrays; one batched evaluation, :meth:`Context.chi2_level_batch`)."""
+    Δw [-] (equal-length arrays; one batched evaluation, :meth:`Context.chi2_level_batch`),
+    with a plausible sensor floor per channel profiled out if ``floors`` (:func:`_sensor_floors`)."""
     v = state.speed_m_s
     roads = [state.with_(lambda_min_m=float(v / fc), cutoff_slope=float(dw)) for fc, dw in zip(f_cut, slopes)]
-    return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))
+    return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads), floors=floors)
 
 
 def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
@@ -59,7 +77,10 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     Section 4). ``f_c`` is scanned on both sides of the model's ``v/λ_min``, from
     ``v/CUTOFF_LAMBDA_MAX_M`` to 1.5× the band top, jointly with Δw over
     :data:`CUTOFF_SLOPES`, in batched evaluations (road level fitted per member), then refined
-    around the best. A cut-off inside the band is kept only where it beats the road running
+    around the best. The shape is chosen with a plausible white sensor floor per channel
+    profiled out (:func:`_sensor_floors`; the candidate itself carries no floor): above a
+    road's end the data often sit at the sensor's floor, and without it the best roll-off
+    would be the one that imitates the floor. A cut-off inside the band is kept only where it beats the road running
     through the band (the best break beyond the band top) by ``2·ln n_eff``, the information
     criterion's price of its two parameters; a best break on the scan's lower edge is not
     accepted (as the calibrations' range edges): the road is then taken to run through the band.
@@ -88,7 +109,10 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     grid = np.geomspace(f_lo, 1.5 * f_top, CUTOFF_GRID_POINTS)
     fc = np.repeat(grid, len(CUTOFF_SLOPES))
     dw = np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
-    _, chi = _cutoff_chi2(ctx, state, fc, dw)
+    # The road's shape is chosen with a plausible sensor floor per channel profiled out, so the
+    # roll-off is not bent to imitate a floor that the model lacks (sensor_noise's to claim).
+    floors = _sensor_floors(ctx, state)
+    _, chi = _cutoff_chi2(ctx, state, fc, dw, floors)
     # A cut-off inside the band must beat the road running through the band (the best
     # cut-off beyond the top) by the information criterion's price of its two parameters.
     beyond = fc >= f_top
@@ -98,7 +122,7 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     if inside[i]:
         j = int(np.searchsorted(grid, fc[i]))
         fine = np.geomspace(grid[max(j - 1, 0)], min(grid[min(j + 1, grid.size - 1)], f_top), CUTOFF_REFINE_POINTS)
-        _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, dw[i]))
+        _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, dw[i]), floors)
         if np.min(chi_f) < chi[i]:
             f_fit = float(fine[int(np.argmin(chi_f))])
         if f_fit <= grid[0] * (1.0 + 1e-9):
