@@ -205,13 +205,29 @@ def fit_tire_enveloping(ctx: Context, state: ModelState) -> Candidate | None:
     each tire's physical patch average (:func:`fit_contact_patch`), whose side lobes the
     Gaussian lacks and a resonance test would read as peaks (test-bench runs at 6 km/h on a
     class A road: false modes in 10 of 20 clean runs with the Gaussian, 0 of 20 with the
-    patch). At road speeds the physical patch is not offered: it fits the bench's roll-off
+    patch), and where it beats a road cut-off with a sensor floor profiled out of both. At
+    road speeds the physical patch is not offered: it fits the bench's roll-off
     better there too, but its cleaner residual lets the bench rider's secondary resonances
     pass the mode test (false modes in 6 of 20 clean runs against 1 of 20)."""
     gauss = _fit_gaussian_patch(ctx, state)
     if not patch_lobes_in_band(ctx, state):
         return gauss
     patch = fit_contact_patch(ctx, state)
+    if patch is not None:
+        # The patch and a road cut-off both take short-wavelength content away; above a road's
+        # end the data sit at the sensor's floor, which the patch's lobes imitate. Offered only
+        # where, with a plausible floor profiled out of both (:func:`_sensor_floors`), it
+        # explains the data better than the best hard cut-off (own-model runs with a cut road:
+        # the cut-off; test-bench runs, whose tires have patches: the patch).
+        # The comparison is with the paper's hard cut (Δw = ∞): a patch is a hard cut's
+        # alternative with lobes; a smooth roll-off imitates a patch's envelope too well.
+        v = state.speed_m_s
+        grid = np.geomspace(v / CUTOFF_LAMBDA_MAX_M, 1.5 * float(ctx.f[-1]), CUTOFF_GRID_POINTS)
+        floors = _sensor_floors(ctx, state)
+        _, chi_cut = _cutoff_chi2(ctx, state, grid, np.full(grid.size, np.inf), floors)
+        chi_patch = ctx.chi2_level_batch(patch.state, ctx.unit_batch(patch.state), floors=floors)[1][0]
+        if np.min(chi_cut) <= chi_patch:
+            patch = None
     cands = [c for c in (gauss, patch) if c is not None]
     return min(cands, key=lambda c: ctx.chi2(c.state)) if cands else None
 
