@@ -13,7 +13,7 @@ never here. The cause names are the JSON vocabulary.
 cause                         extension (parameters)
 ============================  ==============================================================
 ``road_waviness``             road exponent w [-] (ISO 8608 Eq. 2 with w ≠ 2)
-``road_cutoff``               smaller λ_min [m]: the road content above v/λ_min
+``road_cutoff``               λ_min [m] and roll-off Δw [-]: the road's end where the data show it
 ``tire_enveloping``           Gaussian contact-patch filter ``exp(−(2π n a)²)``, a [m]
 ``unmodelled_mode``           added modal DOF: f_n [Hz], ζ [-], participation per channel [-]
 ``stiffness_mismatch``        ``tires.stiffness_scale_front``/``_rear`` [-], ``rider.ankle_stiffness_Nm_rad``
@@ -56,7 +56,7 @@ CAUSES = {
 #: Each cause in words, for the report's findings table.
 DESCRIPTIONS = {
     "road_waviness": "the residual tilts across the band: the road's PSD exponent w is not 2",
-    "road_cutoff": "the data has road content above v/λ_min that the model leaves out (paper Section 4)",
+    "road_cutoff": "the road's short-wavelength end is not the model's v/λ_min (paper Section 4): the data's road ends earlier or later",
     "tire_enveloping": "the data falls off faster than the model at short wavelengths: the tire's contact patch filters the road",
     "unmodelled_mode": "a resonance in the data that the model lacks (e.g. stem or frame bending)",
     "stiffness_mismatch": "a model peak at the wrong frequency: a tire's (or the ankle's) stiffness differs",
