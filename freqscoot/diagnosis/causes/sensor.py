@@ -31,17 +31,15 @@ MAX_NOISE_DENSITY = 1e-3 * 9.80665
 #: model for it to be a white floor: under a spectrum that falls with frequency a floor, once
 #: reached, dominates the band above it. A level that only fills the model's notches (the
 #: tires' contact-patch zeros, the wheelbase filter's) dominates a notch's width — a few
-#: bins, a few % of the frequency — and is content the model lacks there, not noise.
+#: bins, a few % of the frequency — and is content the model lacks there, not noise. (A floor
+#: reached less than a third of an octave below the band top is not claimed.)
 MIN_FLOOR_SPAN_OCTAVES = 1.0 / 3.0
 
 
 def floor_span_octaves(f: np.ndarray, floor: float, rest: np.ndarray) -> float:
     """Longest contiguous stretch [octaves] of bins ``f`` [Hz] where ``floor`` exceeds ``rest``
     (the model without the floor, (nb,) [(m/s²)²/Hz])."""
-    above = np.concatenate([[False], floor > rest, [False]])
-    edges = np.flatnonzero(np.diff(above.astype(int)))
-    if edges.size == 0:
-        return 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], (floor > rest).astype(int), [0]])))
     starts, stops = edges[0::2], edges[1::2] - 1
     return float(np.max(np.log2(f[stops] / f[starts]))) if starts.size else 0.0
 
