@@ -63,3 +63,18 @@ def test_noise_floor_minimum():
     S = np.array([1e-3, 1.0, 1e-20])
     assert noise_floor_minimum(S) == pytest.approx(max((0.1e-6 * 9.80665) ** 2, 1e-12))
     assert noise_floor_minimum(S * 1e-6) == pytest.approx((0.1e-6 * 9.80665) ** 2)
+
+
+def test_floor_span_a_white_floor_under_a_falling_spectrum_not_a_notch_filler():
+    from freqscoot.diagnosis.causes.sensor import MIN_FLOOR_SPAN_OCTAVES, floor_span_octaves
+    f = np.linspace(1.0, 100.0, 199)
+    falling = 1e-2 * (f / 10.0) ** -4                          # the road-driven model above the wheel hop
+    floor = falling[np.searchsorted(f, 40.0)]                  # reached at 40 Hz: dominates 40-100 Hz
+    assert floor_span_octaves(f, floor, falling) == pytest.approx(np.log2(100.0 / f[np.searchsorted(f, 40.0) + 1]), abs=0.02)
+    assert floor_span_octaves(f, floor, falling) > MIN_FLOOR_SPAN_OCTAVES
+    # A model with deep, narrow notches (contact-patch zeros) and a level that only fills them.
+    notched = np.full_like(f, 1e-3)
+    for z in (34.0, 58.0, 83.0):
+        notched[np.abs(f - z) < 1.2] = 1e-7
+    assert floor_span_octaves(f, 1e-6, notched) < MIN_FLOOR_SPAN_OCTAVES
+    assert floor_span_octaves(f, 1e-9, notched) == 0.0

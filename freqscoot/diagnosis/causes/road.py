@@ -125,9 +125,18 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
         _, chi_f = _cutoff_chi2(ctx, state, fine, np.full(fine.size, dw[i]), floors)
         if np.min(chi_f) < chi[i]:
             f_fit = float(fine[int(np.argmin(chi_f))])
-        if f_fit <= grid[0] * (1.0 + 1e-9):
+        chi_in = min(float(chi[i]), float(np.min(chi_f)))
+        patch = fit_contact_patch(ctx, state)
+        if f_fit <= grid[0] * (1.0 + 1e-9) or (
+                patch is not None and
+                ctx.chi2_level_batch(patch.state, ctx.unit_batch(patch.state), floors=floors)[1][0] <= chi_in):
             # Best on the scan's lower edge: the roll-off is not this form's (as the
-            # calibrations' range edges); the road is taken to run through the band.
+            # calibrations' range edges). Or the tires' own contact patches (the model's
+            # lengths, one scale fitted; freqscoot.enveloping) take the short wavelengths away as
+            # well as the cut-off does, floors profiled alike: a real scooter's tires filter the
+            # road from about v/(7 L) on (≈ 40 Hz at 23 km/h for 75 mm), and a road that "ends"
+            # there is the tire's filter read as road. Either way the road is taken to run
+            # through the band.
             i = int(np.argmin(np.where(beyond, chi, np.inf)))
             f_fit = float(fc[i])
     slope = float(dw[i])
