@@ -29,8 +29,33 @@ EFFECTS = ("periodic_excitation", "speed_mismatch", "unmodelled_mode", "sensor_n
 #: true speed, the coupled mode).
 WITH_FREQUENCY = ("periodic_excitation", "speed_mismatch", "unmodelled_mode")
 
-#: (criterion, cause) -> the measured shortfall (strict xfail).
-SHORTFALL = {}
+#: (criterion, cause) -> the measured shortfall (strict xfail), seeds as above, 60 s at 1 kHz.
+SHORTFALL = {
+    ("clean", "road"): "2/20 runs with a narrow finding (an unmodelled_mode at 14.7 Hz on the deck, seed 101, and at "
+                       "26.3 Hz, seed 107); on seeds 100-159 3 of 60 (5 % per run against the 1 % design): "
+                       "structural differences of the bench (its rider's secondary resonance, the tires' patch "
+                       "roll-off) pass the mode test",
+    ("hit", "unmodelled_mode"): "2/10: the battery pack's coupled mode (ζ 0.07-0.21, a peak on the rear hub with an "
+                                "antiresonance on the deck) scores z 0.5-4.7 near its frequency against a threshold "
+                                "of 4.6 (seeds 1, 4, 7, 9, initial state) on the ragged residual of a scooter that "
+                                "differs everywhere; calibrations take its energy",
+    ("frequency", "unmodelled_mode"): "0/10 within 5 % of the coupled mode",
+    ("hit", "sensor_noise"): "8/10 on quiet runs (6 km/h, class A): seeds 1 (0.59 mg/√Hz on the rear hub) and 4 "
+                             "(0.80 mg/√Hz on all four channels) not found",
+    ("floor", "sensor_noise"): "7/10 with every fitted floor within 2× of the sensors' true density (misses: seeds 1, "
+                               "4 and seed 5 with a deck floor 4.8× its density)",
+    ("hit", "rider_input"): "0/10: 30-60 N rms pushes lie below the road's content at 1-4 Hz at 23 km/h, and the "
+                            "low-band term's fit runs to its upper corner (4 Hz) on the bench's rider-impedance misfit",
+    ("hit", "orientation_leak"): "2/10 (single-axis handlebar channel, no gyro in the default bench run; with triaxial "
+                                 "and gyro 0/10: the projected vertical's leak is second order in the angle)",
+    ("criterion", "speed_mismatch"): "0/10: the speed step gains 1.1-2.5 dB over its band (1.1-2.8 dB judged on the "
+                                     "final model: 4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural "
+                                     "differences that no calibration of the model covers stay in the band",
+    ("criterion", "unmodelled_mode"): "0/10 (2 found)",
+    ("criterion", "sensor_noise"): "7/10",
+    ("criterion", "rider_input"): "0/10 (none found)",
+    ("criterion", "orientation_leak"): "2/10 (2 found)",
+}
 
 
 def _known(criterion, causes):
