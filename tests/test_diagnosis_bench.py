@@ -21,6 +21,8 @@ import pytest
 
 from freqscoot.diagnosis.scoring import BENCH_CONDITIONS, QUIET, run_bench
 
+from shortfall import known
+
 CLEAN_SEEDS = range(100, 120)
 EFFECT_SEEDS = range(10)
 EFFECTS = ("periodic_excitation", "speed_mismatch", "unmodelled_mode", "sensor_noise", "rider_input",
@@ -59,8 +61,7 @@ SHORTFALL = {
 
 
 def _known(criterion, causes):
-    return [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=SHORTFALL[(criterion, c)]))
-            if (criterion, c) in SHORTFALL else c for c in causes]
+    return known(SHORTFALL, criterion, causes)
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,8 @@ from freqscoot.diagnosis.generator import hidden_effect_run, paper_case_run
 from freqscoot.diagnosis.scoring import grade, issue_band_errors, run_seed
 from freqscoot.diagnosis.significance import NARROW_CAUSES
 
+from shortfall import known
+
 SEEDS = range(10)
 #: Known shortfalls, measured on SEEDS (strict: a pass fails the test, so the mark goes
 #: when the diagnosis improves). The mode detector is built for the test bench's false-
@@ -30,9 +32,8 @@ SHORTFALL = {
 }
 
 
-def _known(kind, causes):
-    return [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=SHORTFALL[(kind, c)]))
-            if (kind, c) in SHORTFALL else c for c in causes]
+def _known(criterion, causes):
+    return known(SHORTFALL, criterion, causes)
 #: The generator's effects (the earlier vocabulary; rider_input/orientation_leak/frame_mismatch are
 #: the test bench's, tests/test_diagnosis_bench.py).
 EFFECTS = [c for c in CAUSES if c not in ("rider_input", "orientation_leak", "frame_mismatch")]
