@@ -31,8 +31,8 @@ MAX_NOISE_DENSITY = 1e-3 * 9.80665
 #: model for it to be a white floor: under a spectrum that falls with frequency a floor, once
 #: reached, dominates the band above it. A level that only fills the model's notches (the
 #: tires' contact-patch zeros, the wheelbase filter's) dominates a notch's width — a few
-#: bins, a few % of the frequency — and is content the model lacks there, not noise. (A floor
-#: reached less than a third of an octave below the band top is not claimed.)
+#: bins, a few % of the frequency — and is content the model lacks there, not noise. Above a
+#: hard road cut-off in the band, where the model holds no road, any stretch counts.
 MIN_FLOOR_SPAN_OCTAVES = 1.0 / 3.0
 
 
@@ -91,7 +91,18 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
         lr[c] = float((before[i] - after[i]) / max(1.0, after[i] / max(n_ch - 1.0, 1.0)))
     rest = ctx.evaluate(st.with_(noise={}))
     span = {c: floor_span_octaves(ctx.f, noise[c], rest[ctx.channels.index(c)]) for c in lr}
-    keep = {c: noise[c] for c, x in lr.items() if x > thr and span[c] >= MIN_FLOOR_SPAN_OCTAVES}
+    # Above a hard road cut-off in the band the model holds no road: there a floor is all there
+    # is, however short the stretch to the band top (a noise-free record's rounding floor above
+    # v/λ_min, a sensor's above a road that ends).
+    f_cut = st.speed_m_s / st.lambda_min_m
+    above_cut = ctx.f > f_cut + 2 * ctx.df
+    hard = bool(np.isinf(getattr(st, "cutoff_slope", np.inf))) and int(above_cut.sum()) >= 4
+
+    def white(c):
+        r = rest[ctx.channels.index(c)]
+        return span[c] >= MIN_FLOOR_SPAN_OCTAVES or (hard and np.mean(noise[c] > r[above_cut]) >= 0.9)
+
+    keep = {c: noise[c] for c, x in lr.items() if x > thr and white(c)}
     if not keep:
         return None
     new = ctx.fit_level(state.with_(noise={**state.noise, **keep}))
