@@ -61,6 +61,10 @@ def speed_ratios(run):
     return v / (float(run.speed_kmh) / 3.6), w
 
 
+#: Configuration paths that change only the tires' contact-patch filter, not the mechanics.
+_PATCH_KEYS = frozenset({"enveloping_scale", "enveloping_length_m"})
+
+
 class Context:
     """A measured spectrum with the machinery to evaluate and score model states on it.
 
@@ -99,6 +103,7 @@ class Context:
         self._cache: dict = {} if cache is None else cache
         self._flat: dict = {}
         self._broadband: dict = {}
+        self._modal: dict = {}
 
     # -- model evaluation
     def flat(self, cfg) -> dict:
@@ -137,17 +142,28 @@ class Context:
                 return hit
         par = dict(flat)
         par.update({k: np.asarray(v, dtype=float) for k, v in overrides.items() if k != "speed_kmh"})
-        model = assemble(par)
-        if not overrides:
-            check_stable(model)
+        if overrides and set(overrides) - {"speed_kmh"} <= _PATCH_KEYS:
+            # Only the contact patch varies: one modal form of the configuration, the batch
+            # is in the per-wheel gains (a length-scale scan costs one assembly, not B).
+            mech = self._modal.get(id(cfg))
+            if mech is None or mech[0] is not cfg:
+                if len(self._modal) > 64:
+                    self._modal.clear()
+                mech = self._modal[id(cfg)] = (cfg, modal_form(assemble(flat)), static_state(flat))
+            mf, static = mech[1], mech[2]
+        else:
+            model = assemble(par)
+            if not overrides:
+                check_stable(model)
+            mf, static = modal_form(model), static_state(par)
         idx = [OUTPUTS.index(c) for c in self.channels]
         B = max([np.size(v) for v in overrides.values()], default=1)
         wheelbase = np.broadcast_to(np.asarray(par["wheelbase_m"], dtype=float), (B,))
         # Under short_wavelength = "enveloping" each tire feels the road averaged over its own
         # contact patch (freqscoot.enveloping; lengths from each member's static deflection),
         # as in freqscoot.psd: per-wheel gains at each speed, (K, B, n_fine) each.
-        gains = wheel_gains(par, static_state(par), self.f_fine, speeds)
-        T = road_power(modal_form(model), self.f_fine, wheelbase[None, :] / speeds, idx, np.float64, gains)
+        gains = wheel_gains(par, static, self.f_fine, speeds)
+        T = road_power(mf, self.f_fine, wheelbase[None, :] / speeds, idx, np.float64, gains)
         T = T.reshape(speeds.shape + T.shape[-2:])
         if key is not None:
             if len(self._cache) > 256:

@@ -7,16 +7,32 @@ import numpy as np
 
 from ..expected import ModelState
 from ..road_level import Context
-from .base import _DB, Candidate, _helped, _scan
+from .base import _DB, Candidate, _helped
 from .sensor import MAX_NOISE_DENSITY, noise_floor_minimum
+
+
+def _road_shape_scan(ctx: Context, state: ModelState, field: str, grid, refine: int = 15) -> float:
+    """Best value of the road-shape ``field`` (a :class:`ModelState` attribute) over ``grid``,
+    then over ``refine`` points between the best's neighbours: each a batched evaluation
+    (:meth:`Context.unit_batch` ``roads=``, road level fitted per member)."""
+    def chi(values):
+        roads = [state.with_(**{field: float(x)}) for x in values]
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
+
+    grid = np.asarray(grid, dtype=float)
+    vals = chi(grid)
+    i = int(np.argmin(vals))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    if hi <= lo:
+        return float(grid[i])
+    fine = np.linspace(lo, hi, refine)
+    vf = chi(fine)
+    return float(fine[int(np.argmin(vf))]) if np.min(vf) < vals[i] else float(grid[i])
 
 
 def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
     """Road exponent w: the residual tilts in log-log (ISO 8608 ``(n/n0)^(−w)``)."""
-    def obj(w):
-        return ctx.chi2(ctx.fit_level(state.with_(waviness=float(w))))
-
-    w, _ = _scan(obj, np.linspace(0.8, 3.8, 31))
+    w = _road_shape_scan(ctx, state, "waviness", np.linspace(0.8, 3.8, 31))
     new = ctx.fit_level(state.with_(waviness=w))
     # Detector evidence: the slope of the mean residual against log10 f [dB/decade].
     r = ctx.residual(state).mean(axis=0) * _DB
@@ -243,10 +259,7 @@ def fit_tire_enveloping(ctx: Context, state: ModelState) -> Candidate | None:
 
 def _fit_gaussian_patch(ctx: Context, state: ModelState) -> Candidate | None:
     """Gaussian contact-patch filter ``exp(−(2π n a)²)`` on the road PSD, a [m]."""
-    def obj(a):
-        return ctx.chi2(ctx.fit_level(state.with_(envelope_m=float(a))))
-
-    a, _ = _scan(obj, np.linspace(0.0, 0.08, 41))
+    a = _road_shape_scan(ctx, state, "envelope_m", np.linspace(0.0, 0.08, 41))
     if a <= 0:
         return None
     new = ctx.fit_level(state.with_(envelope_m=a))
