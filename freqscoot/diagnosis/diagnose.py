@@ -261,13 +261,15 @@ def _final_model_gains(ctx: Context, final: ModelState, findings, steps) -> None
     judge a finding against the model as it stood when it was accepted, whose other
     differences (calibrations accepted later) share the band; these judge what the final
     explanation loses without it."""
+    def mean_error(state):
+        return float(np.mean(list(ctx.error_db(state).values())))
+
+    after = mean_error(final)
     for f, (cand, before) in zip(findings, steps):
         without = ctx.fit_level(_without_step(final, before, cand.state))
         fb = finding_band_gain(ctx, without, final, cand.channels)
-        e_wo, e_fin = ctx.error_db(without), ctx.error_db(final)
-        full = [float(np.mean(list(e.values()))) for e in (e_wo, e_fin)]
-        f["evidence"].update({"final_model_full_band_error_before_db": full[0],
-                              "final_model_full_band_error_after_db": full[1],"final_model_gain_db": fb["gain_db"],
+        f["evidence"].update({"final_model_full_band_error_before_db": mean_error(without),
+                              "final_model_full_band_error_after_db": after, "final_model_gain_db": fb["gain_db"],
                               "final_model_error_before_db": fb["error_before_db"],
                               "final_model_error_after_db": fb["error_after_db"],
                               "final_model_independent_bins": fb["independent_bins"],

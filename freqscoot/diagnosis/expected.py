@@ -102,6 +102,12 @@ class ModelState:
     def gd_n0(self) -> float:
         return float(np.exp(self.log_gd))
 
+    @property
+    def hard_cutoff_hz(self) -> float | None:
+        """``v/λ_min`` [Hz] where the road ends in the paper's hard cut (Section 4), else None
+        (a roll-off of finite Δw continues beyond it)."""
+        return self.speed_m_s / self.lambda_min_m if np.isinf(self.cutoff_slope) else None
+
 
 def low_shape(f, fc_hz: float):
     """``1 / (1 + (f/f_c)⁴)`` [-], the low-frequency term's spectral shape."""

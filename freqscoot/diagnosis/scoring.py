@@ -9,6 +9,7 @@ import numpy as np
 
 from .diagnose import diagnose
 from .generator import hidden_effect_run
+from ..testbench.grading import floor_is_the_sensors
 from .significance import NARROW_CAUSES, gain_criterion
 
 #: Causes that change the road input every channel shares (its spectrum's level, slope or
@@ -134,8 +135,6 @@ def grade_bench(bench, result: dict) -> dict:
     truth = bench.truth
     named = set(truth.causes)
     by_cause = {f["cause"]: (f, e) for f, e in zip(result["findings"], result["extensions"])}
-    from ..testbench.grading import floor_is_the_sensors
-
     own_floor = floor_is_the_sensors(truth, result)     # the sensors' own floor is no false finding
     extra = [f["cause"] for f in result["findings"] if f["cause"] in NARROW_CAUSES and f["cause"] not in named
              and not (f["cause"] == "sensor_noise" and own_floor)]

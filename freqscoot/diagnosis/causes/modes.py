@@ -85,8 +85,8 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     # Where the model's road ends in a hard cut (paper Section 4), its spectrum has an edge
     # there and nothing road-driven above it: a window reaching the cut sees a step, not a
     # peak (as a window truncated by the band edge would), and is not tested.
-    f_cut = state.speed_m_s / state.lambda_min_m
-    if np.isinf(getattr(state, "cutoff_slope", np.inf)) and f_cut < ctx.f[-1]:
+    f_cut = state.hard_cutoff_hz
+    if f_cut is not None and f_cut < ctx.f[-1]:
         half = np.maximum(5 * zetas * f0s, 4 * ctx.df)
         z = np.where((f0s + half >= f_cut)[:, None], -np.inf, z)
     if not np.any(z > thr):

@@ -83,6 +83,41 @@ def _cutoff_chi2(ctx: Context, state: ModelState, f_cut, slopes, floors=None):
     return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads), floors=floors)
 
 
+def _memo(ctx: Context, name: str, state: ModelState, make):
+    """``make()`` once per (name, state) on this context: the cut-off and tire-enveloping
+    causes of one round share their scans (the state object is the round's)."""
+    key = (name, id(state))
+    hit = ctx.memo.get(key)
+    if hit is None or hit[0] is not state:
+        hit = ctx.memo[key] = (state, make())
+    return hit[1]
+
+
+def _cutoff_scan(ctx: Context, state: ModelState) -> tuple:
+    """The coarse cut-off scan: ``(grid (nf,), fc, dw, chi (nf·n_slopes,), floors)``, f_c
+    log-spaced from ``v/CUTOFF_LAMBDA_MAX_M`` to 1.5× the band top jointly with
+    :data:`CUTOFF_SLOPES`, sensor floors profiled out."""
+    def make():
+        grid = np.geomspace(state.speed_m_s / CUTOFF_LAMBDA_MAX_M, 1.5 * float(ctx.f[-1]), CUTOFF_GRID_POINTS)
+        fc = np.repeat(grid, len(CUTOFF_SLOPES))
+        dw = np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
+        floors = _sensor_floors(ctx, state)
+        return grid, fc, dw, _cutoff_chi2(ctx, state, fc, dw, floors)[1], floors
+    return _memo(ctx, "cutoff_scan", state, make)
+
+
+def _contact_patch(ctx: Context, state: ModelState) -> tuple:
+    """``(candidate or None, its chi-square with sensor floors profiled out)`` of
+    :func:`fit_contact_patch`, once per state."""
+    def make():
+        patch = fit_contact_patch(ctx, state)
+        if patch is None:
+            return None, np.inf
+        floors = _cutoff_scan(ctx, state)[4]
+        return patch, float(ctx.chi2_level_batch(patch.state, ctx.unit_batch(patch.state), floors=floors)[1][0])
+    return _memo(ctx, "contact_patch", state, make)
+
+
 def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     """The road's short-wavelength end where the data show it, shorter or longer than the model's λ_min.
 
@@ -119,16 +154,11 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
     v = state.speed_m_s
     f_model = v / state.lambda_min_m
     f_top = float(ctx.f[-1])
-    f_lo = v / CUTOFF_LAMBDA_MAX_M
-    if f_lo >= f_top:
+    if v / CUTOFF_LAMBDA_MAX_M >= f_top:
         return None
-    grid = np.geomspace(f_lo, 1.5 * f_top, CUTOFF_GRID_POINTS)
-    fc = np.repeat(grid, len(CUTOFF_SLOPES))
-    dw = np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
     # The road's shape is chosen with a plausible sensor floor per channel profiled out, so the
     # roll-off is not bent to imitate a floor that the model lacks (sensor_noise's to claim).
-    floors = _sensor_floors(ctx, state)
-    _, chi = _cutoff_chi2(ctx, state, fc, dw, floors)
+    grid, fc, dw, chi, floors = _cutoff_scan(ctx, state)
     # A cut-off inside the band must beat the road running through the band (the best
     # cut-off beyond the top) by the information criterion's price of its two parameters.
     beyond = fc >= f_top
@@ -142,10 +172,7 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
         if np.min(chi_f) < chi[i]:
             f_fit = float(fine[int(np.argmin(chi_f))])
         chi_in = min(float(chi[i]), float(np.min(chi_f)))
-        patch = fit_contact_patch(ctx, state)
-        if f_fit <= grid[0] * (1.0 + 1e-9) or (
-                patch is not None and
-                ctx.chi2_level_batch(patch.state, ctx.unit_batch(patch.state), floors=floors)[1][0] <= chi_in):
+        if f_fit <= grid[0] * (1.0 + 1e-9) or _contact_patch(ctx, state)[1] <= chi_in:
             # Best on the scan's lower edge: the roll-off is not this form's (as the
             # calibrations' range edges). Or the tires' own contact patches (the model's
             # lengths, one scale fitted; freqscoot.enveloping) take the short wavelengths away as
@@ -237,7 +264,7 @@ def fit_tire_enveloping(ctx: Context, state: ModelState) -> Candidate | None:
     gauss = _fit_gaussian_patch(ctx, state)
     if not patch_lobes_in_band(ctx, state):
         return gauss
-    patch = fit_contact_patch(ctx, state)
+    patch, chi_patch = _contact_patch(ctx, state)
     if patch is not None:
         # The patch and a road cut-off both take short-wavelength content away; above a road's
         # end the data sit at the sensor's floor, which the patch's lobes imitate. Offered only
@@ -246,12 +273,8 @@ def fit_tire_enveloping(ctx: Context, state: ModelState) -> Candidate | None:
         # the cut-off; test-bench runs, whose tires have patches: the patch).
         # The comparison is with the paper's hard cut (Δw = ∞): a patch is a hard cut's
         # alternative with lobes; a smooth roll-off imitates a patch's envelope too well.
-        v = state.speed_m_s
-        grid = np.geomspace(v / CUTOFF_LAMBDA_MAX_M, 1.5 * float(ctx.f[-1]), CUTOFF_GRID_POINTS)
-        floors = _sensor_floors(ctx, state)
-        _, chi_cut = _cutoff_chi2(ctx, state, grid, np.full(grid.size, np.inf), floors)
-        chi_patch = ctx.chi2_level_batch(patch.state, ctx.unit_batch(patch.state), floors=floors)[1][0]
-        if np.min(chi_cut) <= chi_patch:
+        _, _, dw, chi_cut, _ = _cutoff_scan(ctx, state)
+        if np.min(chi_cut[np.isinf(dw)]) <= chi_patch:
             patch = None
     cands = [c for c in (gauss, patch) if c is not None]
     return min(cands, key=lambda c: ctx.chi2(c.state)) if cands else None

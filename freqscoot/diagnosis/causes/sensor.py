@@ -94,9 +94,9 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
     # Above a hard road cut-off in the band the model holds no road: there a floor is all there
     # is, however short the stretch to the band top (a noise-free record's rounding floor above
     # v/λ_min, a sensor's above a road that ends).
-    f_cut = st.speed_m_s / st.lambda_min_m
-    above_cut = ctx.f > f_cut + 2 * ctx.df
-    hard = bool(np.isinf(getattr(st, "cutoff_slope", np.inf))) and int(above_cut.sum()) >= 4
+    f_cut = st.hard_cutoff_hz
+    above_cut = ctx.f > (np.inf if f_cut is None else f_cut + 2 * ctx.df)
+    hard = int(above_cut.sum()) >= 4
 
     def white(c):
         r = rest[ctx.channels.index(c)]
