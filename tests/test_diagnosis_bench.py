@@ -46,17 +46,15 @@ SHORTFALL = {
                             "the channels' PSDs by -0.1 to +0.9 dB at 1-4 Hz (benchmarks/bench_low_band.py): a "
                             "scooter on tires follows the road below its bounce mode, so the push is not in the "
                             "data at the drawn sizes",
-    ("hit", "orientation_leak"): "7/10 (seeds 0, 1, 3, the weakest leaks: rigid-frame share of the handlebar's low "
-                                 "band 0.68-0.73 against the threshold 0.65 on the whole record, not above it on a "
-                                 "30 s half, so the split-half check fails; with triaxial axes and a gyro 0/10: the "
-                                 "projected vertical's leak is second order in the angle)",
     ("criterion", "speed_mismatch"): "0/10: the speed step gains 1.1-2.5 dB over its band (1.1-2.8 dB judged on the "
                                      "final model: 4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural "
                                      "differences that no calibration of the model covers stay in the band",
     ("criterion", "unmodelled_mode"): "0/10 (2 found)",
     ("criterion", "sensor_noise"): "7/10",
     ("criterion", "rider_input"): "0/10 (none found)",
-    ("criterion", "orientation_leak"): "6/10 (7 found)",
+    ("criterion", "orientation_leak"): "7/10 (9 found; seeds 0 and 4 gain 1.99 and 2.96 dB over the finding band from "
+                                       "3.1 and 3.7 dB before; seed 1's leak, rigid-frame share 0.71 against 0.65, "
+                                       "buys less than its information-criterion price in the model's band)",
 }
 
 

@@ -60,12 +60,21 @@ def halves(run, band, resolution_hz, cache, speed_bins=None):
         return None
 
 
-def holdout_gain(cause: str, halves, state: ModelState):
-    """Fit ``cause`` on half A; misfit drop on half B (positive = generalises), or None."""
+def holdout_gain(cand, halves, state: ModelState):
+    """Fit candidate ``cand``'s extension on half A; misfit drop on half B (positive = generalises), or None.
+
+    The cause is fitted on A afresh, detector included, unless the candidate carries a
+    ``refit``: then its detected structure (channels, terms) is refitted on A without the
+    detector's gate. That is for a detector with its own false-alarm design on the whole
+    record: a half has half the degrees of freedom, so asking the detection again on A
+    would test a weak effect at about 1/√2 of its z and miss it, where the question of
+    the split-half check is only whether what was found on the record predicts half B.
+    """
     if halves is None:
         return None
     A, B = halves
-    cand = CAUSES[cause](A, A.fit_level(state))
+    fit = cand.refit or CAUSES[cand.cause]
+    cand = fit(A, A.fit_level(state))
     if cand is None:
         return -np.inf
     return B.chi2(B.fit_level(state)) - B.chi2(B.fit_level(cand.state))
@@ -91,7 +100,7 @@ def best_candidate(ctx: Context, state: ModelState, remaining, halves):
     for score, d, cand in scored:
         if score <= 0:
             break
-        ho = holdout_gain(cand.cause, halves, state)
+        ho = holdout_gain(cand, halves, state)
         if ho is not None and not ho > 0:
             continue
         return score, d, cand, ho

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -26,6 +27,10 @@ class Candidate:
     frequency_hz: float | None
     n_params: int
     evidence: dict = field(default_factory=dict)
+    #: ``refit(ctx, state) -> Candidate | None``: the same extension (its channels and terms)
+    #: fitted on another record without its detector's gate, for the split-half check
+    #: (:func:`freqscoot.diagnosis.acceptance.holdout_gain`); None: the cause is run afresh.
+    refit: Callable | None = field(default=None, repr=False)
 
 
 def _chi2_per_channel(ctx: Context, state: ModelState) -> np.ndarray:

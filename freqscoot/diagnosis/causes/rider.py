@@ -53,6 +53,8 @@ share of the family-wise false-alarm rate per channel (:mod:`freqscoot.diagnosis
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ...model.assembly import assemble
@@ -355,7 +357,21 @@ def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
         return None
     detector = ("not the frame's rigid motion" if all(c in rigid for c in chans) else
                 "axis coherence" if ev else "excess absent on the deck")
-    return _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
+    cand = _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
                       {"axis_coherence": ev, "detector": detector,
                        "rigid_frame_residual": {c: rigid[c] for c in chans if c in rigid},
                        "gyro_leak_bound": {c: bounds[c] for c in chans if c in bounds}})
+    rigid_chans = tuple(c for c in chans if c in rigid)
+
+    def refit(other: Context, st: ModelState) -> Candidate | None:
+        # The same channels' terms on another record (a half), each from the estimate its
+        # detector used (the non-rigid part's fit, or the channel's low-band fit), ungated.
+        fits_o = low_band_fit(other, st, "orientation_leak")
+        for c in rigid_chans:
+            rr_o = rigid_residual(other, st, c)
+            if rr_o is None:
+                return None
+            fits_o[c] = {**fits_o[c], **rr_o["term"]}
+        return _candidate(other, st, "orientation_leak", "gravity_leak", chans, fits_o, {})
+
+    return replace(cand, refit=refit)

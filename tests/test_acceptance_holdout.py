@@ -1,0 +1,57 @@
+"""The split-half check (freqscoot.diagnosis.acceptance.holdout_gain).
+
+A candidate without ``refit`` is fitted on half A by its cause afresh (detector included);
+one with ``refit`` has its detected structure refitted on A without the detector, and the
+check is the misfit drop that fit buys on half B. Stub halves make the arithmetic exact.
+"""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from freqscoot.diagnosis import acceptance
+from freqscoot.diagnosis.causes.base import Candidate
+
+
+class _Half:
+    """A half whose misfit is the state's ``chi`` and whose level fit changes nothing."""
+
+    def __init__(self, name):
+        self.name = name
+
+    def fit_level(self, state):
+        return state
+
+    def chi2(self, state):
+        return state.chi
+
+
+def _cand(chi, refit=None):
+    return Candidate("stub_cause", "stub", SimpleNamespace(chi=chi), {}, (), None, 1, {}, refit)
+
+
+def test_without_refit_the_cause_runs_afresh_on_half_a(monkeypatch):
+    seen = []
+    monkeypatch.setitem(acceptance.CAUSES, "stub_cause", lambda ctx, st: seen.append(ctx.name) or None)
+    A, B = _Half("A"), _Half("B")
+    assert acceptance.holdout_gain(_cand(1.0), (A, B), SimpleNamespace(chi=10.0)) == -np.inf
+    assert seen == ["A"]
+
+
+def test_refit_is_used_on_half_a_and_judged_on_half_b(monkeypatch):
+    monkeypatch.setitem(acceptance.CAUSES, "stub_cause", lambda ctx, st: (_ for _ in ()).throw(AssertionError))
+    calls = []
+
+    def refit(ctx, st):
+        calls.append(ctx.name)
+        return _cand(st.chi - 3.5)
+
+    A, B = _Half("A"), _Half("B")
+    assert acceptance.holdout_gain(_cand(1.0, refit), (A, B), SimpleNamespace(chi=10.0)) == 3.5
+    assert calls == ["A"]
+    # A refit that cannot be made on the half fails the check.
+    assert acceptance.holdout_gain(_cand(1.0, lambda c, s: None), (A, B), SimpleNamespace(chi=10.0)) == -np.inf
+
+
+def test_no_halves_no_check():
+    assert acceptance.holdout_gain(_cand(1.0), None, SimpleNamespace(chi=10.0)) is None
