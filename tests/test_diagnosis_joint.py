@@ -90,6 +90,19 @@ def test_road_cutoff_shares_lambda_min_and_moves_with_speed():
     assert row["quantity"] == "lambda_min_m" and row["agree"] is True
 
 
+@pytest.mark.parametrize("truth, model", [(0.25, 0.1)])
+def test_road_cutoff_longer_than_the_models_is_found(truth, model):
+    """The other side: the data's road ends at a longer wavelength (λ_min = 0.25 m, a hard cut at
+    17 Hz at 15 km/h and 26 Hz at 23 km/h) than the model's 0.1 m. The shared scan runs on both
+    sides of the model's λ_min and over the roll-off slopes: one λ_min within 5 %, a steep roll-off."""
+    rs = one_scooter_rides(22, (15.0, 23.0), ("A", "A"), lambda_min_m=truth)
+    j = diagnose_rides([r.run for r in rs], rs[0].config.replace(lambda_min_m=model)).to_dict()
+    par = next(e for e in j["extensions"] if e["cause"] == "road_cutoff")["parameters"]
+    assert abs(par["lambda_min_m"] / truth - 1) < FREQUENCY_AGREEMENT
+    assert par["model_lambda_min_m"] == pytest.approx(model)
+    assert par["cutoff_slope"] is None or par["cutoff_slope"] >= 6.0
+
+
 def test_wheel_lines_share_one_diameter_and_move_with_speed():
     """A speed-scaled narrow effect: one out-of-round front wheel (1 mm run-out) at 15 and 23 km/h.
     Shared: the orders and one wheel diameter D, the fundamental v_r/(πD) per ride; no fixed mode."""

@@ -15,7 +15,8 @@ Procedure
    stiffness/damping/frame     the config value of the parameter (absolute)          –
    ``speed_mismatch``          the ratio true/logged speed (a speedometer error)     –
    ``road_waviness``           the road exponent w                                   –
-   ``road_cutoff``             λ_min [m]: cut-off ``v_r/λ_min`` moves with speed     –
+   ``road_cutoff``             λ_min [m], roll-off Δw: cut-off ``v_r/λ_min`` moves   –
+                               with speed
    ``tire_enveloping``         contact-patch σ a [m]: −3 dB point ∝ speed            –
    ``unmodelled_mode``         f_n [Hz], ζ, participation per channel (fixed f)      –
    ``periodic_excitation``     orders and the effective wheel diameter D [m],        line variances
@@ -63,6 +64,8 @@ from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, attributed_mode, scan_parameter
 from .causes.modes import ZETA_RANGE
+from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
+                          _cutoff_chi2, _sensor_floors)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
 from .expected import AddedMode, Lines, ModelState
@@ -194,15 +197,37 @@ def _shared_road(cause, ctxs, states, starts):
         if a <= 0:
             return None
         return new, {"patch_sigma_m": a}, 1, [None] * len(new)
-    # road_cutoff: one λ_min, from a cut-off beyond every ride's band (the cause's own grid:
-    # 1.5 × the band top) to just above the longest model cut-off wavelength.
+    # road_cutoff: one road end (λ_c, Δw) on the single-run cause's grid (fit_road_cutoff), on
+    # both sides of the model's λ_min: λ_c from a cut-off beyond every ride's band (1.5 × its
+    # top) to CUTOFF_LAMBDA_MAX_M, jointly with the roll-off slopes; chi-squares summed over
+    # the rides (road level fitted per ride and member, a plausible sensor floor per channel
+    # profiled out as in the single-run scan), then refined about the best in λ_c.
     lo = min(s.speed_m_s / (1.5 * c.f[-1]) for c, s in zip(ctxs, states))
-    hi = max(s.lambda_min_m for s in states) / 1.02
-    if hi <= lo:
+    if lo >= CUTOFF_LAMBDA_MAX_M:
         return None
-    new, lmin = _shared_scalar("lambda_min_m", np.geomspace(lo, hi, 40), ctxs, states)
-    return new, {"lambda_min_m": lmin, "model_lambda_min_m": states[0].lambda_min_m}, 1, \
-        [s.speed_m_s / lmin for s in new]
+    floors = [_sensor_floors(c, s) for c, s in zip(ctxs, states)]
+
+    def pooled(lams, slopes):
+        return sum(_cutoff_chi2(c, s, s.speed_m_s / lams, slopes, fl)[1] for c, s, fl in zip(ctxs, states, floors))
+
+    grid = np.geomspace(lo, CUTOFF_LAMBDA_MAX_M, CUTOFF_GRID_POINTS)
+    lams, slopes = np.repeat(grid, len(CUTOFF_SLOPES)), np.tile(np.asarray(CUTOFF_SLOPES), grid.size)
+    chi = pooled(lams, slopes)
+    i = int(np.argmin(chi))
+    lam, dw = float(lams[i]), float(slopes[i])
+    if lam >= CUTOFF_LAMBDA_MAX_M * (1.0 - 1e-9):
+        return None                  # best on the scan's long edge: not this form (as fit_road_cutoff)
+    j = int(np.searchsorted(grid, lam))
+    fine = np.geomspace(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)], CUTOFF_REFINE_POINTS)
+    chi_f = pooled(fine, np.full(fine.size, dw))
+    if np.min(chi_f) < chi[i]:
+        lam = float(fine[int(np.argmin(chi_f))])
+    new = [c.fit_level(s.with_(lambda_min_m=lam, cutoff_slope=dw)) for c, s in zip(ctxs, states)]
+    in_band = any(s.speed_m_s / lam < c.f[-1] for c, s in zip(ctxs, new))
+    return new, {"lambda_min_m": lam, "model_lambda_min_m": states[0].lambda_min_m,
+                 "cutoff_slope": dw if np.isfinite(dw) else None,
+                 "model_cutoff_slope": (states[0].cutoff_slope if np.isfinite(states[0].cutoff_slope) else None)}, \
+        2 if in_band else 1, [s.speed_m_s / lam for s in new]
 
 
 def _least_squares_shared(ctxs, states, apply, x0s, lo, hi):
@@ -449,7 +474,8 @@ def _without(cause, s: ModelState, params: dict) -> ModelState:
         path = next(p for p in params if p != "model_value")
         return s.with_(config=s.config.replace(**{path: params["model_value"]}))
     if cause == "road_cutoff":
-        return s.with_(lambda_min_m=params["model_lambda_min_m"])
+        slope = params.get("model_cutoff_slope")
+        return s.with_(lambda_min_m=params["model_lambda_min_m"], cutoff_slope=float("inf") if slope is None else slope)
     if cause == "road_waviness":
         return s.with_(waviness=float(s.config["road_waviness"]))
     if cause == "tire_enveloping":
