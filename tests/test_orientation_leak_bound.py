@@ -80,7 +80,7 @@ def test_single_channel_low_band_excess_goes_to_rider_input_only_when_the_gyro_r
     fit = {"handlebar": {"P": 1.0, "fc": 2.0, "lr": 100.0, "threshold": 10.0, "at_upper_edge": False}}
     monkeypatch.setattr(rider, "low_band_fit", lambda *a: fit)
     monkeypatch.setattr(rider, "_pitch_hz", lambda cfg: 4.6)
-    monkeypatch.setattr(rider, "_candidate", lambda ctx, st, cause, *a: cause)
+    monkeypatch.setattr(rider, "_candidate", lambda ctx, st, cause, *a, **kw: cause)
     state = SimpleNamespace(config=None)
     bound = rider.leak_bound_psd(ctx, "handlebar")
     sel = ctx.f <= 1.5 * 4.6

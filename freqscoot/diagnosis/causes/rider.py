@@ -53,8 +53,6 @@ share of the family-wise false-alarm rate per channel (:mod:`freqscoot.diagnosis
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from ...model.assembly import assemble
@@ -112,7 +110,7 @@ def _significant(fits: dict) -> list:
     return [c for c, v in fits.items() if v["lr"] > v["threshold"] and not v["at_upper_edge"]]
 
 
-def _candidate(ctx, state, cause, extension, chans, fits, evidence):
+def _candidate(ctx, state, cause, extension, chans, fits, evidence, refit=None):
     low = {**state.low, **{c: (fits[c]["P"], fits[c]["fc"]) for c in chans}}
     new = ctx.fit_level(state.with_(low=low))
     f_pitch = _pitch_hz(state.config)
@@ -121,7 +119,8 @@ def _candidate(ctx, state, cause, extension, chans, fits, evidence):
                       "corner_hz": {c: fits[c]["fc"] for c in chans}},
                      tuple(chans), float(np.median([fits[c]["fc"] for c in chans])), 2 * len(chans),
                      {"likelihood_ratio": {c: fits[c]["lr"] for c in chans},
-                      "likelihood_ratio_threshold": fits[chans[0]]["threshold"], "model_pitch_hz": f_pitch, **evidence})
+                      "likelihood_ratio_threshold": fits[chans[0]]["threshold"], "model_pitch_hz": f_pitch, **evidence},
+                     refit)
 
 
 def fit_rider_input(ctx: Context, state: ModelState) -> Candidate | None:
@@ -357,10 +356,6 @@ def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
         return None
     detector = ("not the frame's rigid motion" if all(c in rigid for c in chans) else
                 "axis coherence" if ev else "excess absent on the deck")
-    cand = _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
-                      {"axis_coherence": ev, "detector": detector,
-                       "rigid_frame_residual": {c: rigid[c] for c in chans if c in rigid},
-                       "gyro_leak_bound": {c: bounds[c] for c in chans if c in bounds}})
     rigid_chans = tuple(c for c in chans if c in rigid)
 
     def refit(other: Context, st: ModelState) -> Candidate | None:
@@ -374,4 +369,7 @@ def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
             fits_o[c] = {**fits_o[c], **rr_o["term"]}
         return _candidate(other, st, "orientation_leak", "gravity_leak", chans, fits_o, {})
 
-    return replace(cand, refit=refit)
+    return _candidate(ctx, state, "orientation_leak", "gravity_leak", chans, fits,
+                      {"axis_coherence": ev, "detector": detector,
+                       "rigid_frame_residual": {c: rigid[c] for c in chans if c in rigid},
+                       "gyro_leak_bound": {c: bounds[c] for c in chans if c in bounds}}, refit)
