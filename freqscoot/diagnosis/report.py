@@ -3,7 +3,8 @@
 A findings table, one A4 page per channel (PSD measured / model before / model after on
 log axes, and the residual 10·log10(Ŝ/S) before and after), then one page of evidence per
 finding (:func:`finding_figure`: residual with the finding band shaded; the line
-statistic against its threshold; the calibrated parameter with its 95 % interval). Written atomically
+statistic against its threshold; the calibrated parameter with its 95 % interval; any other
+detector's statistics against their thresholds). Written atomically
 (:func:`freqscoot.files.atomic_open`), never over an input.
 """
 
@@ -103,10 +104,58 @@ def write_report(diagnosis, path) -> None:
                 findings_text(diagnosis.to_dict()), figures)
 
 
+def detector_statistics(evidence: dict) -> list:
+    """The detector statistics of a finding's evidence, each against its threshold:
+    ``[(name, {channel or "all channels": value}, threshold)]`` (empty where the cause has no
+    detector of its own: road shape, calibrations, lines — lines have their own panel).
+
+    Read from the evidence keys the causes write: ``peak_statistic``/``peak_threshold``
+    (resonance matched filter, z [-]), ``likelihood_ratio``/``likelihood_ratio_threshold``
+    (low band, floor, speed: over the dispersion, χ² points), ``rigid_frame_residual``
+    (non-rigid share R̂ [-] of the low band) and ``axis_coherence`` (max γ² [-])."""
+    out = []
+    if isinstance(evidence.get("peak_statistic"), dict) and evidence.get("peak_threshold") is not None:
+        out.append(("matched-filter z", evidence["peak_statistic"], evidence["peak_threshold"]))
+    lr = evidence.get("likelihood_ratio")
+    if lr is not None and evidence.get("likelihood_ratio_threshold") is not None:
+        out.append(("likelihood ratio", lr if isinstance(lr, dict) else {"all channels": lr},
+                    evidence["likelihood_ratio_threshold"]))
+    for key, value, name in (("rigid_frame_residual", "ratio", "non-rigid share R̂ of the low band"),
+                             ("axis_coherence", "max_coherence", "max coherence γ² with the other axes")):
+        d = evidence.get(key) or {}
+        if d:
+            out.append((name, {c: v[value] for c, v in d.items()}, max(v["threshold"] for v in d.values())))
+    return out
+
+
+def _statistics_panel(ax, stats) -> None:
+    """Each statistic per channel (markers) against its threshold (dashed), one group per statistic."""
+    ticks, labels = [], []
+    for g, (name, values, thr) in enumerate(stats):
+        chans = list(values)
+        x = g + np.linspace(-0.3, 0.3, len(chans)) if len(chans) > 1 else np.array([float(g)])
+        v = np.array([values[c] for c in chans], dtype=float)
+        ax.plot(x, v / thr, "o", color=f"C{g}", ms=5)
+        for xi, c, vi in zip(x, chans, v):
+            ax.annotate(f"{c}\n{vi:.3g}", (xi, vi / thr), fontsize=6, ha="center", va="bottom",
+                        xytext=(0, 3), textcoords="offset points")
+        ticks.append(g)
+        labels.append(f"{name}\n(threshold {thr:.3g})")
+    ax.axhline(1.0, color="k", ls="--", lw=1, label="threshold")
+    ax.set_xticks(ticks)
+    ax.set_xticklabels(labels, fontsize=7)
+    ax.set_xlim(-0.6, len(stats) - 0.4)
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_ylabel("statistic / its threshold [-]")
+    ax.set_title("detector statistics (above 1: significant at the cause's false-alarm share)", fontsize=8)
+    ax.legend(fontsize=7)
+
+
 def finding_figure(diagnosis, k: int):
     """Evidence of finding ``k`` (0-based): the residual before/after on its channels with the
     finding band shaded; for lines the harmonic F-statistic against its threshold; for a
-    calibration the fitted parameter with its 95 % interval and plausible range."""
+    calibration the fitted parameter with its 95 % interval and plausible range; for other
+    detectors their statistics against their thresholds (:func:`detector_statistics`)."""
     from .gain import finding_band_mask
 
     ctx = diagnosis.context
@@ -116,7 +165,8 @@ def finding_figure(diagnosis, k: int):
     fd = diagnosis.findings[k]
     ev = fd["evidence"]
     mask, _ = finding_band_mask(ctx, before, after)
-    extra = "line_statistic" in ev or ev.get("interval_method") is not None or "plausible_range" in ev
+    stats = detector_statistics(ev)
+    extra = "line_statistic" in ev or ev.get("interval_method") is not None or "plausible_range" in ev or bool(stats)
     fig, axes = plt.subplots(2 if extra else 1, 1, figsize=_A4, squeeze=False,
                              gridspec_kw={"height_ratios": [2, 1] if extra else [1]})
     ax = axes[0, 0]
@@ -149,6 +199,8 @@ def finding_figure(diagnosis, k: int):
             ax2.set_xlabel("harmonic order k of v/(πD)")
             ax2.set_ylabel("Fisher-combined F statistic, max in window")
             ax2.legend(fontsize=7)
+        elif "parameter" not in ev:
+            _statistics_panel(ax2, stats)
         else:
             p = ev["parameter"]
             lo, hi = ev["plausible_range"]

@@ -1,0 +1,43 @@
+"""The diagnosis report's evidence pages (issue #8 item 9): each detector's statistic against its threshold."""
+
+import numpy as np
+import pytest
+
+from freqscoot.diagnosis.diagnose import diagnose
+from freqscoot.diagnosis.generator import hidden_effect_run
+from freqscoot.diagnosis.report import detector_statistics, finding_figure
+from freqscoot.report.document import texts_outside
+
+
+def test_statistics_read_from_each_detectors_evidence():
+    mode = {"peak_statistic": {"deck": 6.0, "handlebar": 2.0}, "peak_threshold": 4.77}
+    assert detector_statistics(mode) == [("matched-filter z", {"deck": 6.0, "handlebar": 2.0}, 4.77)]
+    speed = {"likelihood_ratio": 40.0, "likelihood_ratio_threshold": 12.5}
+    assert detector_statistics(speed) == [("likelihood ratio", {"all channels": 40.0}, 12.5)]
+    leak = {"likelihood_ratio": {"handlebar": 4.0}, "likelihood_ratio_threshold": 11.0,
+            "rigid_frame_residual": {"handlebar": {"ratio": 0.69, "threshold": 0.649}}, "axis_coherence": {}}
+    names = [s[0] for s in detector_statistics(leak)]
+    assert names == ["likelihood ratio", "non-rigid share R̂ of the low band"]
+    assert detector_statistics(leak)[1][1:] == ({"handlebar": 0.69}, 0.649)
+    # A calibration or a road-shape finding has no detector statistic of its own.
+    assert detector_statistics({"parameter": "tires.damping_front_Ns_m", "interval_95": [1, 2]}) == []
+
+
+@pytest.fixture(scope="module")
+def mode_diagnosis():
+    sr = hidden_effect_run(0, "unmodelled_mode")
+    return diagnose(sr.run, sr.config, intervals=False)
+
+
+def test_mode_page_shows_the_matched_filter_against_its_threshold(mode_diagnosis):
+    d = mode_diagnosis
+    k = next(i for i, f in enumerate(d.findings) if f["cause"] == "unmodelled_mode")
+    ev = d.findings[k]["evidence"]
+    fig = finding_figure(d, k)
+    assert len(fig.axes) == 2 and texts_outside(fig) == []
+    ax = fig.axes[1]
+    assert any(np.allclose(line.get_ydata(), 1.0) and line.get_linestyle() == "--" for line in ax.get_lines())
+    points = np.concatenate([line.get_ydata() for line in ax.get_lines() if line.get_marker() == "o"])
+    z = np.array(list(ev["peak_statistic"].values()))
+    assert np.allclose(np.sort(points), np.sort(z / ev["peak_threshold"]))
+    assert np.max(points) > 1.0          # the accepted mode is significant on its channels
