@@ -20,6 +20,23 @@ from freqscoot.explorer.figure import _PEAK_DECADES, PsdFigure, decade_top
 from freqscoot.metrics import metrics_json
 
 
+def _assert_same_numbers(a, b, rel):
+    """Nested dicts/lists equal, floats to ``rel`` (relative), everything else exactly."""
+    assert type(a) is type(b) or {type(a), type(b)} <= {int, float}, (a, b)
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            _assert_same_numbers(a[k], b[k], rel)
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            _assert_same_numbers(x, y, rel)
+    elif isinstance(a, float):
+        assert a == pytest.approx(b, rel=rel, abs=0.0), (a, b)
+    else:
+        assert a == b
+
+
 def test_controls_operating_point_and_present_options_only():
     paper = [c.path for c in controls("paper-2.5bar-23kmh")]
     assert paper == ["speed_kmh", "tire_pressure_bar", "rider_mass_kg", "road_class", "lambda_min_m"]
@@ -36,7 +53,10 @@ def test_controls_operating_point_and_present_options_only():
 def test_snapshot_is_the_metrics_and_psd_of_the_design(case):
     cfg = load_config(case).replace(speed_kmh=19.0, road_class="C")
     s = snapshot(cfg)
-    assert s.metrics == metrics_json(cfg)
+    # One evaluation (with the PSDs kept) against metrics' own: the same single-precision
+    # sweep, equal to float32 rounding (numpy's SIMD kernels may round a reduction one ulp
+    # apart depending on the arrays' layout: seen with numpy 2.4 on the tire deflections).
+    _assert_same_numbers(s.metrics, metrics_json(cfg), rel=1e-6)
     assert s.cutoff_hz == pytest.approx(19.0 / 3.6 / cfg["lambda_min_m"])
     assert s.wheelbase_hz == pytest.approx(19.0 / 3.6 / cfg["wheelbase_m"])
     assert [m.label for m in s.modes] == [m.label for m in fs.modes(cfg)]

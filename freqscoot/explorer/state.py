@@ -144,7 +144,7 @@ def snapshot(config, *, riding_time_h: float = 1.0) -> Snapshot:
     PSDs and metrics come from one batched evaluation on the metric grid
     :data:`freqscoot.metrics.DEFAULT_METRIC_FREQUENCIES` (512 log-spaced points,
     0.5-200 Hz: ≈ 0.05 Hz apart at the 4.5 Hz pitch peak), so the numbers equal
-    ``freqscoot metrics`` exactly and the PSDs are the ones they integrate
+    ``freqscoot metrics`` (to float32 rounding) and the PSDs are the ones they integrate
     (single-precision sweep: within ~1e-3 of :func:`freqscoot.psd` at the deepest
     wheelbase notches).
     """
