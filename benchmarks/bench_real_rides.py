@@ -223,7 +223,7 @@ def findings_of(d: dict) -> list[dict]:
         ev = fd.get("evidence", {})
         out.append({"cause": fd["cause"], "frequency_hz": fd.get("frequency_hz"), "channels": fd.get("channels", []),
                     "parameters": e.get("parameters", {}), "interval_95": ev.get("interval_95"),
-                    "parameter": ev.get("parameter"), "identified": ev.get("identified_estimate"),
+                    "parameter": ev.get("parameter"), "at_acceptance": ev.get("estimate_at_acceptance"),
                     "model_value": e.get("parameters", {}).get("model_value"),
                     "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
                     "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
@@ -378,7 +378,7 @@ def consistency(res: dict) -> dict:
     for name, r in ok.items():
         for f in r["findings"]:
             if f.get("parameter"):
-                est = f["parameters"].get(f["parameter"], f.get("identified"))
+                est = f["parameters"].get(f["parameter"])
                 by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"],
                                                                  f.get("model_value")))
     for p, rows in sorted(by_param.items()):

@@ -32,7 +32,7 @@ from ..errors import FreqscootError
 from ..measured.notes import as_records
 from .acceptance import Record, best_candidate, halves
 from .causes import CAUSES, DESCRIPTIONS
-from .causes.calibration import CALIBRATION_CAUSES, calibration_interval
+from .causes.calibration import CALIBRATION_CAUSES, refit_calibrations
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
 from .significance import NARROW_CAUSES, estimator_floor_db
@@ -129,8 +129,9 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     broad_first : bool
         Accept road and calibration extensions before narrow ones (see the loop).
     intervals : bool
-        95 % intervals of calibration findings (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`,
-        by :mod:`freqscoot.identification`).
+        Report the 95 % intervals of calibration findings in the final model
+        (:func:`~freqscoot.diagnosis.causes.calibration.refit_calibration`; the re-fit of
+        their values in the final model, which centres them, is done either way).
     """
     names = list(CAUSES) if causes is None else list(causes)
     for c in names:
@@ -171,8 +172,6 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         local = affected_band_gain_db(ctx, state, cand.state, cand.channels)
         fb = finding_band_gain(ctx, state, cand.state, cand.channels)
         ev = dict(cand.evidence)
-        if intervals and cand.cause in CALIBRATION_CAUSES:
-            ev.update(calibration_interval(ctx, state, cand))
         ev.update({"delta_chi2": d, "bic_gain": score, "n_params": cand.n_params,
                    "holdout_delta_chi2": ho, "gain_db_per_channel": gains, "gain_db_affected_band": local,
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],
@@ -191,6 +190,11 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining, befores)
+    # The calibrations re-fitted in the final model, with their intervals (accepted earlier,
+    # a value may have moved as later extensions came in).
+    refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
+    if refitted is not state:
+        state, err = refitted, ctx.error_db(refitted)
     _refresh_calibration_modes(ctx.base_config, state, findings)
     _final_model_gains(ctx, state, findings, [(c, befores[id(c)]) for c, _ in steps])
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,

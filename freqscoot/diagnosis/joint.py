@@ -47,7 +47,7 @@ Procedure
 Consistency (issue #8 item 7): per cause, the rides' own fitted values side by side;
 frequencies (and their speed-normalised forms, λ_min = v/f_c and D = v/(π f_w)) agree if
 all lie within ``FREQUENCY_AGREEMENT`` = 5 % of their median; calibrations agree if the
-rides' 95 % intervals (:func:`~freqscoot.diagnosis.causes.calibration.calibration_interval`)
+rides' 95 % intervals (:func:`~freqscoot.diagnosis.causes.calibration.refit_calibration`)
 overlap.
 """
 

@@ -152,15 +152,15 @@ def finding_figure(diagnosis, k: int):
         else:
             p = ev["parameter"]
             lo, hi = ev["plausible_range"]
-            v = cand.parameters[p]
+            v = diagnosis.extensions[k]["parameters"][p]          # re-fitted in the final model
             ax2.axvspan(lo, hi, color="0.9", label="plausible range")
             ax2.axvline(cand.parameters["model_value"], color="C0", ls="--", label="model value")
             iv = ev.get("interval_95")
-            ax2.plot([v], [0.6], "o", color="C3", label="fitted by the diagnosis")
+            ax2.plot([v], [0.6], "o", color="C3", label="fitted by the diagnosis (final model)")
+            if ev.get("estimate_at_acceptance", v) != v:
+                ax2.plot([ev["estimate_at_acceptance"]], [0.6], "o", mfc="none", color="C3", label="when accepted")
             if iv is not None:
-                ax2.plot(iv, [0.4, 0.4], "-|", color="C2", lw=2, ms=12, label="95 % interval (identification)")
-                if ev.get("identified_estimate") is not None:
-                    ax2.plot([ev["identified_estimate"]], [0.4], "s", color="C2", label="identified estimate")
+                ax2.plot(iv, [0.4, 0.4], "-|", color="C2", lw=2, ms=12, label="95 % interval (final model)")
             else:
                 ax2.text(0.02, 0.2, "no interval: " + ("unidentifiable" if ev.get("identifiable") is False
                                                        else "not computed"), transform=ax2.transAxes, fontsize=8)

@@ -314,7 +314,7 @@ def profile_intervals(problem, fit, unc: Uncertainty, trace=()) -> dict:
         out[j] = ProfileInterval(float(ends[-1.0]), float(ends[1.0]), at_bound[-1.0], at_bound[1.0], lam)
     for j in trace:
         lam = float((unc.sigma_u[j] / unc.sigma_naive_u[j]) ** 2) if np.isfinite(unc.sigma_u[j]) else 1.0
-        out[j] = _traced_interval(*traced[j], ll_hat, lam * CHI2_95)
+        out[j] = profile_hull(*traced[j], ll_hat, lam * CHI2_95)
     return out
 
 
@@ -330,8 +330,15 @@ def _trace(problem, u_hat, trace, grids):
     return ll.reshape(len(trace), n), U
 
 
-def _traced_interval(grid, ll, ll_hat, crit) -> ProfileInterval:
-    """Hull of the traced profile points within ``crit``, ends interpolated in √(2Δℓ) toward the next point out."""
+def profile_hull(grid, ll, ll_hat, crit) -> ProfileInterval:
+    """Hull of the profile points within ``crit``, ends interpolated in √(2Δℓ) toward the next point out.
+
+    ``grid`` (n,) increasing parameter values (any scale; the ends are on it), ``ll`` (n,)
+    the profile log-likelihood there [nepers], ``ll_hat`` its maximum, ``crit`` the deviance
+    ``2(ℓ̂ − ℓ)`` an interval point may reach. An end at the first or last grid point is
+    flagged as at a bound (callers put their bounds there). Used for the traced profiles
+    here and for the diagnosis's calibration intervals.
+    """
     r = np.where(np.isfinite(ll), np.sqrt(np.maximum(2.0 * (ll_hat - ll), 0.0)), np.inf)
     inside = np.flatnonzero(r ** 2 < crit)
     if not inside.size:                       # (ℓ̂ from elsewhere above every point: the best point alone)

@@ -17,6 +17,8 @@ calibrated model.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ...model import rider as rider_model
@@ -134,12 +136,6 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
     share0, m0 = attributed_mode(state.config, element)
     m1 = followed_mode(m0, new.config)
     label = m1.label if m1 is not None else None
-    pct = 100.0 * (v0 / val - 1.0)
-    quantity = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping",
-                "frame_mismatch": "frame"}[cause]
-    statement = (f"the model's {path} ({label.replace('_', ' ') if label else '?'} mode, {share0:.0%} of its "
-                 f"{'kinetic' if cause == 'frame_mismatch' else 'strain'} energy) is {abs(pct):.0f} % "
-                 f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
     return Candidate(cause, extension, new, {path: val, "model_value": v0},
                      _helped(ctx, state, new) or ctx.channels, m1.frequency_hz if m1 is not None else None, 1,
                      {"parameter": path, "element": element, "mode": label, "energy_share": share0,
@@ -148,9 +144,22 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
                       "model_mode_damping_ratio": m0.damping_ratio if m0 is not None else None,
                       "fitted_mode_damping_ratio": m1.damping_ratio if m1 is not None else None,
                       "wheel": {"tire_front": "front", "tire_rear": "rear"}.get(element),
-                      "model_error_pct": pct, "statement": statement, "plausible_range_source": source,
+                      "plausible_range_source": source,
                       "interval_95": None, "plausible_range": [v0 * f_lo_hi[0], v0 * f_lo_hi[1]],
-                      quantity + "_ratio": val / v0})
+                      **_estimate_entries(cause, path, label, share0, v0, val)})
+
+
+#: The ratio entry of each cause's evidence (``<quantity>_ratio``: fitted / model value).
+_QUANTITY = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping", "frame_mismatch": "frame"}
+
+
+def _estimate_entries(cause: str, path: str, label, share0: float, v0: float, val: float) -> dict:
+    """The evidence entries that state a calibration's value ``val`` against the model's ``v0``."""
+    pct = 100.0 * (v0 / val - 1.0)
+    statement = (f"the model's {path} ({label.replace('_', ' ') if label else '?'} mode, {share0:.0%} of its "
+                 f"{'kinetic' if cause == 'frame_mismatch' else 'strain'} energy) is {abs(pct):.0f} % "
+                 f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
+    return {"model_error_pct": pct, "statement": statement, _QUANTITY[cause] + "_ratio": val / v0}
 
 
 def fit_stiffness_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
@@ -228,30 +237,202 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
 CALIBRATION_CAUSES = tuple(PARAMETERS)
 
 
-def calibration_interval(ctx: Context, state: ModelState, cand: Candidate) -> dict:
-    """95 % interval of a calibration finding's parameter by :func:`freqscoot.identification.identify_spectra`
-    (Whittle likelihood of the Welch spectra, sandwich-adjusted profile likelihood; the
-    identification's method string says so), within the parameter's plausible range.
+#: Step [-] in ln θ of the calibration intervals' central differences (0.1 %: well above the
+#: float64 model's rounding, well below any interval's width).
+LOG_STEP = 1e-3
 
-    The identification fits the model's own parameters only: the diagnosis's other accepted
-    extensions (noise floors, lines, added modes, low-frequency terms) are not part of its
-    model, so on a run that has them the interval is that of the unextended model (said in
-    ``interval_note``). Returns the evidence entries.
+INTERVAL_METHOD = ("profile of the diagnosis's misfit (chi-square of the log Welch spectra, road level re-fitted) "
+                   "in the final model, its other extensions held at their fitted values; deviance scaled to the "
+                   "sandwich (Godambe) variance of the Whittle composite likelihood with the other calibrated "
+                   "parameters, road-shape, added-mode, floor and low-frequency parameters and the road level as "
+                   "nuisances (Kent 1982; Varin, Reid & Firth 2011)")
+
+
+def _nuisances(ctx: Context, state: ModelState) -> list:
+    """``[(label, perturb)]``: the final model's fitted parameters other than its configuration
+    paths, each with ``perturb(h) -> ModelState`` moving it by ``h`` (in ln of it where it is
+    positive, else absolutely). Those the model as given already had (its road shape) are not
+    fitted and not listed; the lines' powers are held (they are narrow: a line covers ±2 bins
+    and says nothing about a mode's stiffness or damping)."""
+    base = ctx.base_config
+    out = []
+    if state.lambda_min_m != float(base["lambda_min_m"]):
+        out.append(("road lambda_min", lambda h: state.with_(lambda_min_m=state.lambda_min_m * np.exp(h))))
+    if state.waviness != float(base["road_waviness"]):
+        out.append(("road waviness", lambda h: state.with_(waviness=state.waviness + h)))
+    if np.isfinite(state.cutoff_slope) and state.cutoff_slope > 0:
+        out.append(("road roll-off", lambda h: state.with_(cutoff_slope=state.cutoff_slope * np.exp(h))))
+    if state.envelope_m > 0:
+        out.append(("contact-patch length", lambda h: state.with_(envelope_m=state.envelope_m * np.exp(h))))
+    if float(state.config["speed_kmh"]) != float(base["speed_kmh"]):
+        # As the speed fit moves it: the cut-off and patch stay where they are in frequency.
+        out.append(("speed", lambda h: state.with_(config=state.config.replace(
+            speed_kmh=float(state.config["speed_kmh"]) * np.exp(h)), lambda_min_m=state.lambda_min_m * np.exp(h),
+            envelope_m=state.envelope_m * np.exp(h))))
+    for k, m in enumerate(state.modes):
+        def mode(h, k=k, **kw):
+            modes = list(state.modes)
+            modes[k] = replace(modes[k], **{n: f(h) for n, f in kw.items()})
+            return state.with_(modes=tuple(modes))
+        out.append((f"added mode {k} frequency", lambda h, m=m, mode=mode: mode(
+            h, frequency_hz=lambda h: m.frequency_hz * np.exp(h))))
+        out.append((f"added mode {k} damping", lambda h, m=m, mode=mode: mode(
+            h, damping_ratio=lambda h: m.damping_ratio * np.exp(h))))
+        for c, p in m.participation.items():
+            if p != 0 and c in ctx.channels:
+                out.append((f"added mode {k} participation at {c}", lambda h, m=m, c=c, mode=mode: mode(
+                    h, participation=lambda h: {**m.participation, c: m.participation[c] + h})))
+    for c, N in state.noise.items():
+        if N > 0:
+            out.append((f"noise floor {c}", lambda h, c=c: state.with_(noise={**state.noise, c: state.noise[c] * np.exp(h)})))
+    for c, (P, fc) in state.low.items():
+        out.append((f"low-frequency power {c}", lambda h, c=c, P=P, fc=fc: state.with_(
+            low={**state.low, c: (P * np.exp(h), fc)})))
+        out.append((f"low-frequency corner {c}", lambda h, c=c, P=P, fc=fc: state.with_(
+            low={**state.low, c: (P, fc * np.exp(h))})))
+    return out
+
+
+def _jacobian(ctx: Context, state: ModelState, paths) -> tuple:
+    """``(J, S, labels)``: ``J = ∂ln S/∂(ln θ_paths, nuisances, ln G_d(n0))`` (nc, nb, q) of the
+    model spectra ``S`` (nc, nb) [(m/s²)²/Hz] at ``state`` by central differences of
+    :data:`LOG_STEP`, at the state's road level; the configuration paths in one batch."""
+    h = LOG_STEP
+    S = ctx.evaluate(state)
+    A = ctx.additive(state)
+    theta = np.array([float(state.config[p]) for p in paths])
+    X = np.repeat(theta[None, :], 2 * len(paths), axis=0)
+    for i in range(len(paths)):
+        X[2 * i, i] *= np.exp(h)
+        X[2 * i + 1, i] *= np.exp(-h)
+    Sp = state.gd_n0 * ctx.smooth(ctx.unit_batch(state, {p: X[:, i] for i, p in enumerate(paths)})) + A
+    lnS = np.log(np.maximum(Sp, 1e-300))
+    cols = [(lnS[2 * i] - lnS[2 * i + 1]) / (2 * h) for i in range(len(paths))]
+    nuis = _nuisances(ctx, state)
+    for _, perturb in nuis:
+        cols.append((np.log(np.maximum(ctx.evaluate(perturb(h)), 1e-300))
+                     - np.log(np.maximum(ctx.evaluate(perturb(-h)), 1e-300))) / (2 * h))
+    cols.append(state.gd_n0 * ctx.broadband_unit(state) / S)
+    J = np.stack(cols, axis=-1)
+    return np.where(np.isfinite(J), J, 0.0), S, list(paths) + [n for n, _ in nuis]
+
+
+def _parabola_vertex(x, y, i) -> float:
+    """Vertex of the parabola through points ``i − 1, i, i + 1`` of (x, y), within their span
+    (``x[i]`` where they do not curve upward)."""
+    x0, x1, x2 = x[i - 1: i + 2]
+    y0, y1, y2 = y[i - 1: i + 2]
+    curv = ((y2 - y1) / (x2 - x1) - (y0 - y1) / (x0 - x1)) / (x2 - x0)
+    if not (np.isfinite(curv) and curv > 0):
+        return float(x1)
+    num = (x1 - x0) ** 2 * (y1 - y2) - (x1 - x2) ** 2 * (y1 - y0)
+    den = (x1 - x0) * (y1 - y2) - (x1 - x2) * (y1 - y0)
+    return float(np.clip(x1 - 0.5 * num / den, x0, x2))
+
+
+def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) -> tuple:
+    """The calibrated parameter of a finding re-fitted in the final model, with its 95 % interval.
+
+    The parameter ``θ = evidence["parameter"]`` is profiled in ``state`` (the diagnosis's
+    final model, every accepted extension in it): the diagnosis's own misfit χ²(θ) (the
+    chi-square of the log Welch spectra that the calibration minimised, :meth:`Context.chi2`),
+    road level re-fitted at each θ, the other extensions held at their fitted values, on a
+    grid of :data:`~freqscoot.identification.intervals.PROFILE_OFFSETS` sandwich standard
+    errors either side of the accepted value and the plausible range's ends (one batch). The
+    estimate is the profile's minimum (parabola through the best point and its neighbours in
+    ln θ), so an estimate accepted before later extensions came in follows them; the state
+    takes it. The interval is ``{θ : χ²(θ) − χ²_min ≤ λ·χ²₁,₀.₉₅}``: ``λ = σ²_sandwich/σ²_cond``,
+    ``σ_sandwich`` the standard error of ln θ from the sandwich (Godambe) covariance of the
+    composite Whittle likelihood (:func:`freqscoot.identification.intervals.uncertainty`:
+    channels driven by one road, residuals correlated along frequency) with every other
+    fitted parameter of the final model a nuisance (``paths[1:]``, the other calibrated
+    configuration paths; :func:`_nuisances`; the road level), ``σ_cond`` the standard error
+    the profiled χ² itself implies (only θ and the level free; the χ² of logs has the
+    curvature of the Whittle deviance times ``ν·ψ'(ν/2)/2``). Where the profile is
+    quadratic the interval is ``θ̂ ± 1.96 σ_sandwich`` (in ln θ), else it follows the profile's
+    asymmetry. The estimate lies inside by construction (its deviance is 0).
+
+    A parameter is unidentifiable (no interval) as in the identification: no information,
+    confounded (|correlation| ≥ 0.99 with a nuisance), or an interval covering the whole
+    plausible range.
+
+    Parameters
+    ----------
+    ctx : Context
+    state : ModelState
+        The final model.
+    evidence : dict
+        The finding's evidence (``parameter``, ``plausible_range``).
+    paths : sequence of str
+        The calibrated configuration paths of the final model, this finding's first.
+
+    Returns
+    -------
+    (ModelState, float, dict)
+        The state with the re-fitted value (road level re-fitted), the value, and the
+        evidence entries ``interval_95`` (or None), ``identifiable``, ``interval_method``,
+        ``interval_note``, ``interval_scale`` (λ), ``interval_nuisance`` (labels).
     """
-    from ...identification import WelchData, identify_spectra
+    from ...identification import WelchData
+    from ...identification.fit import information
+    from ...identification.intervals import CHI2_95, PROFILE_OFFSETS, profile_hull, uncertainty
 
-    path = cand.evidence["parameter"]
-    lo, hi = cand.evidence["plausible_range"]
-    cfg = state.config.replace(lambda_min_m=float(state.lambda_min_m), road_waviness=float(state.waviness))
+    path = evidence["parameter"]
+    lo, hi = np.log(evidence["plausible_range"])
+    x0 = float(np.log(float(state.config[path])))
     data = WelchData(ctx.channels, ctx.f, ctx.spectra.psd, ctx.spectra.dof, ctx.weight)
-    try:
-        idn = identify_spectra(data, cfg, {path: (float(lo), float(hi))})
-    except Exception as exc:  # noqa: BLE001 — an interval that cannot be computed is said, not fatal
-        return {"interval_95": None, "identifiable": None, "interval_note": f"identification failed: {exc}"}
-    est = idn.parameters[path]
-    extra = bool(state.modes or state.lines is not None or state.noise or state.low or state.envelope_m > 0)
-    return {"interval_95": None if est.interval_95 is None else [float(x) for x in est.interval_95],
-            "identifiable": bool(est.identifiable), "identified_estimate": est.estimate,
-            "interval_method": idn.method,
-            "interval_note": ("the identification's model lacks the diagnosis's other extensions" if extra else "")
-            + (f"; {est.reason}" if est.reason else "")}
+    J, S, labels = _jacobian(ctx, state, paths)
+    q = J.shape[-1] - 1
+    unc = uncertainty(data, J, S, np.zeros(q), labels, np.zeros(q, bool))
+    entries = {"interval_method": INTERVAL_METHOD, "interval_nuisance": labels[1:] + ["road level G_d(n0)"]}
+    if not unc.identifiable[0]:
+        return state, float(np.exp(x0)), {**entries, "interval_95": None, "identifiable": False,
+                                            "interval_scale": None, "interval_note": unc.reasons[0]}
+    sigma = float(unc.sigma_u[0])
+    I_cond = information(data, J[..., [0, q]])
+    var_cond = float(np.linalg.pinv(I_cond, hermitian=True)[0, 0]) * 0.5 * ctx.spectra.dof * ctx.var
+    lam = sigma ** 2 / var_cond
+    offs = np.array(PROFILE_OFFSETS) * sigma
+    grid = np.unique(np.clip(np.concatenate([[lo], x0 - offs[::-1], [x0], x0 + offs, [hi]]), lo, hi))
+    _, chi = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(grid)}))
+    chi = np.where(np.isfinite(chi), chi, np.inf)
+    i = int(np.argmin(chi))
+    if 0 < i < grid.size - 1:
+        xv = _parabola_vertex(grid, chi, i)
+        if xv != grid[i]:
+            _, cv = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp([xv])}))
+            k = int(np.searchsorted(grid, xv))
+            grid, chi = np.insert(grid, k, xv), np.insert(chi, k, cv[0])
+            i = int(np.argmin(chi))
+    x_hat, chi_hat = float(grid[i]), float(chi[i])
+    iv = profile_hull(grid, -0.5 * chi, -0.5 * chi_hat, lam * CHI2_95)
+    new = state if x_hat == x0 else ctx.fit_level(state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
+    entries["interval_scale"] = float(lam)
+    if iv.covers_box:
+        return new, float(np.exp(x_hat)), {**entries, "interval_95": None, "identifiable": False,
+                                            "interval_note": "its 95 % profile interval covers the plausible range "
+                                                             "(the curvature is below what the data resolve)"}
+    note = [f"the interval reaches the plausible range's {'lower' if iv.at_lower_bound else 'upper'} end"] \
+        if (iv.at_lower_bound or iv.at_upper_bound) else []
+    return new, float(np.exp(x_hat)), {**entries, "interval_95": [float(np.exp(iv.lo)), float(np.exp(iv.hi))],
+                                        "identifiable": True, "interval_note": "; ".join(note)}
+
+
+def refit_calibrations(ctx: Context, state: ModelState, findings, extensions, intervals: bool = True) -> ModelState:
+    """Every calibration finding's parameter re-fitted in the final model (:func:`refit_calibration`),
+    in acceptance order, each on the state the previous re-fit left; the findings' and
+    extensions' values and statements follow, and with ``intervals`` the interval entries are
+    added to the evidence. Returns the final state."""
+    cal = [(f, e) for f, e in zip(findings, extensions) if f["cause"] in CALIBRATION_CAUSES]
+    paths = [f["evidence"]["parameter"] for f, _ in cal]
+    for k, (f, e) in enumerate(cal):
+        ev = f["evidence"]
+        path = ev["parameter"]
+        state, val, entries = refit_calibration(ctx, state, ev, [path] + paths[:k] + paths[k + 1:])
+        v0 = e["parameters"]["model_value"]
+        ev["estimate_at_acceptance"] = e["parameters"][path]
+        e["parameters"] = {**e["parameters"], path: val}
+        ev.update(_estimate_entries(f["cause"], path, ev["mode"], ev["energy_share"], v0, val))
+        if intervals:
+            ev.update(entries)
+    return state
