@@ -237,6 +237,9 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
 CALIBRATION_CAUSES = tuple(PARAMETERS)
 
 
+#: Points of a calibration profile spread evenly (in ln θ) across the plausible range, besides
+#: those σ-spaced about the value (cf. the identification's traced profiles, 17 points).
+_PROFILE_SPAN_POINTS = 9
 #: Step [-] in ln θ of the calibration intervals' central differences (0.1 %: well above the
 #: float64 model's rounding, well below any interval's width).
 LOG_STEP = 1e-3
@@ -393,27 +396,52 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     var_cond = float(np.linalg.pinv(I_cond, hermitian=True)[0, 0]) * 0.5 * ctx.spectra.dof * ctx.var
     lam = sigma ** 2 / var_cond
     offs = np.array(PROFILE_OFFSETS) * sigma
-    grid = np.unique(np.clip(np.concatenate([[lo], x0 - offs[::-1], [x0], x0 + offs, [hi]]), lo, hi))
+    # σ-spaced near the value (the ends of a resolved interval), and across the range (the
+    # profile of a poorly resolved one, whose σ-grid collapses onto the range's ends).
+    grid = np.unique(np.clip(np.concatenate([np.linspace(lo, hi, _PROFILE_SPAN_POINTS), x0 - offs, [x0], x0 + offs]),
+                             lo, hi))
     _, chi = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(grid)}))
     chi = np.where(np.isfinite(chi), chi, np.inf)
-    i = int(np.argmin(chi))
-    if 0 < i < grid.size - 1:
+    # The re-fit starts from the value accepted and goes downhill (a local re-fit, as an
+    # optimiser started there): the profile across the range of a poorly resolved parameter
+    # can have a lower minimum far away, which is not this finding's value.
+    i = int(np.searchsorted(grid, x0))
+    while True:
+        j = min((k for k in (i - 1, i + 1) if 0 <= k < grid.size), key=lambda k: chi[k])
+        if not chi[j] < chi[i]:
+            break
+        i = j
+    interior = 0 < i < grid.size - 1
+    if interior:
         xv = _parabola_vertex(grid, chi, i)
         if xv != grid[i]:
             _, cv = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp([xv])}))
             k = int(np.searchsorted(grid, xv))
-            grid, chi = np.insert(grid, k, xv), np.insert(chi, k, cv[0])
-            i = int(np.argmin(chi))
-    x_hat, chi_hat = float(grid[i]), float(chi[i])
-    iv = profile_hull(grid, -0.5 * chi, -0.5 * chi_hat, lam * CHI2_95)
-    new = state if x_hat == x0 else ctx.fit_level(state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
+            if cv[0] < chi[i]:
+                grid, chi = np.insert(grid, k, xv), np.insert(chi, k, cv[0])
+                i = k
+    iv = profile_hull(grid, -0.5 * chi, -0.5 * float(np.min(chi)), lam * CHI2_95)
     entries["interval_scale"] = float(lam)
+    note = []
+    # The value moves to the profile's minimum only where that is inside the plausible range
+    # and the data resolve it: on a flat or range-bound profile (other calibrations trading
+    # against this one) the minimum is a ridge's end, not an estimate; the accepted value stays.
+    if interior and not iv.covers_box:
+        x_hat = float(grid[i])
+    else:
+        x_hat = x0
+        if not interior:
+            note.append(f"in the final model the misfit falls toward the plausible range's "
+                        f"{'lower' if i == 0 else 'upper'} end; the value accepted is kept")
+    new = state if x_hat == x0 else ctx.fit_level(state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     if iv.covers_box:
+        note.append("its 95 % profile interval covers the plausible range (the curvature is below what the data resolve)")
         return new, float(np.exp(x_hat)), {**entries, "interval_95": None, "identifiable": False,
-                                            "interval_note": "its 95 % profile interval covers the plausible range "
-                                                             "(the curvature is below what the data resolve)"}
-    note = [f"the interval reaches the plausible range's {'lower' if iv.at_lower_bound else 'upper'} end"] \
-        if (iv.at_lower_bound or iv.at_upper_bound) else []
+                                            "interval_note": "; ".join(note)}
+    if iv.at_lower_bound or iv.at_upper_bound:
+        note.append(f"the interval reaches the plausible range's {'lower' if iv.at_lower_bound else 'upper'} end")
+    if not iv.lo <= x_hat <= iv.hi:
+        note.append("the value accepted lies outside the final model's interval")
     return new, float(np.exp(x_hat)), {**entries, "interval_95": [float(np.exp(iv.lo)), float(np.exp(iv.hi))],
                                         "identifiable": True, "interval_note": "; ".join(note)}
 
