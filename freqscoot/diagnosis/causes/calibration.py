@@ -273,27 +273,31 @@ def _nuisances(ctx: Context, state: ModelState) -> list:
             speed_kmh=float(state.config["speed_kmh"]) * np.exp(h)), lambda_min_m=state.lambda_min_m * np.exp(h),
             envelope_m=state.envelope_m * np.exp(h))))
     for k, m in enumerate(state.modes):
-        def mode(h, k=k, **kw):
-            modes = list(state.modes)
-            modes[k] = replace(modes[k], **{n: f(h) for n, f in kw.items()})
-            return state.with_(modes=tuple(modes))
-        out.append((f"added mode {k} frequency", lambda h, m=m, mode=mode: mode(
-            h, frequency_hz=lambda h: m.frequency_hz * np.exp(h))))
-        out.append((f"added mode {k} damping", lambda h, m=m, mode=mode: mode(
-            h, damping_ratio=lambda h: m.damping_ratio * np.exp(h))))
+        out.append((f"added mode {k} frequency",
+                    lambda h, k=k, m=m: _with_mode(state, k, frequency_hz=m.frequency_hz * np.exp(h))))
+        out.append((f"added mode {k} damping",
+                    lambda h, k=k, m=m: _with_mode(state, k, damping_ratio=m.damping_ratio * np.exp(h))))
         for c, p in m.participation.items():
             if p != 0 and c in ctx.channels:
-                out.append((f"added mode {k} participation at {c}", lambda h, m=m, c=c, mode=mode: mode(
-                    h, participation=lambda h: {**m.participation, c: m.participation[c] + h})))
+                out.append((f"added mode {k} participation at {c}", lambda h, k=k, m=m, c=c: _with_mode(
+                    state, k, participation={**m.participation, c: m.participation[c] + h})))
     for c, N in state.noise.items():
         if N > 0:
-            out.append((f"noise floor {c}", lambda h, c=c: state.with_(noise={**state.noise, c: state.noise[c] * np.exp(h)})))
+            out.append((f"noise floor {c}",
+                        lambda h, c=c, N=N: state.with_(noise={**state.noise, c: N * np.exp(h)})))
     for c, (P, fc) in state.low.items():
         out.append((f"low-frequency power {c}", lambda h, c=c, P=P, fc=fc: state.with_(
             low={**state.low, c: (P * np.exp(h), fc)})))
         out.append((f"low-frequency corner {c}", lambda h, c=c, P=P, fc=fc: state.with_(
             low={**state.low, c: (P, fc * np.exp(h))})))
     return out
+
+
+def _with_mode(state: ModelState, k: int, **fields) -> ModelState:
+    """``state`` with fields of its added mode ``k`` replaced."""
+    modes = list(state.modes)
+    modes[k] = replace(modes[k], **fields)
+    return state.with_(modes=tuple(modes))
 
 
 def _jacobian(ctx: Context, state: ModelState, paths) -> tuple:
@@ -337,27 +341,36 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     """The calibrated parameter of a finding re-fitted in the final model, with its 95 % interval.
 
     The parameter ``θ = evidence["parameter"]`` is profiled in ``state`` (the diagnosis's
-    final model, every accepted extension in it): the diagnosis's own misfit χ²(θ) (the
+    final model, every accepted extension in it) with the diagnosis's own misfit χ²(θ) (the
     chi-square of the log Welch spectra that the calibration minimised, :meth:`Context.chi2`),
-    road level re-fitted at each θ, the other extensions held at their fitted values, on a
-    grid of :data:`~freqscoot.identification.intervals.PROFILE_OFFSETS` sandwich standard
-    errors either side of the accepted value and the plausible range's ends (one batch). The
-    estimate is the profile's minimum (parabola through the best point and its neighbours in
-    ln θ), so an estimate accepted before later extensions came in follows them; the state
-    takes it. The interval is ``{θ : χ²(θ) − χ²_min ≤ λ·χ²₁,₀.₉₅}``: ``λ = σ²_sandwich/σ²_cond``,
-    ``σ_sandwich`` the standard error of ln θ from the sandwich (Godambe) covariance of the
-    composite Whittle likelihood (:func:`freqscoot.identification.intervals.uncertainty`:
-    channels driven by one road, residuals correlated along frequency) with every other
-    fitted parameter of the final model a nuisance (``paths[1:]``, the other calibrated
-    configuration paths; :func:`_nuisances`; the road level), ``σ_cond`` the standard error
-    the profiled χ² itself implies (only θ and the level free; the χ² of logs has the
-    curvature of the Whittle deviance times ``ν·ψ'(ν/2)/2``). Where the profile is
-    quadratic the interval is ``θ̂ ± 1.96 σ_sandwich`` (in ln θ), else it follows the profile's
-    asymmetry. The estimate lies inside by construction (its deviance is 0).
+    the road level re-fitted at each θ and the other extensions held at their fitted values,
+    in one batch on a grid in ln θ: :data:`~freqscoot.identification.intervals.PROFILE_OFFSETS`
+    sandwich standard errors either side of the value accepted, and
+    :data:`_PROFILE_SPAN_POINTS` across the plausible range (its ends included).
 
-    A parameter is unidentifiable (no interval) as in the identification: no information,
-    confounded (|correlation| ≥ 0.99 with a nuisance), or an interval covering the whole
-    plausible range.
+    Estimate: from the value accepted downhill on the grid, then the parabola through the
+    lowest point and its neighbours (kept if it is lower). The state takes it where that
+    minimum is inside the plausible range and the interval does not cover the range;
+    otherwise (a flat profile, or one falling to a range end: other calibrations trade
+    against this one) the value accepted is kept and the note says so.
+
+    Interval: the hull of ``{θ : χ²(θ) − χ²_min ≤ λ·χ²₁,₀.₉₅}`` (ends interpolated in
+    √Δχ², :func:`~freqscoot.identification.intervals.profile_hull`), ``χ²_min`` the lowest
+    point of the profile, ``λ = σ²_sandwich/σ²_cond``: ``σ_sandwich`` the standard error of
+    ln θ from the sandwich (Godambe) covariance of the composite Whittle likelihood
+    (:func:`freqscoot.identification.intervals.uncertainty`: channels driven by one road,
+    residuals correlated along frequency, misfit widening it) with every other fitted
+    parameter of the final model a nuisance (``paths[1:]``, the other calibrated
+    configuration paths; :func:`_nuisances`; the road level); ``σ_cond`` the standard error
+    the profiled χ² itself implies (only θ and the level free; a χ² of logs has the
+    curvature of the Whittle deviance times ``ν·ψ'(ν/2)/2``). Where the profile is quadratic
+    the interval is ``θ̂ ± 1.96 σ_sandwich`` in ln θ, else it follows the profile's
+    asymmetry. A re-fitted estimate lies inside by construction (its Δχ² is 0 where the
+    local minimum is the profile's lowest point; else the note says it lies outside).
+
+    Unidentifiable (no interval, ``identifiable`` False, the reason in ``interval_note``) as
+    in the identification: no information, confounded (|correlation| ≥ 0.99 with a
+    nuisance), or an interval covering the whole plausible range.
 
     Parameters
     ----------
@@ -433,9 +446,11 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
         if not interior:
             note.append(f"in the final model the misfit falls toward the plausible range's "
                         f"{'lower' if i == 0 else 'upper'} end; the value accepted is kept")
-    new = state if x_hat == x0 else ctx.fit_level(state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
+    new = state if x_hat == x0 else ctx.fit_level(
+        state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     if iv.covers_box:
-        note.append("its 95 % profile interval covers the plausible range (the curvature is below what the data resolve)")
+        note.append("its 95 % profile interval covers the plausible range "
+                    "(the curvature is below what the data resolve)")
         return new, float(np.exp(x_hat)), {**entries, "interval_95": None, "identifiable": False,
                                             "interval_note": "; ".join(note)}
     if iv.at_lower_bound or iv.at_upper_bound:
