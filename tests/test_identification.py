@@ -306,14 +306,14 @@ def test_structural_nuisance_set():
 def test_traced_profile_interval_is_the_ridge():
     # A ridge: flat for |u − 0.5| ≤ 0.2, then quadratic with curvature 1/0.01²; the 95 % ends
     # are 0.5 ± (0.2 + 0.01·1.96), found between grid points by interpolation in √(2Δℓ).
-    from freqscoot.identification.intervals import CHI2_95, _traced_interval
+    from freqscoot.identification.intervals import CHI2_95, profile_hull
     g = np.linspace(0.0, 1.0, 41)
     ll = -0.5 * (np.maximum(np.abs(g - 0.5) - 0.2, 0.0) / 0.01) ** 2
-    iv = _traced_interval(g, ll, 0.0, CHI2_95)
+    iv = profile_hull(g, ll, 0.0, CHI2_95)
     end = 0.2 + 0.01 * np.sqrt(CHI2_95)
     assert iv.lo == pytest.approx(0.5 - end, abs=0.025) and iv.hi == pytest.approx(0.5 + end, abs=0.025)
     assert iv.lo <= 0.5 - 0.2 and iv.hi >= 0.5 + 0.2 and not iv.at_lower_bound and not iv.at_upper_bound
-    flat = _traced_interval(g, np.zeros_like(g), 0.0, CHI2_95)
+    flat = profile_hull(g, np.zeros_like(g), 0.0, CHI2_95)
     assert flat.covers_box and (flat.lo, flat.hi) == (0.0, 1.0)
 
 
