@@ -365,8 +365,9 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     the profiled χ² itself implies (only θ and the level free; a χ² of logs has the
     curvature of the Whittle deviance times ``ν·ψ'(ν/2)/2``). Where the profile is quadratic
     the interval is ``θ̂ ± 1.96 σ_sandwich`` in ln θ, else it follows the profile's
-    asymmetry. A re-fitted estimate lies inside by construction (its Δχ² is 0 where the
-    local minimum is the profile's lowest point; else the note says it lies outside).
+    asymmetry. A re-fitted estimate lies inside by construction where its local minimum is
+    the profile's lowest point (Δχ² = 0); else, and for a value kept, the note says if it
+    lies outside.
 
     Unidentifiable (no interval, ``identifiable`` False, the reason in ``interval_note``) as
     in the identification: no information, confounded (|correlation| ≥ 0.99 with a
@@ -456,7 +457,8 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     if iv.at_lower_bound or iv.at_upper_bound:
         note.append(f"the interval reaches the plausible range's {'lower' if iv.at_lower_bound else 'upper'} end")
     if not iv.lo <= x_hat <= iv.hi:
-        note.append("the value accepted lies outside the final model's interval")
+        note.append("the value lies outside the final model's interval (its profile is lower elsewhere in the "
+                    "plausible range)")
     return new, float(np.exp(x_hat)), {**entries, "interval_95": [float(np.exp(iv.lo)), float(np.exp(iv.hi))],
                                         "identifiable": True, "interval_note": "; ".join(note)}
 
