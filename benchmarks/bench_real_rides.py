@@ -228,6 +228,7 @@ def findings_of(d: dict) -> list[dict]:
                     "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
                     "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
                     "mode": ev.get("mode"), "model_cutoff_hz": ev.get("model_cutoff_hz"),
+                    "equivalent": [e["parameter"] for e in ev.get("equivalent_parameters") or []],
                     "leak_bound": {c: v.get("term_over_gyro_bound") for c, v in (ev.get("gyro_leak_bound") or {}).items()}})
     return out
 
@@ -239,7 +240,8 @@ def _finding_text(f: dict) -> str:
     crit = "" if f.get("gain_criterion_met") is not False else " (gain criterion not met)"
     if f.get("leak_bound"):
         crit += " [fitted term / gyro leak bound: " + ", ".join(f"{v:.3g}" for v in f["leak_bound"].values() if v) + "]"
-    return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){crit}"
+    eq = f" [equally explained by {', '.join(f['equivalent'])}]" if f.get("equivalent") else ""
+    return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){eq}{crit}"
 
 
 def _pitch_hz(case: str) -> float:
@@ -375,6 +377,18 @@ def consistency(res: dict) -> dict:
     print("\nCalibration estimates (parameter: estimate [95 % interval] per ride; pairs where each estimate lies "
           "inside the other's interval):")
     by_param = {}
+    # Per calibration cause: rides whose named parameter had an equally good alternative (the
+    # finding's evidence ``equivalent_parameters``): there the choice of parameter is not evidence.
+    ties = {}
+    for name, r in ok.items():
+        for f in r["findings"]:
+            if f.get("parameter"):
+                ties.setdefault(f["cause"], [0, 0])
+                ties[f["cause"]][0] += bool(f.get("equivalent"))
+                ties[f["cause"]][1] += 1
+    print("  rides whose named parameter another of the cause's parameters explains as well (quasi-likelihood "
+          "ratio < χ²₁ 95 %): " + ", ".join(f"{c} {a}/{n}" for c, (a, n) in sorted(ties.items())))
+    out["equally_explained"] = ties
     for name, r in ok.items():
         for f in r["findings"]:
             if f.get("parameter"):

@@ -120,6 +120,7 @@ def scan_parameter(ctx: Context, state: ModelState, path: str, lo: float, hi: fl
 def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> Candidate | None:
     """Fit each of the cause's parameters; the best one inside its plausible range is the candidate."""
     best = None
+    fits = []
     for path, element, (f_lo, f_hi), source in PARAMETERS[cause]:
         v0 = float(state.config[path])
         if v0 <= 0:
@@ -127,11 +128,20 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
         val, chi, edge = scan_parameter(ctx, state, path, v0 * f_lo, v0 * f_hi)
         if edge:
             continue
+        fits.append((chi, path, val))
         if best is None or chi < best[0]:
             best = (chi, path, element, v0, val, source, (f_lo, f_hi))
     if best is None:
         return None
     chi, path, element, v0, val, source, f_lo_hi = best
+    # The cause's other parameters that explain the data about as well: quasi-likelihood ratio
+    # to the best (over the best fit's residual dispersion, as the narrow causes' tests) below
+    # the χ²₁ 95 % point. One run does not tell them apart, so which of them is named is not
+    # evidence (rides of one scooter may name different ones for one mode's shift).
+    dispersion = max(1.0, chi / max(ctx.n_eff - 1.0, 1.0))
+    crit = chi2_threshold(1, 0.05)
+    equivalent = [{"parameter": p, "value": v, "quasi_likelihood_ratio": (c - chi) / dispersion}
+                  for c, p, v in sorted(fits) if p != path and (c - chi) / dispersion < crit]
     new = ctx.fit_level(state.with_(config=state.config.replace(**{path: val})))
     share0, m0 = attributed_mode(state.config, element)
     m1 = followed_mode(m0, new.config)
@@ -144,7 +154,7 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
                       "model_mode_damping_ratio": m0.damping_ratio if m0 is not None else None,
                       "fitted_mode_damping_ratio": m1.damping_ratio if m1 is not None else None,
                       "wheel": {"tire_front": "front", "tire_rear": "rear"}.get(element),
-                      "plausible_range_source": source,
+                      "plausible_range_source": source, "equivalent_parameters": equivalent,
                       "interval_95": None, "plausible_range": [v0 * f_lo_hi[0], v0 * f_lo_hi[1]],
                       **_estimate_entries(cause, path, label, share0, v0, val)})
 
