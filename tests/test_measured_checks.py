@@ -275,3 +275,22 @@ def test_check_record_collects_notes_in_order():
     assert out.notes[0].startswith("deck: removed DC offset")
     assert out.notes[1].startswith("handlebar: possible clipping")
     assert all(abs(x.mean()) < 1e-9 for x in out.channels.values())
+
+
+def test_short_excursions_at_the_limit_are_clipping(tmp_path):
+    """At 2 kHz a saturated hub sensor's excursions are mostly one or two samples long (no flat
+    run of 3): the samples pile up at the limit, and the pile-up test counts them all."""
+    x = np.random.default_rng(11).standard_normal(200_000)        # white: single-sample peaks
+    clipped = np.clip(x, -2.5, 2.5)                                # 1.2 % at the limits
+    tops = find_flat_tops(clipped)
+    assert tops["max"][2] == np.count_nonzero(x >= 2.5) and tops["min"][2] == np.count_nonzero(x <= -2.5)
+    with pytest.raises(FreqscootError, match="sensor saturated"):
+        check_clipping("front_hub", clipped)
+
+
+def test_quantised_peaks_are_not_a_pile_up():
+    """A quantised, unsaturated signal may repeat its extreme code a few times; its tail still
+    thins outwards, so no pile-up (a coarse 0.05 σ step, 100 000 samples, ten seeds)."""
+    for seed in range(10):
+        x = np.round(np.random.default_rng(seed).standard_normal(100_000) / 0.05) * 0.05
+        assert check_clipping("deck", x) == [], seed

@@ -56,6 +56,7 @@ __all__ = [
     "check_uniform_sampling",
     "check_sample_rate",
     "find_flat_tops",
+    "PILEUP_ALPHA",
     "check_clipping",
     "remove_offset",
     "check_unmapped_columns",
@@ -277,8 +278,23 @@ def _runs(mask: np.ndarray, min_run: int) -> tuple[int, int]:
     return int(long.size), int(long.sum())
 
 
+#: One-sided level [-] of the pile-up test of :func:`find_flat_tops`: an unsaturated signal's
+#: tail thins outwards, so its extreme value holds no more samples than the nearest value
+#: inside it (in expectation; about one each for continuous values), and the extreme's share
+#: of the two is binomial with p ≤ 1/2. A share that p = 1/2 makes this unlikely is a pile-up
+#: at a limit: a saturated sensor or ADC, whatever the length of its excursions (at 2 kHz,
+#: clipped excursions of a hub sensor are mostly one or two samples long, which the run rule
+#: misses). Small, so quantised data with a few equal peak codes never trip it.
+PILEUP_ALPHA = 1e-6
+
+
 def find_flat_tops(x: np.ndarray, *, min_run: int = CLIP_MIN_RUN) -> dict[str, tuple[float, int, int]]:
     """Flat tops at the extremes of a signal, the signature of clipping.
+
+    A sample at the channel's maximum (or minimum) counts as clipped when it lies in a run
+    of at least ``min_run`` equal samples, or — a pile-up at the limit — when the extreme
+    value holds significantly more samples than the nearest value inside it (binomial test
+    at :data:`PILEUP_ALPHA`); then every sample at the extreme counts.
 
     Parameters
     ----------
@@ -291,11 +307,21 @@ def find_flat_tops(x: np.ndarray, *, min_run: int = CLIP_MIN_RUN) -> dict[str, t
     -------
     dict
         ``{"max": (value, n_runs, n_samples), "min": (value, n_runs, n_samples)}``:
-        the extreme value, the number of flat runs at it and the samples they cover.
+        the extreme value, the number of clipped runs (excursions) at it and the samples they cover.
     """
+    from scipy.stats import binom
+
     out = {}
     for side, value in (("max", x.max()), ("min", x.min())):
-        n_runs, n_samples = _runs(x == value, min_run)
+        at = x == value
+        n_runs, n_samples = _runs(at, min_run)
+        n_e = int(np.count_nonzero(at))
+        inner = x[~at]
+        if inner.size and n_e >= min_run:
+            nearest = inner.max() if side == "max" else inner.min()
+            n_a = int(np.count_nonzero(x == nearest))
+            if binom.sf(n_e - 1, n_e + n_a, 0.5) < PILEUP_ALPHA:
+                n_runs, n_samples = _runs(at, 1)
         out[side] = (float(value), n_runs, n_samples)
     return out
 
@@ -311,8 +337,9 @@ def check_clipping(
     """Detect a saturated sensor from flat tops at the channel's max/min.
 
     A sample counts as clipped when it lies in a run of ``min_run`` or more consecutive
-    samples exactly equal to the channel's maximum or minimum: a sensor or ADC at full
-    scale repeats its limit, while an unsaturated random signal reaches its extreme once.
+    samples exactly equal to the channel's maximum or minimum, or when samples pile up at
+    that extreme (:func:`find_flat_tops`): a sensor or ADC at full scale repeats its limit,
+    while an unsaturated random signal reaches its extreme once.
     The full scale itself is rarely known, so the extremes of the record stand in for it.
     The rule relies on oversampling (signal bandwidth well below ``fs/2``, as after any
     anti-alias filter), so that a saturated excursion spans several samples; clipping of
@@ -352,7 +379,8 @@ def check_clipping(
     if n_clipped == 0:
         return []
     fraction = n_clipped / x.size
-    levels = f"flat run(s) of >= {min_run} samples at the channel max {hi:+.4g} / min {lo:+.4g} {unit}"
+    levels = (f"excursion(s) at the channel max {hi:+.4g} / min {lo:+.4g} {unit} (flat runs of >= {min_run} "
+              "samples, or a pile-up of samples at the limit)")
     if fraction > max_fraction:
         raise FreqscootError(
             name,

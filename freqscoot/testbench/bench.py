@@ -275,6 +275,10 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
         fw = fw_true[pe["wheel"]]
         m = np.arange(1, int(min(64, 0.45 * fs / fw)) + 1)
         amps = pe["runout_m"] * np.where(m == 1, 1.0, np.asarray(pe["order_decay"])[m - 1] / m)
+        # The contact patch averages the tire's out-of-round circumference as it averages the
+        # road (order k has the wavelength v/(k·f_w) along the road): without it the high
+        # orders' µm reach the hub unfiltered (order 64 at 600 Hz: ~9 g) and clip its sensor.
+        amps = amps * patch_filter(m * fw / v, a_patch[pe["wheel"]] * length_factor)
         lines = {"wheel": pe["wheel"], "freqs": m * fw, "amps": amps, "phases": np.asarray(pe["phases_rad"])[m - 1]}
         pe.update(wheel_frequency_hz=float(fw), orders=int(m.size))
 
