@@ -191,6 +191,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining, befores)
+        state, err = _refit_floors(ctx, state, err, findings, extensions, steps, remaining)
     _refresh_calibration_modes(ctx.base_config, state, findings)
     _final_model_gains(ctx, state, findings, [(c, befores[id(c)]) for c, _ in steps])
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
@@ -224,6 +225,38 @@ def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, exten
                 state, err, dropped = st, ctx.error_db(st), True
                 break
     return state, err
+
+
+def _refit_floors(ctx: Context, state: ModelState, err: dict, findings, extensions, steps, remaining):
+    """An accepted sensor floor re-fitted to the model as it now stands: each of its channels'
+    level again (:func:`~freqscoot.diagnosis.causes.sensor.fit_sensor_noise` on those channels,
+    the other floors' absence as the reference), each kept only where it still passes the
+    cause's own test on its channel; none left, the finding is dropped and the cause may be
+    tried again (as :func:`_drop_superseded`).
+
+    A floor is a level the data sit at only where the rest of the model has fallen below it.
+    Accepted early, before the road's short-wavelength end or a calibration is in, it stands in
+    for the content those add where the model held none (test-bench quiet run: a deck floor
+    fitted 2-5× the sensor's density against a road the model cut at 17 Hz); its level is a
+    nuisance parameter of the model, re-estimated when the model changes, not a value frozen at
+    the round it entered.
+    """
+    from .causes.sensor import fit_sensor_noise
+
+    i = next((k for k, f in enumerate(findings) if f["cause"] == "sensor_noise"), None)
+    if i is None or i == len(findings) - 1:
+        return state, err               # no floor, or fitted to this very model
+    cand = fit_sensor_noise(ctx, state.with_(noise={}), channels=tuple(findings[i]["channels"]))
+    if cand is None:
+        for lst in (findings, extensions, steps):
+            lst.pop(i)
+        remaining.append("sensor_noise")
+        state = ctx.fit_level(state.with_(noise={}))
+        return state, ctx.error_db(state)
+    findings[i]["channels"] = list(cand.channels)
+    findings[i]["evidence"].update(cand.evidence)
+    extensions[i]["parameters"] = cand.parameters
+    return cand.state, ctx.error_db(cand.state)
 
 
 def _without_step(final: ModelState, before: ModelState, after: ModelState) -> ModelState:

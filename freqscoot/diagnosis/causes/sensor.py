@@ -44,6 +44,27 @@ def floor_span_octaves(f: np.ndarray, floor: float, rest: np.ndarray) -> float:
     return float(np.max(np.log2(f[stops] / f[starts]))) if starts.size else 0.0
 
 
+#: Huber's constant [-] (in standard deviations of the log-PSD estimate): 95 % efficiency
+#: at the normal distribution (Huber & Ronchetti 2009, Robust Statistics, 2nd ed., sec. 4.5),
+#: which ``ln Ŝ`` nears at the Welch degrees of freedom used (ν ≈ 100: skewness −0.2).
+HUBER_K = 1.345
+
+
+def floor_loss(r: np.ndarray, sigma: float) -> np.ndarray:
+    """Loss of the floor's level fit on log residuals ``r = ln Ŝ − ln S_model`` [-], ``sigma``
+    their estimation standard deviation [-]: ``r²`` where the data lie below the model or
+    within ``HUBER_K·sigma`` above it, growing linearly beyond (one-sided Huber).
+
+    A white floor is the least the data can hold: data below the model say the floor is too
+    high, whatever else the model lacks; data far above it are content the rest of the model
+    lacks (a road lobe, a mode, a line) that a higher floor would only imitate. Least squares
+    lets such content pull the floor up (test-bench quiet runs: the tire-patch side lobes at
+    30-50 Hz, 2-4× the floor, pushed a 0.8 mg/√Hz floor beyond 1 mg/√Hz).
+    """
+    c = HUBER_K * sigma
+    return np.where(r > c, 2.0 * c * r - c * c, r * r)
+
+
 def noise_floor_minimum(S: np.ndarray) -> float:
     """Smallest sensor-noise floor [(m/s²)²/Hz] the diagnosis may report on a channel with Welch PSD ``S``.
 
@@ -53,12 +74,14 @@ def noise_floor_minimum(S: np.ndarray) -> float:
     return float(max(MIN_NOISE_DENSITY ** 2, MIN_NOISE_RELATIVE * np.max(S)))
 
 
-def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
+def fit_sensor_noise(ctx: Context, state: ModelState, channels=None) -> Candidate | None:
     """A white floor per channel where the model keeps falling.
 
     Candidate floors span from :func:`noise_floor_minimum` (or 1 % of the lowest bin, if
     higher) to the channel's median level; a channel whose median is below the minimum
-    gets no floor.
+    gets no floor. The level is fitted with the one-sided Huber loss :func:`floor_loss`.
+    ``channels``: the channels that may get a floor (default all; the diagnosis re-fits an
+    accepted floor on its own channels as the model grows, :func:`~freqscoot.diagnosis.diagnose.diagnose`).
     """
     noise = dict(state.noise)
     st = state
@@ -66,6 +89,8 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
         B = st.gd_n0 * ctx.broadband_unit(st)
         A0 = ctx.additive(st.with_(noise={}))
         for i, c in enumerate(ctx.channels):
+            if channels is not None and c not in channels:
+                continue
             S = ctx.spectra.psd[i]
             lo = np.log(max(np.min(S) * 0.01, noise_floor_minimum(S)))
             hi = np.log(min(np.median(S), MAX_NOISE_DENSITY ** 2))
@@ -74,7 +99,7 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
             grid = lo + np.linspace(0, 1, 60) * (hi - lo)
             M = B[i][None, :] + A0[i][None, :] + np.exp(grid)[:, None]
             r = np.clip(ctx.lnS[i][None, :] - np.log(np.maximum(M, 1e-300)), -_CLIP, _CLIP)
-            j = int(np.argmin(np.sum(ctx.weight[i] * r ** 2, axis=1)))
+            j = int(np.argmin(np.sum(ctx.weight[i] * floor_loss(r, np.sqrt(ctx.var)), axis=1)))
             noise[c] = float(np.exp(grid[j]))
         st = ctx.fit_level(st.with_(noise=dict(noise)))
     # Keep a floor only where it is (a) inside the plausible range, not at its top, and
