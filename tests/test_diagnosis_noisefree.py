@@ -78,3 +78,29 @@ def test_floor_span_a_white_floor_under_a_falling_spectrum_not_a_notch_filler():
         notched[np.abs(f - z) < 1.2] = 1e-7
     assert floor_span_octaves(f, 1e-6, notched) < MIN_FLOOR_SPAN_OCTAVES
     assert floor_span_octaves(f, 1e-9, notched) == 0.0
+    # A lobed rest (side lobes every 24 Hz under a falling envelope) with a floor at its upper
+    # lobes' level: no stretch reaches a third of an octave, their sum does (the floor fills
+    # every notch above 50 Hz and dominates past the last lobe).
+    lobed = 1e-2 * (f / 10.0) ** -4 * np.maximum(np.cos(np.pi * f / 24.0) ** 2, 1e-6)
+    level = 1e-6
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], (level > lobed).astype(int), [0]])))
+    longest = np.max(np.log2(f[edges[1::2] - 1] / f[edges[0::2]]))
+    assert longest < MIN_FLOOR_SPAN_OCTAVES < floor_span_octaves(f, level, lobed)
+
+
+def test_floor_level_not_pulled_up_by_content_the_model_lacks():
+    """The floor's loss (one-sided Huber): data at a floor over 60 % of the bins and 3× above it
+    (a road lobe the rest of the model lacks) on the others: least squares puts the level
+    between them, the floor loss near the floor (Huber's bias at 40 % contamination)."""
+    from freqscoot.diagnosis.causes.sensor import floor_loss
+    rng = np.random.default_rng(0)
+    sigma = 0.136                                               # sd of ln Ŝ at ν = 108
+    lnS = np.log(1e-5) + sigma * rng.standard_normal(200)
+    lnS[:80] += np.log(3.0)
+    grid = np.log(1e-5) + np.linspace(-1.0, 2.0, 301)
+    r = lnS[None, :] - grid[:, None]
+    robust = np.exp(grid[np.argmin(np.sum(floor_loss(r, sigma), axis=1))]) / 1e-5
+    lsq = np.exp(grid[np.argmin(np.sum(r ** 2, axis=1))]) / 1e-5
+    assert abs(robust - 1.0) < 0.2 and lsq > 1.4, (robust, lsq)      # 0.8 dB against 1.9 dB
+    # Data below the model count in full (a floor above the data is too high).
+    assert floor_loss(np.array([-1.0]), sigma)[0] == pytest.approx(1.0)

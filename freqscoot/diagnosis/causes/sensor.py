@@ -27,26 +27,33 @@ MIN_NOISE_RELATIVE = 1e-12
 #: cut-off, nonlinearity, calibration misfit), not noise: the 6.5-8.4 mg/√Hz fitted to
 #: phone rides (issue #8) is refused.
 MAX_NOISE_DENSITY = 1e-3 * 9.80665
-#: Shortest span [octaves] of contiguous bins over which a floor must exceed the rest of the
-#: model for it to be a white floor: under a spectrum that falls with frequency a floor, once
-#: reached, dominates the band above it. A level that only fills the model's notches (the
-#: tires' contact-patch zeros, the wheelbase filter's) dominates a notch's width — a few
-#: bins, a few % of the frequency — and is content the model lacks there, not noise. Above a
-#: hard road cut-off in the band, where the model holds no road, any stretch counts.
+#: Least span [octaves] of the bins where a floor exceeds the rest of the model, summed over
+#: its contiguous stretches, for it to be a white floor: under a spectrum that falls with
+#: frequency a floor, once reached, dominates the band above it; under a lobed one (the tires'
+#: contact-patch side lobes, 24 Hz apart at 6 km/h) it fills every notch above where the lobes
+#: reach it, at one level, and dominates past the last lobe. A level that only fills notches
+#: the model has too deep (the contact-patch zeros, the wheelbase filter's) dominates a few
+#: notches' widths — a few bins each, a few % of the frequency — and is content the model
+#: lacks there, not noise. Summed, not the longest stretch: a 0.3-0.6 mg/√Hz floor at the
+#: level of the model's upper lobes dominates 0.4-0.6 octave in 3-9 stretches none longer than
+#: 0.3 (test-bench quiet runs, the sensor_noise seeds 1 and 8), while the levels that pass the
+#: likelihood-ratio test on the clean quiet runs (seeds 100-119) sum to 0.20 octave at most.
+#: Above a hard road cut-off in the band, where the model holds no road, any stretch counts.
 MIN_FLOOR_SPAN_OCTAVES = 1.0 / 3.0
 
 
 def floor_span_octaves(f: np.ndarray, floor: float, rest: np.ndarray) -> float:
-    """Longest contiguous stretch [octaves] of bins ``f`` [Hz] where ``floor`` exceeds ``rest``
-    (the model without the floor, (nb,) [(m/s²)²/Hz])."""
+    """Span [octaves] of the bins ``f`` [Hz] where ``floor`` exceeds ``rest`` (the model without
+    the floor, (nb,) [(m/s²)²/Hz]): ``Σ log2(f_stop/f_start)`` over the contiguous stretches."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], (floor > rest).astype(int), [0]])))
     starts, stops = edges[0::2], edges[1::2] - 1
-    return float(np.max(np.log2(f[stops] / f[starts]))) if starts.size else 0.0
+    return float(np.sum(np.log2(f[stops] / f[starts])))
 
 
-#: Huber's constant [-] (in standard deviations of the log-PSD estimate): 95 % efficiency
-#: at the normal distribution (Huber & Ronchetti 2009, Robust Statistics, 2nd ed., sec. 4.5),
-#: which ``ln Ŝ`` nears at the Welch degrees of freedom used (ν ≈ 100: skewness −0.2).
+#: Huber's constant [-] (in standard deviations of the log-PSD estimate): the usual choice,
+#: 95 % asymptotic efficiency at the normal distribution (Huber & Ronchetti 2009, Robust
+#: Statistics, 2nd ed.), which ``ln Ŝ`` nears at the Welch degrees of freedom used
+#: (ν = 108, 60 s at 0.5 Hz: skewness ψ″/ψ′^1.5 = −0.14).
 HUBER_K = 1.345
 
 
