@@ -38,10 +38,6 @@ SHORTFALL = {
                                 "with the wheelbase ripple above it changed; within a template's window of 5 ζ·f₀ "
                                 "its log peak is nearly the quadratic continuum, and calibrations take its energy",
     ("frequency", "unmodelled_mode"): "0/10 within 5 % of the coupled mode",
-    ("hit", "sensor_noise"): "8/10 on quiet runs (6 km/h, class A): seeds 1 (0.59 mg/√Hz on the rear hub) and 4 "
-                             "(0.80 mg/√Hz on all four channels) not found",
-    ("floor", "sensor_noise"): "7/10 with every fitted floor within 2× of the sensors' true density (misses: seeds 1, "
-                               "4 and seed 5 with a deck floor 4.8× its density)",
     ("hit", "rider_input"): "0/10: through the bench's structure the drawn 30-60 N pushes (ankle 7.5-15 N·m) change "
                             "the channels' PSDs by -0.1 to +0.9 dB at 1-4 Hz (benchmarks/bench_low_band.py): a "
                             "scooter on tires follows the road below its bounce mode, so the push is not in the "
@@ -54,7 +50,6 @@ SHORTFALL = {
                                      "final model: 4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural "
                                      "differences that no calibration of the model covers stay in the band",
     ("criterion", "unmodelled_mode"): "0/10 (2 found)",
-    ("criterion", "sensor_noise"): "7/10",
     ("criterion", "rider_input"): "0/10 (none found)",
     ("criterion", "orientation_leak"): "6/10 (7 found)",
 }

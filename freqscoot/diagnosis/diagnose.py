@@ -191,7 +191,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining, befores)
-        state, err = _refit_floors(ctx, state, err, findings, extensions, steps, remaining)
+        if cand.cause != "sensor_noise":      # a floor just accepted is fitted to this very model
+            state, err = _refit_floors(ctx, state, err, findings, extensions, steps, remaining)
     _refresh_calibration_modes(ctx.base_config, state, findings)
     _final_model_gains(ctx, state, findings, [(c, befores[id(c)]) for c, _ in steps])
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
@@ -244,8 +245,8 @@ def _refit_floors(ctx: Context, state: ModelState, err: dict, findings, extensio
     from .causes.sensor import fit_sensor_noise
 
     i = next((k for k, f in enumerate(findings) if f["cause"] == "sensor_noise"), None)
-    if i is None or i == len(findings) - 1:
-        return state, err               # no floor, or fitted to this very model
+    if i is None:
+        return state, err
     cand = fit_sensor_noise(ctx, state.with_(noise={}), channels=tuple(findings[i]["channels"]))
     if cand is None:
         for lst in (findings, extensions, steps):
