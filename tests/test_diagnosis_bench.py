@@ -114,3 +114,20 @@ def test_lines_not_at_the_logged_wheel_frequency(named):
     fundamental is estimated from the data, within 0.5 % of the true one (median)."""
     errs = [r["frequency_error"] for r in named["periodic_excitation"] if r["frequency_error"] is not None]
     assert np.median(errs) < 0.005
+
+
+def test_a_floor_accepted_before_the_road_end_is_refitted():
+    """Quiet seed 5: the floors are accepted first, against the model's road cut at 17 Hz, on all
+    four channels. Re-fitted after the contact patch is in, the deck's (no added noise: 59 µg/√Hz,
+    fitted 4.8× that without the re-fit) is gone, the three noisy channels' are at their density."""
+    from freqscoot.diagnosis import diagnose
+    from freqscoot.testbench import bench_run
+    from freqscoot.testbench.grading import floor_is_the_sensors
+
+    b = bench_run(5, ("sensor_noise",), None, duration_s=60.0, fs=1000.0, **QUIET)
+    res = diagnose(b.run, None, axes=b.axes, intervals=False).to_dict()
+    assert res["findings"][0]["cause"] == "sensor_noise"
+    ext = next(e for e in res["extensions"] if e["cause"] == "sensor_noise")
+    named = next(e for e in b.truth.to_dict()["named"] if e["cause"] == "sensor_noise")
+    assert set(ext["parameters"]["floor_m2_s4_per_hz"]) == set(named["parameters"]["channels"])
+    assert floor_is_the_sensors(b.truth, res)
