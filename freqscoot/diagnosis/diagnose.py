@@ -11,7 +11,9 @@ Procedure
    parameters (``n_eff`` = independent bins). The best candidate with a positive score
    is then refitted on the first half of the record and must also lower the misfit on
    the second half (split-half check); else the next best is tried.
-4. The accepted extension becomes part of the model; repeat from 2 until nothing passes.
+4. The accepted extension becomes part of the model; an earlier one it made unnecessary is
+   dropped (:func:`_drop_superseded`), an accepted sensor floor is re-fitted to it
+   (:func:`_refit_floors`); repeat from 2 until nothing passes.
 
 Estimation noise alone lowers the chi-square of a k-parameter fit by about k, far less
 than ``k·ln(n_eff)`` (≈ 7k for 4 channels × 200 bins), so runs the model explains get
