@@ -38,10 +38,6 @@ SHORTFALL = {
                                 "with the wheelbase ripple above it changed; within a template's window of 5 ζ·f₀ "
                                 "its log peak is nearly the quadratic continuum, and calibrations take its energy",
     ("frequency", "unmodelled_mode"): "0/10 within 5 % of the coupled mode",
-    ("hit", "sensor_noise"): "8/10 on quiet runs (6 km/h, class A): seeds 1 (0.59 mg/√Hz on the rear hub) and 4 "
-                             "(0.80 mg/√Hz on all four channels) not found",
-    ("floor", "sensor_noise"): "7/10 with every fitted floor within 2× of the sensors' true density (misses: seeds 1, "
-                               "4 and seed 5 with a deck floor 4.8× its density)",
     ("hit", "rider_input"): "0/10: through the bench's structure the drawn 30-60 N pushes (ankle 7.5-15 N·m) change "
                             "the channels' PSDs by -0.1 to +0.9 dB at 1-4 Hz (benchmarks/bench_low_band.py): a "
                             "scooter on tires follows the road below its bounce mode, so the push is not in the "
@@ -50,7 +46,6 @@ SHORTFALL = {
                                      "final model: 4.9-5.6 dB without it, 2.5-4.3 dB with it): the bench's structural "
                                      "differences that no calibration of the model covers stay in the band",
     ("criterion", "unmodelled_mode"): "0/10 (2 found)",
-    ("criterion", "sensor_noise"): "7/10",
     ("criterion", "rider_input"): "0/10 (none found)",
     ("criterion", "orientation_leak"): "7/10 (9 found; seeds 0 and 4 gain 1.99 and 2.96 dB over the finding band from "
                                        "3.1 and 3.7 dB before; seed 1's leak, rigid-frame share 0.71 against 0.65, "
@@ -117,3 +112,20 @@ def test_lines_not_at_the_logged_wheel_frequency(named):
     fundamental is estimated from the data, within 0.5 % of the true one (median)."""
     errs = [r["frequency_error"] for r in named["periodic_excitation"] if r["frequency_error"] is not None]
     assert np.median(errs) < 0.005
+
+
+def test_a_floor_accepted_before_the_road_end_is_refitted():
+    """Quiet seed 5: the floors are accepted first, against the model's road cut at 17 Hz, on all
+    four channels. Re-fitted after the contact patch is in, the deck's (no added noise: 59 µg/√Hz,
+    fitted 4.8× that without the re-fit) is gone, the three noisy channels' are at their density."""
+    from freqscoot.diagnosis import diagnose
+    from freqscoot.testbench import bench_run
+    from freqscoot.testbench.grading import floor_is_the_sensors
+
+    b = bench_run(5, ("sensor_noise",), None, duration_s=60.0, fs=1000.0, **QUIET)
+    res = diagnose(b.run, None, axes=b.axes, intervals=False).to_dict()
+    assert res["findings"][0]["cause"] == "sensor_noise"
+    ext = next(e for e in res["extensions"] if e["cause"] == "sensor_noise")
+    named = next(e for e in b.truth.to_dict()["named"] if e["cause"] == "sensor_noise")
+    assert set(ext["parameters"]["floor_m2_s4_per_hz"]) == set(named["parameters"]["channels"])
+    assert floor_is_the_sensors(b.truth, res)

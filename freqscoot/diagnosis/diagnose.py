@@ -11,7 +11,9 @@ Procedure
    parameters (``n_eff`` = independent bins). The best candidate with a positive score
    is then refitted on the first half of the record and must also lower the misfit on
    the second half (split-half check); else the next best is tried.
-4. The accepted extension becomes part of the model; repeat from 2 until nothing passes.
+4. The accepted extension becomes part of the model; an earlier one it made unnecessary is
+   dropped (:func:`_drop_superseded`), an accepted sensor floor is re-fitted to it
+   (:func:`_refit_floors`); repeat from 2 until nothing passes.
 
 Estimation noise alone lowers the chi-square of a k-parameter fit by about k, far less
 than ``k·ln(n_eff)`` (≈ 7k for 4 channels × 200 bins), so runs the model explains get
@@ -190,6 +192,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = cand.state, new_err
         remaining.remove(cand.cause)
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining, befores)
+        if cand.cause != "sensor_noise":      # a floor just accepted is fitted to this very model
+            state, err = _refit_floors(ctx, state, err, findings, extensions, steps, remaining)
     # The calibrations re-fitted in the final model, with their intervals (accepted earlier,
     # a value may have moved as later extensions came in).
     refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
@@ -228,6 +232,38 @@ def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, exten
                 state, err, dropped = st, ctx.error_db(st), True
                 break
     return state, err
+
+
+def _refit_floors(ctx: Context, state: ModelState, err: dict, findings, extensions, steps, remaining):
+    """An accepted sensor floor re-fitted to the model as it now stands: each of its channels'
+    level again (:func:`~freqscoot.diagnosis.causes.sensor.fit_sensor_noise` on those channels,
+    the other floors' absence as the reference), each kept only where it still passes the
+    cause's own test on its channel; none left, the finding is dropped and the cause may be
+    tried again (as :func:`_drop_superseded`).
+
+    A floor is a level the data sit at only where the rest of the model has fallen below it.
+    Accepted early, before the road's short-wavelength end or a calibration is in, it stands in
+    for the content those add where the model held none (test-bench quiet run: a deck floor
+    fitted 2-5× the sensor's density against a road the model cut at 17 Hz); its level is a
+    nuisance parameter of the model, re-estimated when the model changes, not a value frozen at
+    the round it entered.
+    """
+    from .causes.sensor import fit_sensor_noise
+
+    i = next((k for k, f in enumerate(findings) if f["cause"] == "sensor_noise"), None)
+    if i is None:
+        return state, err
+    cand = fit_sensor_noise(ctx, state.with_(noise={}), channels=tuple(findings[i]["channels"]))
+    if cand is None:
+        for lst in (findings, extensions, steps):
+            lst.pop(i)
+        remaining.append("sensor_noise")
+        state = ctx.fit_level(state.with_(noise={}))
+        return state, ctx.error_db(state)
+    findings[i]["channels"] = list(cand.channels)
+    findings[i]["evidence"].update(cand.evidence)
+    extensions[i]["parameters"] = cand.parameters
+    return cand.state, ctx.error_db(cand.state)
 
 
 def _without_step(final: ModelState, before: ModelState, after: ModelState) -> ModelState:

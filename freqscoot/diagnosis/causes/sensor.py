@@ -27,21 +27,49 @@ MIN_NOISE_RELATIVE = 1e-12
 #: cut-off, nonlinearity, calibration misfit), not noise: the 6.5-8.4 mg/√Hz fitted to
 #: phone rides (issue #8) is refused.
 MAX_NOISE_DENSITY = 1e-3 * 9.80665
-#: Shortest span [octaves] of contiguous bins over which a floor must exceed the rest of the
-#: model for it to be a white floor: under a spectrum that falls with frequency a floor, once
-#: reached, dominates the band above it. A level that only fills the model's notches (the
-#: tires' contact-patch zeros, the wheelbase filter's) dominates a notch's width — a few
-#: bins, a few % of the frequency — and is content the model lacks there, not noise. Above a
-#: hard road cut-off in the band, where the model holds no road, any stretch counts.
+#: Least span [octaves] of the bins where a floor exceeds the rest of the model, summed over
+#: its contiguous stretches, for it to be a white floor: under a spectrum that falls with
+#: frequency a floor, once reached, dominates the band above it; under a lobed one (the tires'
+#: contact-patch side lobes, 24 Hz apart at 6 km/h) it fills every notch above where the lobes
+#: reach it, at one level, and dominates past the last lobe. A level that only fills notches
+#: the model has too deep (the contact-patch zeros, the wheelbase filter's) dominates a few
+#: notches' widths — a few bins each, a few % of the frequency — and is content the model
+#: lacks there, not noise. Summed, not the longest stretch: a 0.3-0.6 mg/√Hz floor at the
+#: level of the model's upper lobes dominates 0.4-0.6 octave in 3-9 stretches none longer than
+#: 0.3 (test-bench quiet runs, the sensor_noise seeds 1 and 8), while the levels that pass the
+#: likelihood-ratio test on the clean quiet runs (seeds 100-119) sum to 0.20 octave at most.
+#: Above a hard road cut-off in the band, where the model holds no road, any stretch counts.
 MIN_FLOOR_SPAN_OCTAVES = 1.0 / 3.0
 
 
 def floor_span_octaves(f: np.ndarray, floor: float, rest: np.ndarray) -> float:
-    """Longest contiguous stretch [octaves] of bins ``f`` [Hz] where ``floor`` exceeds ``rest``
-    (the model without the floor, (nb,) [(m/s²)²/Hz])."""
+    """Span [octaves] of the bins ``f`` [Hz] where ``floor`` exceeds ``rest`` (the model without
+    the floor, (nb,) [(m/s²)²/Hz]): ``Σ log2(f_stop/f_start)`` over the contiguous stretches."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], (floor > rest).astype(int), [0]])))
     starts, stops = edges[0::2], edges[1::2] - 1
-    return float(np.max(np.log2(f[stops] / f[starts]))) if starts.size else 0.0
+    return float(np.sum(np.log2(f[stops] / f[starts])))
+
+
+#: Huber's constant [-] (in standard deviations of the log-PSD estimate): the usual choice,
+#: 95 % asymptotic efficiency at the normal distribution (Huber & Ronchetti 2009, Robust
+#: Statistics, 2nd ed.), which ``ln Ŝ`` nears at the Welch degrees of freedom used
+#: (ν = 108, 60 s at 0.5 Hz: skewness ψ″/ψ′^1.5 = −0.14).
+HUBER_K = 1.345
+
+
+def floor_loss(r: np.ndarray, sigma: float) -> np.ndarray:
+    """Loss of the floor's level fit on log residuals ``r = ln Ŝ − ln S_model`` [-], ``sigma``
+    their estimation standard deviation [-]: ``r²`` where the data lie below the model or
+    within ``HUBER_K·sigma`` above it, growing linearly beyond (one-sided Huber).
+
+    A white floor is the least the data can hold: data below the model say the floor is too
+    high, whatever else the model lacks; data far above it are content the rest of the model
+    lacks (a road lobe, a mode, a line) that a higher floor would only imitate. Least squares
+    lets such content pull the floor up (test-bench quiet runs: the tire-patch side lobes at
+    30-50 Hz, 2-4× the floor, pushed a 0.8 mg/√Hz floor beyond 1 mg/√Hz).
+    """
+    c = HUBER_K * sigma
+    return np.where(r > c, 2.0 * c * r - c * c, r * r)
 
 
 def noise_floor_minimum(S: np.ndarray) -> float:
@@ -53,12 +81,14 @@ def noise_floor_minimum(S: np.ndarray) -> float:
     return float(max(MIN_NOISE_DENSITY ** 2, MIN_NOISE_RELATIVE * np.max(S)))
 
 
-def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
+def fit_sensor_noise(ctx: Context, state: ModelState, channels=None) -> Candidate | None:
     """A white floor per channel where the model keeps falling.
 
     Candidate floors span from :func:`noise_floor_minimum` (or 1 % of the lowest bin, if
     higher) to the channel's median level; a channel whose median is below the minimum
-    gets no floor.
+    gets no floor. The level is fitted with the one-sided Huber loss :func:`floor_loss`.
+    ``channels``: the channels that may get a floor (default all; the diagnosis re-fits an
+    accepted floor on its own channels as the model grows, :func:`~freqscoot.diagnosis.diagnose.diagnose`).
     """
     noise = dict(state.noise)
     st = state
@@ -66,6 +96,8 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
         B = st.gd_n0 * ctx.broadband_unit(st)
         A0 = ctx.additive(st.with_(noise={}))
         for i, c in enumerate(ctx.channels):
+            if channels is not None and c not in channels:
+                continue
             S = ctx.spectra.psd[i]
             lo = np.log(max(np.min(S) * 0.01, noise_floor_minimum(S)))
             hi = np.log(min(np.median(S), MAX_NOISE_DENSITY ** 2))
@@ -74,7 +106,7 @@ def fit_sensor_noise(ctx: Context, state: ModelState) -> Candidate | None:
             grid = lo + np.linspace(0, 1, 60) * (hi - lo)
             M = B[i][None, :] + A0[i][None, :] + np.exp(grid)[:, None]
             r = np.clip(ctx.lnS[i][None, :] - np.log(np.maximum(M, 1e-300)), -_CLIP, _CLIP)
-            j = int(np.argmin(np.sum(ctx.weight[i] * r ** 2, axis=1)))
+            j = int(np.argmin(np.sum(ctx.weight[i] * floor_loss(r, np.sqrt(ctx.var)), axis=1)))
             noise[c] = float(np.exp(grid[j]))
         st = ctx.fit_level(st.with_(noise=dict(noise)))
     # Keep a floor only where it is (a) inside the plausible range, not at its top, and
