@@ -125,9 +125,11 @@ def cmd_report(args) -> None:
     from .config import CASES
     from .files import check_not_input
     from .report import build_report
+    from .report.pdf import output_format
 
     configs = args.config or list(CASES)
     out = args.out or f"reports/freqscoot-report.{args.format or 'pdf'}"
+    output_format(out, args.format, "--out")        # a misnamed output fails now, not after the report
     check_not_input("--out", out, [_config_path(c) for c in configs])
     build_report(configs, out, seed=args.seed, format=args.format,
                  progress=lambda s: print(s, file=sys.stderr, flush=True))

@@ -31,6 +31,19 @@ def check_not_input(field: str, out: "str | Path", inputs: Iterable["str | Path 
     return out
 
 
+def check_suffix(field: str, path: "str | Path", suffixes: Iterable[str], why: str = "") -> Path:
+    """Return ``path`` as a Path, or raise unless its suffix is one of ``suffixes`` (any case).
+
+    The output-name check of every command, made before any work so that a typo in a file
+    name fails at once rather than after a long run. ``why`` is appended to the message.
+    """
+    p = Path(path)
+    suffixes = tuple(suffixes)
+    if p.suffix.lower() not in suffixes:
+        raise FreqscootError(field, str(path), f"must end in {' or '.join(suffixes)}" + (f" {why}" if why else ""))
+    return p
+
+
 def _umask() -> int:
     # No getter exists; set-and-restore is the portable way to read it.
     mask = os.umask(0)

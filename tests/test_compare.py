@@ -111,7 +111,8 @@ def test_bad_input(tmp_path, capsys):
     before = toml.read_bytes()
     for args in ([BASE, str(toml), "--out", str(toml)], [BASE, VARIANT, "--out", str(tmp_path / "m.pdf"),
                                                           "--speed-range", "30:10:5"],
-                 [BASE, VARIANT, "--out", str(tmp_path / "m.pdf"), "--speed-kmh", "-3"]):
+                 [BASE, VARIANT, "--out", str(tmp_path / "m.pdf"), "--speed-kmh", "-3"],
+                 [BASE, VARIANT, "--out", str(tmp_path / "m.txt")]):
         assert main(["compare", *args]) == 2
         assert capsys.readouterr().err.count("\n") == 1
     assert toml.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["v.toml"]

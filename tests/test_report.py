@@ -135,8 +135,18 @@ def test_rear_wheel_note_numbers_come_from_the_gap():
 
 
 def test_refuses_a_directory_as_output(tmp_path):
+    folder = tmp_path / "r.pdf"
+    folder.mkdir()
     with pytest.raises(FreqscootError, match="directory"):
-        build_report([CASES[0]], tmp_path, **FAST)
+        build_report([CASES[0]], folder, **FAST)
+    assert list(folder.iterdir()) == []
+
+
+@pytest.mark.parametrize("out, fmt", [("r.txt", None), ("r", None), ("r.html", "pdf"), ("r.pdf", "html")])
+def test_refuses_an_output_name_that_is_not_the_format(tmp_path, out, fmt):
+    with pytest.raises(FreqscootError, match=r"^out_path = .*: must end in \.") as exc:
+        build_report([CASES[0]], tmp_path / out, format=fmt, **FAST)
+    assert exc.value.field == "out_path" and exc.value.value == str(tmp_path / out)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -268,3 +278,15 @@ def test_cli_report_format_picks_the_default_output(monkeypatch, tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(["report", "--format", "docx"])
     assert exc.value.code == 2
+
+
+def test_cli_report_refuses_a_non_report_out_before_any_work(monkeypatch, tmp_path, capsys):
+    import freqscoot.report
+    from freqscoot.cli import main
+    calls = []
+    monkeypatch.setattr(freqscoot.report, "build_report", lambda *a, **kw: calls.append(a))
+    for args in (["--out", str(tmp_path / "r.txt")], ["--out", str(tmp_path / "r.html"), "--format", "pdf"]):
+        assert main(["report", *args]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("freqscoot: error: --out = ") and "must end in .pdf" in err
+    assert calls == [] and list(tmp_path.iterdir()) == []

@@ -91,9 +91,11 @@ def cmd_check(args) -> None:
 def cmd_compare(args) -> None:
     from ..errors import check_range
     from ..files import check_not_input
+    from ..report.pdf import output_format
     from .compare import compare, parse_speed_range
 
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
+    output_format(args.out, None, "--out")          # a misnamed memo fails now, not after the comparison
     check_not_input("--out", args.out, _input_files(args.base, *args.variants))
     speeds = parse_speed_range(args.speed_range) if args.speed_range else None
     cmp = compare(args.base, *args.variants, speed_kmh=args.speed_kmh, speed_range_kmh=speeds,

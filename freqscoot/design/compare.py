@@ -176,7 +176,7 @@ class Comparison:
         from ..report.pdf import output_format, write_document
 
         out = Path(out)
-        fmt = output_format(out, format)
+        fmt = output_format(out, format, "--out")
         meta = Metadata(title=f"Design memo: {', '.join(self.names[1:])} vs {self.names[0]}",
                         subject=f"freqscoot compare at {self.operating_point_text()}",
                         creator=f"freqscoot {__version__}", keywords="e-scooter, design comparison, MAC")

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from ..errors import FreqscootError, check_positive
-from ..files import check_not_input
+from ..files import check_not_input, check_suffix
 
 
 def cmd_diagnose(args) -> None:
@@ -63,12 +63,10 @@ def _one(values, field):
 
 
 def _check_outputs(args, inputs):
-    if not str(args.json).lower().endswith(".json"):
-        raise FreqscootError("--json", args.json, "must end in .json")
+    check_suffix("--json", args.json, [".json"])
     check_not_input("--json", args.json, inputs)
     if args.report:
-        if not str(args.report).lower().endswith(".pdf"):
-            raise FreqscootError("--report", args.report, "must end in .pdf")
+        check_suffix("--report", args.report, [".pdf"])
         check_not_input("--report", args.report, inputs + [Path(args.json)])
 
 

@@ -32,6 +32,7 @@ import numpy as np
 from ..analysis import POINTS, modes
 from ..config import CASES, Config, load_config, parameter_table
 from ..errors import FreqscootError, check_positive
+from ..files import check_suffix
 from ..linearity import linearity_check
 from ..model.delay import pade_error
 from ..paper import (PAPER_CUTOFF_HZ, PAPER_MODES, PAPER_WHEELBASE_FILTER_HZ, rear_wheel_gap, road_cutoff_hz,
@@ -344,13 +345,17 @@ def report_metadata(cfgs, title: str = "freqscoot report") -> Metadata:
                     keywords="e-scooter, vertical dynamics, ISO 8608, ISO 2631-1, PSD")
 
 
-def output_format(out, fmt: str | None) -> str:
-    """``"pdf"`` or ``"html"``: ``fmt`` if given, else from the suffix of ``out`` (default pdf)."""
-    if fmt is None:
-        return FORMATS.get(Path(out).suffix.lower(), "pdf")
-    if fmt not in ("pdf", "html"):
+def output_format(out, fmt: str | None, field: str = "out_path") -> str:
+    """``"pdf"`` or ``"html"``: ``fmt`` if given, else from the suffix of ``out``.
+
+    Raises :class:`FreqscootError` naming ``field`` unless the suffix of ``out`` is one of
+    that format's (:data:`FORMATS`; any of them without ``fmt``): a PDF named ``r.txt``
+    is refused before any work, not written after it.
+    """
+    if fmt is not None and fmt not in ("pdf", "html"):
         raise FreqscootError("format", fmt, "must be pdf or html")
-    return fmt
+    check_suffix(field, out, [s for s, f in FORMATS.items() if fmt in (None, f)])
+    return fmt or FORMATS[Path(out).suffix.lower()]
 
 
 def write_document(pages, out, meta: Metadata, fmt: str, *, footer=None, field: str = "out_path") -> int:
@@ -389,8 +394,8 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
     linearity_duration_s : float
         Length of each linearity run [s] (at 2 kHz, :data:`LINEARITY_FS`).
     format : {"pdf", "html"}, optional
-        Default from the suffix of ``out_path`` (``.html``/``.htm``: HTML), else PDF. The
-        PDF has document metadata and a bookmark outline; the HTML is self-contained
+        Default from the suffix of ``out_path`` (``.pdf``: PDF, ``.html``/``.htm``: HTML; any
+        other suffix is refused, as is one that does not match ``format``). The PDF has document metadata and a bookmark outline; the HTML is self-contained
         (figures as embedded SVG).
 
     Returns
@@ -401,8 +406,8 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
     Raises
     ------
     FreqscootError
-        No configuration, an invalid one, invalid settings, ``out_path`` a directory or
-        one of the input TOML files, or any error of the analyses.
+        No configuration, an invalid one, invalid settings, ``out_path`` without the
+        format's suffix, a directory or one of the input TOML files, or any error of the analyses.
     """
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
