@@ -3,6 +3,7 @@
 import argparse
 import json
 
+import numpy as np
 import pytest
 
 from freqscoot.diagnosis.cli import add_parser
@@ -67,6 +68,8 @@ def test_data_notes_reach_the_json_and_stderr(run_csv, tmp_path, capsys):
     (["{tmp}/missing.csv", "--json", "{tmp}/o.json"], "path"),
     (["{csv}", "--json", "{tmp}/o.json", "--report", "{meta}"], "--report"),
     (["{csv}", "--json", "{tmp}/o.json", "--resolution", "0"], "--resolution"),
+    (["{csv}", "--json", "{tmp}/o.json", "--fmin", "-1"], "band"),
+    (["{csv}", "--json", "{tmp}/o.json", "--fmax", "5000"], "band"),
 ])
 def test_bad_input_one_line(run_csv, tmp_path, argv, field):
     csv, _ = run_csv
@@ -81,3 +84,12 @@ def test_no_channel_mapped(tmp_path):
     from freqscoot.diagnosis.spectra import measured_spectra
     with pytest.raises(FreqscootError, match="no channel"):
         measured_spectra({"seat": [0.0] * 4000}, 1000.0)
+
+
+def test_band_above_0_4_fs_refused_only_the_default_capped():
+    from freqscoot.diagnosis.spectra import BAND_HZ, measured_spectra
+    x = {"deck": np.random.default_rng(0).standard_normal(8000)}
+    with pytest.raises(FreqscootError, match=r"^band = \(1\.0, 5000\.0\): .*<= 0\.4·fs = 80 Hz$"):
+        measured_spectra(x, 200.0, band=(1.0, 5000.0))
+    assert measured_spectra(x, 200.0).band == (BAND_HZ[0], 80.0)           # the default serves a 200 Hz run
+    assert measured_spectra(x, 200.0, band=(1.0, 80.0)).band == (1.0, 80.0)

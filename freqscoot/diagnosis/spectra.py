@@ -29,7 +29,7 @@ from ..errors import FreqscootError
 from ..spectra.welch import pooled_welch_psd, welch_psd
 from .expected import sidelobe_leakage
 
-#: Default trusted band [Hz]: the paper's 1-100 Hz plots (capped at 0.4·fs).
+#: Default trusted band [Hz]: the paper's 1-100 Hz plots (this default, only, is capped at 0.4·fs).
 BAND_HZ = (1.0, 100.0)
 #: Default Welch bin spacing [Hz] (the segment is the next power of two ≥ fs/0.5).
 RESOLUTION_HZ = 0.5
@@ -61,14 +61,20 @@ def measured_spectra(channels: dict, fs: float, *, band=BAND_HZ, resolution_hz=R
                      segments=None) -> MeasuredSpectra:
     """Welch PSD (Hann, 50 % overlap) of ``channels`` {location: (n,) m/s²} within ``band`` [Hz].
 
+    ``band`` must satisfy 0 < low < high ≤ 0.4·fs (above it the anti-alias filter and the
+    clock jitter shape the spectrum); only the default :data:`BAND_HZ` is capped at 0.4·fs
+    instead, so that it serves runs of any rate.
+
     ``segments`` ([start, stop) sample ranges of gap-free pieces, e.g. ``run.segment_ranges``):
     the PSD is pooled over them (:func:`~freqscoot.spectra.welch.pooled_welch_psd`), no window
     straddling a gap, ν counted from the windows used."""
     names = tuple(c for c in POINTS if c in channels)
     if not names:
         raise FreqscootError("channels", sorted(channels), f"no channel mapped to a location ({', '.join(POINTS)})")
-    lo, hi = float(band[0]), min(float(band[1]), 0.4 * fs)
-    if not 0 < lo < hi:
+    lo, hi = float(band[0]), float(band[1])
+    if tuple(band) == BAND_HZ:
+        hi = min(hi, 0.4 * fs)          # the default serves every rate; a band asked for is not cut silently
+    if not 0 < lo < hi <= 0.4 * fs:
         raise FreqscootError("band", band, f"must satisfy 0 < low < high <= 0.4·fs = {0.4 * fs:g} Hz")
     X = np.stack([np.asarray(channels[c], dtype=float) for c in names])
     if segments is not None and len(segments) > 1:

@@ -313,7 +313,7 @@ def identify(run, config=None, free=(), *, nuisance=(), band=BAND_HZ, resolution
     nuisance : mapping or sequence of specs, or ``"structural"``
         Parameters profiled out (:func:`identify_spectra`).
     band : (float, float)
-        Band to fit [Hz] (capped at 0.4·fs).
+        Band to fit [Hz]: high ≤ 0.4·fs (the default is capped at 0.4·fs).
     resolution_hz : float
         Welch bin spacing [Hz].
     discrepancy : bool
