@@ -14,6 +14,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import lsim, welch
 from scipy.stats import chi2
 
+from freqscoot.config import load_config
 from freqscoot.errors import FreqscootError
 from freqscoot.measured import read_run
 from freqscoot.testbench import EFFECTS, bench_run, effect_size, write_bench_run
@@ -245,6 +246,12 @@ def test_effect_size_scale():
 def test_write_read_round_trip_and_grading(tmp_path):
     b = bench_run(9, ("periodic_excitation",), duration_s=4.0, fs=500.0)
     csv, side, truth, model = write_bench_run(b, tmp_path / "RUN.csv")
+    # The model file says what it is (calibrate copies case and description into NEW.toml): the
+    # paper case it is derived from, with the λ_min it has, not the paper case's own text.
+    written = load_config(model)
+    assert written["lambda_min_m"] == 0.02 and written["case"] == f"{b.config.source}-bench"
+    assert "lambda_min = 0.02 m" in written["description"] and "0.1 m" not in written["description"]
+    assert f"{b.run.speed_kmh:.4g} km/h" in written["description"]
     r = read_run(csv)
     assert r.speed_kmh == b.run.speed_kmh and r.rider_mass_kg == b.run.rider_mass_kg
     for c in b.run.channels:

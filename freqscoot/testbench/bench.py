@@ -89,8 +89,13 @@ class Truth:
 class BenchRun:
     run: MeasuredRun              #: what the diagnosis gets
     truth: Truth                  #: for grading only
-    config: object                #: the shipped model case to compare with (λ_min = 0.02 m: complete in band)
+    config: object                #: the model to compare with: the nearest paper case at the run's operating point, λ_min = 0.02 m
     axes: dict = field(default_factory=dict, repr=False)  #: triaxial/gyro axes at the output rate, by name
+
+
+#: λ_min [m] of the bench's model: v/λ_min ≥ 100 Hz from 7.2 km/h up, so the model's road content is
+#: complete in the default 1-100 Hz band (the paper cases' 0.1 m cuts it at 64 Hz at 23 km/h).
+MODEL_LAMBDA_MIN_M = 0.02
 
 
 def _model_case(pressure_bar: float) -> str:
@@ -352,8 +357,15 @@ def bench_run(seed: int, effects=(), sizes=None, *, duration_s: float = 120.0, f
     run = MeasuredRun(t_out, float(fs), {c: channels[c] for c in LOCATIONS}, float(speed_kmh), float(pressure),
                       meta["rider_mass_kg"], meta, {}, ("gravity offset removed (bench: sensors read +1 g at rest)",))
 
-    cfg = load_config(_model_case(pressure)).replace(speed_kmh=float(speed_kmh), tire_pressure_bar=float(pressure),
-                                                     rider_mass_kg=meta["rider_mass_kg"], lambda_min_m=0.02)
+    base = _model_case(pressure)
+    cfg = load_config(base).replace(speed_kmh=float(speed_kmh), tire_pressure_bar=float(pressure),
+                                    rider_mass_kg=meta["rider_mass_kg"], lambda_min_m=MODEL_LAMBDA_MIN_M)
+    # The case text says what this model is (it is written to RUN.model.toml and calibrate copies it
+    # into NEW.toml), not what the paper case it starts from was.
+    cfg = cfg.replace(case=f"{base}-bench", description=(
+        f"freqscoot.testbench model: {base} at the run's {speed_kmh:.4g} km/h, {pressure:.4g} bar and "
+        f"{meta['rider_mass_kg']:.4g} kg rider; road cut at lambda_min = {MODEL_LAMBDA_MIN_M} m "
+        f"(short_wavelength = {cfg['short_wavelength']}), i.e. at {speed_kmh / 3.6 / MODEL_LAMBDA_MIN_M:.0f} Hz"))
     truth = _truth(st, par, eff, cfg, v, v_log, pressure, rc, gd, res, fw_true, a_patch, length_factor, fs,
                    sensor_tilts, steer_rms, dv_rms, triaxial)
     truth.operating["clipped_fraction"] = clipped
