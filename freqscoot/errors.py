@@ -55,3 +55,13 @@ def check_range(field: str, value: Any, lo: float, hi: float, unit: str = "") ->
         u = f" {unit}" if unit else ""
         raise FreqscootError(field, value, f"must be within [{lo:g}, {hi:g}]{u}")
     return x
+
+
+class MissingExtraError(FreqscootError, ImportError):
+    """An optional dependency is not installed: a one-line :class:`FreqscootError` (the CLI
+    prints it as such) that is also an ``ImportError``, so ``except ImportError`` catches it."""
+
+
+def missing_extra(field: str, module: str, extra: str) -> MissingExtraError:
+    """The error for ``module`` missing, with the one install hint for ``extra``."""
+    return MissingExtraError(field, module, f"is not installed: pip install 'freqscoot[{extra}]'")

@@ -155,3 +155,19 @@ def test_cli_explore_bad_input_is_one_line(capsys, tmp_path):
     assert main(["explore", "--config", "no-such-case"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("freqscoot: error: config = ") and "no-such-case" in err and err.count("\n") == 1
+
+
+def test_explore_without_the_extra_is_a_one_line_error_with_the_cli_hint(monkeypatch, capsys, tmp_path):
+    import sys
+    monkeypatch.delitem(sys.modules, "freqscoot.explorer.app", raising=False)
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)            # import ipywidgets: ModuleNotFoundError
+    monkeypatch.setitem(sys.modules, "voila.app", None)
+    with pytest.raises(ImportError) as exc:
+        fs.explore("paper-2.5bar-23kmh")
+    assert isinstance(exc.value, FreqscootError) and exc.value.field == "explore"
+    python_hint = str(exc.value)
+    assert python_hint == "explore = 'ipywidgets': is not installed: pip install 'freqscoot[explore]'"
+    monkeypatch.chdir(tmp_path)
+    assert main(["explore", "--config", "paper-2.5bar-23kmh"]) == 2
+    cli_line = capsys.readouterr().err
+    assert cli_line.count("\n") == 1 and cli_line.endswith(python_hint.split(": ", 1)[1] + "\n")

@@ -8,12 +8,29 @@
   web page served by Voilà on 127.0.0.1.
 """
 
+from ..errors import missing_extra
 from .state import Control, Snapshot, controls, snapshot
+
+#: Modules of the ``explore`` extra (pyproject.toml); a missing one gets the install hint.
+EXTRA_MODULES = ("ipywidgets", "voila", "ipykernel")
 
 
 def explore(config, **kwargs):
-    """Interactive explorer; see :func:`freqscoot.explorer.app.explore` (needs ipywidgets)."""
-    from .app import explore as _explore
+    """Interactive explorer; see :func:`freqscoot.explorer.app.explore` (needs ipywidgets).
+
+    Raises
+    ------
+    MissingExtraError
+        ipywidgets is not installed (a :class:`~freqscoot.errors.FreqscootError` and an
+        ``ImportError`` naming ``pip install 'freqscoot[explore]'``).
+    """
+    try:
+        from .app import explore as _explore
+    except ModuleNotFoundError as exc:
+        root = (exc.name or "").partition(".")[0]
+        if root not in EXTRA_MODULES:
+            raise
+        raise missing_extra("explore", root, "explore") from None
 
     return _explore(config, **kwargs)
 

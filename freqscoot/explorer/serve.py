@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ..config import load_config
-from ..errors import FreqscootError
+from ..errors import FreqscootError, missing_extra
 from ..files import check_not_input
 
 #: Voilà's own default port.
@@ -64,7 +64,7 @@ def cmd_explore(args) -> None:
     try:
         from voila.app import Voila
     except ModuleNotFoundError:
-        raise FreqscootError("explore", "voila", "is not installed: pip install 'freqscoot[explore]'") from None
+        raise missing_extra("explore", "voila", "explore") from None
     with tempfile.TemporaryDirectory(prefix="freqscoot-explore-") as tmp:
         nb = Path(tmp) / "freqscoot-explorer.ipynb"
         nb.write_text(notebook_json(config, str(save)), encoding="utf-8")
