@@ -160,6 +160,16 @@ def is_optional(path: str) -> bool:
 TABLES = ("tires.law",)
 
 
+def not_numeric_path(name: str) -> str:
+    """The "allowed" text of an error for ``name``, which is not a numeric parameter path (the
+    paths that sweeps and :func:`freqscoot.metrics.evaluate` take arrays for, plus road_class)."""
+    if name in TEXT_KEYS or name in TABLES:
+        return "is not numeric: numeric parameters only (and road_class); set it in the base configuration"
+    close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS or k == "road_class"], n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown parameter path{hint}; numeric parameters only, see `freqscoot config show CASE`"
+
+
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
     for k, v in d.items():
         if not prefix and k == "expect":

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.special import erfc
 
 from .comfort import comfort_reaction, daily_exposure_a8, weighting
-from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config
+from .config import OPTIONAL_SECTIONS, SCHEMA, Config, load_config, not_numeric_path
 from .enveloping import model_of, wheel_gains, wheel_lengths
 from .errors import FreqscootError
 from .model import tire
@@ -79,6 +79,14 @@ def _batch_size(overrides: Mapping) -> int:
     return sizes.pop() if sizes else 1
 
 
+def _shown(v):
+    """An override value for a one-line message: a scalar, or the first values of an array."""
+    a = np.asarray(v, dtype=object).ravel()
+    if np.ndim(v) == 0:
+        return a[0]
+    return a[:3].tolist() + (["..."] if a.size > 3 else [])
+
+
 def _validity(cfg: Config, overrides: Mapping, n: int):
     """Per-configuration validity from the schema bounds and the model's own constraints."""
     valid = np.ones(n, dtype=bool)
@@ -95,7 +103,7 @@ def _validity(cfg: Config, overrides: Mapping, n: int):
         if path == "road_class":
             continue
         if path not in SCHEMA:
-            raise FreqscootError(path, "override", "unknown parameter path")
+            raise FreqscootError(path, _shown(v), not_numeric_path(path))
         x = np.broadcast_to(np.asarray(v, dtype=float), (n,))
         spec = SCHEMA[path]
         lo_ok = x > spec.lo if spec.lo_open else x >= spec.lo

@@ -51,6 +51,18 @@ def test_unloaded_tire_and_unknown_path():
         evaluate(CASE, {"speed_kmh": [1.0, 2.0], "frame.mass_kg": [1.0, 2.0, 3.0]})
 
 
+@pytest.mark.parametrize("path, value, shown, allowed", [
+    ("short_wavelength", ["enveloping"], ["enveloping"], "is not numeric: numeric parameters only"),
+    ("frame.mas_kg", np.arange(5.0), [0.0, 1.0, 2.0, "..."], "unknown parameter path (did you mean 'frame.mass_kg'?)"),
+    ("frame.mas_kg", 9.0, 9.0, "unknown parameter path"),
+])
+def test_non_numeric_path_error_names_the_path_and_the_value(path, value, shown, allowed):
+    with pytest.raises(fs.FreqscootError) as exc:
+        evaluate(CASE, {path: value})
+    assert exc.value.field == path and exc.value.value == shown and exc.value.allowed.startswith(allowed)
+    assert "\n" not in str(exc.value)
+
+
 def test_comfort_scales_with_road_class_and_speed():
     r = evaluate(CASE, {"road_class": ["A", "B", "C"]})
     assert r["deck.wk_rms"][1] / r["deck.wk_rms"][0] == pytest.approx(2.0, rel=1e-5)   # √4 per class

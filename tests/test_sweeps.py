@@ -62,7 +62,8 @@ def test_parse_grid_and_range():
     (None, None, {}, "nothing to sweep"),
     (["speed_kmh=1:2:2", "speed_kmh=3:4:2"], None, {}, "swept twice"),
     (["suspension_front.stiffness_N_m=1e4:2e4:3"], None, {}, "suspension_front.unsprung_mass_kg"),
-    (["case=1:2:2"], None, {}, "unknown parameter path"),
+    (["case=1:2:2"], None, {}, "is not numeric: numeric parameters only"),
+    (["frame.mas_kg=1:2:2"], None, {}, "unknown parameter path (did you mean 'frame.mass_kg'?)"),
 ])
 def test_bad_input_is_one_line(grid, ranges, kw, needle):
     with pytest.raises(FreqscootError) as e:

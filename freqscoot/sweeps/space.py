@@ -14,7 +14,6 @@ that crosses a physical limit still runs and reports how many points were invali
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import math
@@ -23,7 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..config import OPTIONAL_SECTIONS, SCHEMA, TEXT_KEYS, Config, load_config
+from ..config import OPTIONAL_SECTIONS, SCHEMA, TEXT_KEYS, Config, load_config, not_numeric_path
 from ..errors import FreqscootError
 from ..road import ROAD_CLASSES
 
@@ -35,9 +34,7 @@ def check_parameter(name: str, field_: str = "parameter") -> str:
     """Return ``name`` if it is a sweepable path, else raise naming the closest match."""
     if name == "road_class" or (name in SCHEMA and name not in TEXT_KEYS):
         return name
-    close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS or k == "road_class"], n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise FreqscootError(field_, name, f"unknown parameter path{hint}; see `freqscoot config show CASE`")
+    raise FreqscootError(field_, name, not_numeric_path(name))
 
 
 def _split(text: str, field_: str, form: str) -> tuple[str, list[str]]:
