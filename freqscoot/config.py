@@ -184,16 +184,29 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]
             yield path, v
 
 
-def _check_value(path: str, value: Any) -> None:
+def _bounds(path: str, positive: bool) -> tuple[float, bool, float]:
+    """``(lo, lo_open, hi)`` of ``path``'s schema range; ``positive`` excludes 0 and below too."""
     spec = SCHEMA[path]
+    if positive and (spec.lo < 0 or (spec.lo == 0 and not spec.lo_open)):
+        return 0.0, True, spec.hi
+    return spec.lo, spec.lo_open, spec.hi
+
+
+def allowed_range(path: str, positive: bool = False) -> str:
+    """The schema range of ``path`` as text with its unit, e.g. ``"(20, 200] kg"``."""
+    lo, lo_open, hi = _bounds(path, positive)
+    return f"{'(' if lo_open else '['}{lo:g}, {'inf' if hi == _INF else f'{hi:g}'}] {SCHEMA[path].unit}"
+
+
+def check_value(path: str, value: Any, positive: bool = False) -> float:
+    """Return ``value`` as float, or raise naming ``path`` and its whole schema range."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FreqscootError(path, value, f"must be a number [{spec.unit}]")
+        raise FreqscootError(path, value, f"must be a number [{SCHEMA[path].unit}]")
     x = float(value)
-    lo_ok = x > spec.lo if spec.lo_open else x >= spec.lo
-    if not (math.isfinite(x) and lo_ok and x <= spec.hi):
-        lo_b = "(" if spec.lo_open else "["
-        hi = "inf" if spec.hi == _INF else f"{spec.hi:g}"
-        raise FreqscootError(path, value, f"must be within {lo_b}{spec.lo:g}, {hi}] {spec.unit}")
+    lo, lo_open, hi = _bounds(path, positive)
+    if not (math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi):
+        raise FreqscootError(path, value, f"must be within {allowed_range(path, positive)}")
+    return x
 
 
 class Config(Mapping):
@@ -256,7 +269,7 @@ class Config(Mapping):
                 close = difflib.get_close_matches(path, list(SCHEMA), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise FreqscootError(path, value, f"unknown key{hint}; see `freqscoot config show`")
-            _check_value(path, value)
+            check_value(path, value)
         law = flat.get("tires.law")
         has_damping = bool(law) and "damping_Ns_m" in law
         missing = [k for k in SCHEMA if k not in flat and not is_optional(k)

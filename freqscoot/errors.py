@@ -11,6 +11,16 @@ import math
 from typing import Any
 
 
+class _Missing:
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+#: The ``value`` of a :class:`FreqscootError` for an input that is not given at all: the
+#: message then reads ``FIELD: allowed`` (not ``FIELD = None``, which reads like a given None).
+MISSING = _Missing()
+
+
 class FreqscootError(ValueError):
     """A user input is invalid. ``str(err)`` is a single line naming the field."""
 
@@ -18,7 +28,7 @@ class FreqscootError(ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
+        super().__init__(f"{field}: {allowed}" if value is MISSING else f"{field} = {value!r}: {allowed}")
 
 
 def check_finite(field: str, value: Any) -> float:

@@ -215,6 +215,10 @@ def test_missing_required_key_is_named(tmp_path, key):
         read_run(write_run(tmp_path, sim_columns(), meta))
     assert err.value.field == key
     assert "missing" in str(err.value) and "\n" not in str(err.value)
+    # Not "speed_kmh = None: ...": the key is absent, and the message says what to give.
+    unit = {"speed_kmh": "km/h", "tire_pressure_bar": "bar", "rider_mass_kg": "kg"}[key]
+    assert str(err.value).startswith(f"{key}: missing from sidecar ") and "None" not in str(err.value)
+    assert f"] {unit}" in str(err.value)
 
 
 @pytest.mark.parametrize("value", [-1.0, 0.0, "fast", True])
@@ -222,6 +226,14 @@ def test_bad_required_value(tmp_path, value):
     with pytest.raises(FreqscootError) as err:
         read_run(write_run(tmp_path, sim_columns(), {**SIM_META, "speed_kmh": value}))
     assert err.value.field == "speed_kmh"
+
+
+@pytest.mark.parametrize("value", [0, 10.0, 1000.0])
+def test_rider_mass_out_of_range_gives_the_whole_range(tmp_path, value):
+    # 0 and 1000 name the same allowed range (config.SCHEMA: (20, 200] kg), not just "> 0" for 0.
+    with pytest.raises(FreqscootError) as err:
+        read_run(write_run(tmp_path, sim_columns(), {**SIM_META, "rider_mass_kg": value}))
+    assert err.value.field == "rider_mass_kg" and err.value.allowed == "must be within (20, 200] kg"
 
 
 def test_bad_sample_rate_value(tmp_path):

@@ -29,9 +29,9 @@ one uniform clock and no missing sample is read exactly as before.
 
 The sidecar (default: the data file's path with suffix ``.toml``; ``meta=`` overrides)::
 
-    speed_kmh = 15.0              # required, > 0, unless a speed trace is given
-    tire_pressure_bar = 2.5       # required, > 0
-    rider_mass_kg = 75.0          # required, > 0
+    speed_kmh = 15.0              # required, (0, 200] km/h, unless a speed trace is given
+    tire_pressure_bar = 2.5       # required, (0, 20] bar (the tire law's range is checked later)
+    rider_mass_kg = 75.0          # required, (20, 200] kg
     sample_rate_hz = 1000.0       # optional; checked against the time column
     time_column = "t_s"           # optional; default time_s, else time, else t
     units = "g"                   # optional, "m/s2" (default) or "g" for all channels ...
@@ -61,7 +61,7 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-from freqscoot.errors import FreqscootError, check_positive
+from freqscoot.errors import MISSING, FreqscootError, check_positive
 from freqscoot.measured.checks import (
     MAX_CLIPPED_FRACTION,
     MAX_TIMING_JITTER,
@@ -317,9 +317,14 @@ def _check_misspelt_keys(sidecar: dict, meta_path: Path) -> None:
 
 
 def _required_number(sidecar: dict, key: str, meta_path: Path) -> float:
+    """The operating-point value ``key``, checked against the model's range for it (> 0 also
+    where the schema allows 0: a run at no speed or pressure has nothing to compare)."""
+    from freqscoot.config import allowed_range, check_value
+
     if key not in sidecar:
-        raise FreqscootError(key, None, f"missing from sidecar {meta_path.name}; required keys: {', '.join(REQUIRED_KEYS)}")
-    return check_positive(key, sidecar[key])
+        raise FreqscootError(key, MISSING, f"missing from sidecar {meta_path.name} (required: a number within "
+                             f"{allowed_range(key, positive=True)}; required keys: {', '.join(REQUIRED_KEYS)})")
+    return check_value(key, sidecar[key], positive=True)
 
 
 def _resolve(name: str, columns: dict) -> str | None:
