@@ -93,3 +93,14 @@ def test_band_above_0_4_fs_refused_only_the_default_capped():
         measured_spectra(x, 200.0, band=(1.0, 5000.0))
     assert measured_spectra(x, 200.0).band == (BAND_HZ[0], 80.0)           # the default serves a 200 Hz run
     assert measured_spectra(x, 200.0, band=(1.0, 80.0)).band == (1.0, 80.0)
+
+
+def test_report_pages_name_the_run(run_csv, tmp_path, monkeypatch):
+    import freqscoot.diagnosis.report as report
+    csv, _ = run_csv
+    seen = []
+    monkeypatch.setattr(report, "write_report", lambda d, path, run=None: seen.append((path, run)))
+    args = _parse([str(csv), "--config", "paper-2.5bar-23kmh", "--json", str(tmp_path / "d.json"),
+                   "--report", str(tmp_path / "d.pdf")])
+    args.func(args)
+    assert seen == [(str(tmp_path / "d.pdf"), csv.name)]

@@ -41,3 +41,25 @@ def test_mode_page_shows_the_matched_filter_against_its_threshold(mode_diagnosis
     z = np.array(list(ev["peak_statistic"].values()))
     assert np.allclose(np.sort(points), np.sort(z / ev["peak_threshold"]))
     assert np.max(points) > 1.0          # the accepted mode is significant on its channels
+
+
+def _frequency_labels(ax):
+    """The labelled ticks within the axis, and the 1-2-5 series a reader needs there."""
+    ax.figure.canvas.draw()
+    lo, hi = ax.get_xlim()
+    shown = [t.get_text() for t, x in zip(ax.get_xticklabels(), ax.get_xticks()) if lo <= x <= hi]
+    return shown, [f"{m * 10 ** e:g}" for e in range(-1, 4) for m in (1, 2, 5) if lo <= m * 10 ** e <= hi]
+
+
+def test_pages_label_the_frequency_axis_readably_and_name_the_run(mode_diagnosis):
+    from freqscoot.diagnosis.report import channel_figure
+    d = mode_diagnosis
+    c = d.context.channels[0]
+    figs = [channel_figure(d, c, run="RUN.csv"), finding_figure(d, 0, run="RUN.csv")]
+    # 1, 2, 5 per decade, as plain numbers (not only 10¹, 10²), so 21 Hz can be read off.
+    for ax in (figs[0].axes[0], figs[0].axes[1], figs[1].axes[0]):
+        shown, want = _frequency_labels(ax)
+        assert shown == want and {"2", "5", "10", "20", "50"} <= set(want)
+    for fig in figs:
+        assert fig.axes[0].get_title().startswith("RUN.csv: ") and texts_outside(fig) == []
+    assert not channel_figure(d, c).axes[0].get_title().startswith("RUN")   # no name given: none shown

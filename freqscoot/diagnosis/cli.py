@@ -43,7 +43,7 @@ def cmd_diagnose(args) -> None:
     write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
     if args.report:
         from .report import write_report
-        write_report(d, args.report)
+        write_report(d, args.report, run=run_path.name)
     for note in result["data_notes"]:
         print(f"note: {note}", file=sys.stderr)
     print(f"model: {result['config']} at {result['operating_point']['speed_kmh']:g} km/h, "

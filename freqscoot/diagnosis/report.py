@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
 from ..files import atomic_open  # noqa: E402
 
@@ -26,8 +27,22 @@ _A4 = (8.27, 11.69)
 _DB = 10.0 / np.log(10.0)
 
 
-def channel_figure(diagnosis, channel: str):
-    """Figure for one channel: PSDs (top) and residuals (bottom)."""
+def frequency_axis(ax) -> None:
+    """Label a log frequency axis at 1, 2 and 5 per decade, as plain numbers (1, 2, 5, 10, 20,
+    50, 100 Hz): with the default labels at 10¹ and 10² alone a peak at 21 Hz cannot be read off."""
+    ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
+    ax.xaxis.set_minor_locator(LogLocator(base=10.0, subs=(3.0, 4.0, 6.0, 7.0, 8.0, 9.0)))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
+def _titled(run: str | None, title: str) -> str:
+    return title if not run else f"{run}: {title}"
+
+
+def channel_figure(diagnosis, channel: str, run: str | None = None):
+    """Figure for one channel: PSDs (top) and residuals (bottom); ``run`` (the run's file
+    name, optional) heads the title."""
     ctx = diagnosis.context
     i = ctx.channels.index(channel)
     f = ctx.f
@@ -39,7 +54,7 @@ def channel_figure(diagnosis, channel: str):
     ax.loglog(f, np.where(Ma > 0, Ma, np.nan), "C3-", lw=1.0, alpha=0.8, label="model after extensions")
     ax.set_ylabel("acceleration PSD [(m/s²)²/Hz]")
     eb, ea = diagnosis.error_before[channel], diagnosis.error_after[channel]
-    ax.set_title(f"{channel}: error {eb:.2f} dB before, {ea:.2f} dB after")
+    ax.set_title(_titled(run, f"{channel}: error {eb:.2f} dB before, {ea:.2f} dB after"))
     ax.legend(loc="lower center")
     ax.grid(True, which="both", alpha=0.3)
     ax2.semilogx(f, np.clip(_DB * np.log(S / np.maximum(Mb, 1e-300)), -30, 30), "C0-", lw=0.8, label="before")
@@ -49,6 +64,8 @@ def channel_figure(diagnosis, channel: str):
     ax2.set_ylabel("residual 10·log10(Ŝ/S) [dB]")
     ax2.legend()
     ax2.grid(True, which="both", alpha=0.3)
+    frequency_axis(ax)
+    frequency_axis(ax2)
     fig.tight_layout()
     return fig
 
@@ -96,11 +113,16 @@ def write_pages(path, title: str, heading: str, text: str, figures, fontsize: fl
                 plt.close(fig)
 
 
-def write_report(diagnosis, path) -> None:
-    """Write the PDF report of ``diagnosis`` to ``path`` atomically."""
-    figures = chain((channel_figure(diagnosis, c) for c in diagnosis.context.channels),
-                    (finding_figure(diagnosis, k) for k in range(len(diagnosis.steps))))
-    write_pages(path, "freqscoot diagnosis", "freqscoot diagnosis: what the model gets wrong",
+def write_report(diagnosis, path, run: str | None = None) -> None:
+    """Write the PDF report of ``diagnosis`` to ``path`` atomically.
+
+    ``run`` (optional, e.g. the data file's name) is named in the heading and in every page
+    title; the diagnosis itself does not keep the run's file.
+    """
+    figures = chain((channel_figure(diagnosis, c, run) for c in diagnosis.context.channels),
+                    (finding_figure(diagnosis, k, run) for k in range(len(diagnosis.steps))))
+    of = f" of {run}" if run else ""
+    write_pages(path, f"freqscoot diagnosis{of}", f"freqscoot diagnosis{of}: what the model gets wrong",
                 findings_text(diagnosis.to_dict()), figures)
 
 
@@ -151,11 +173,12 @@ def _statistics_panel(ax, stats) -> None:
     ax.legend(fontsize=7)
 
 
-def finding_figure(diagnosis, k: int):
+def finding_figure(diagnosis, k: int, run: str | None = None):
     """Evidence of finding ``k`` (0-based): the residual before/after on its channels with the
     finding band shaded; for lines the harmonic F-statistic against its threshold; for a
     calibration the fitted parameter with its 95 % interval and plausible range; for other
-    detectors their statistics against their thresholds (:func:`detector_statistics`)."""
+    detectors their statistics against their thresholds (:func:`detector_statistics`).
+    ``run`` (the run's file name, optional) heads the title."""
     from .gain import finding_band_mask
 
     ctx = diagnosis.context
@@ -183,9 +206,10 @@ def finding_figure(diagnosis, k: int):
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("residual 10·log10(Ŝ/S) [dB]")
     fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
-    ax.set_title(f"{k + 1}. {fd['cause']}{fr}: residual, finding band shaded", fontsize=10)
+    ax.set_title(_titled(run, f"{k + 1}. {fd['cause']}{fr}: residual, finding band shaded"), fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
+    frequency_axis(ax)
     if extra:
         ax2 = axes[1, 0]
         if "line_statistic" in ev:
