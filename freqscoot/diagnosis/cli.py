@@ -128,7 +128,8 @@ def add_parser(subparsers):
     p.add_argument("--report", metavar="OUT.pdf", help="PDF report")
     p.add_argument("--resolution", type=float, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
     p.add_argument("--fmin", type=float, metavar="HZ", help="trusted band low edge (default 1 Hz)")
-    p.add_argument("--fmax", type=float, metavar="HZ", help="trusted band high edge (default 100 Hz, capped at 0.4·fs; a larger value is refused)")
+    p.add_argument("--fmax", type=float, metavar="HZ",
+                   help="trusted band high edge (default 100 Hz, capped at 0.4·fs; a larger value is refused)")
     p.add_argument("--speed", metavar="FILE", action="append",
                    help="speed trace (once per run): CSV on the run's clock (time + speed columns, units "
                    "in the header) or GPX (aligned by the sidecar's start_time); speed_kmh then optional")

@@ -395,8 +395,9 @@ def build_report(configs, out_path, *, seed: int = 1, duration_s: float = 120.0,
         Length of each linearity run [s] (at 2 kHz, :data:`LINEARITY_FS`).
     format : {"pdf", "html"}, optional
         Default from the suffix of ``out_path`` (``.pdf``: PDF, ``.html``/``.htm``: HTML; any
-        other suffix is refused, as is one that does not match ``format``). The PDF has document metadata and a bookmark outline; the HTML is self-contained
-        (figures as embedded SVG).
+        other suffix is refused, as is one that does not match ``format``). The PDF has
+        document metadata and a bookmark outline; the HTML is self-contained (figures as
+        embedded SVG).
 
     Returns
     -------

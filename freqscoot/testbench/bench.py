@@ -89,7 +89,7 @@ class Truth:
 class BenchRun:
     run: MeasuredRun              #: what the diagnosis gets
     truth: Truth                  #: for grading only
-    config: object                #: the model to compare with: the nearest paper case at the run's operating point, λ_min = 0.02 m
+    config: object                #: the model to compare with: nearest paper case at the run's point, λ_min 0.02 m
     axes: dict = field(default_factory=dict, repr=False)  #: triaxial/gyro axes at the output rate, by name
 
 
