@@ -11,6 +11,16 @@ import math
 from typing import Any
 
 
+class _Missing:
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+#: The ``value`` of a :class:`FreqscootError` for an input that is not given at all: the
+#: message then reads ``FIELD: allowed`` (not ``FIELD = None``, which reads like a given None).
+MISSING = _Missing()
+
+
 class FreqscootError(ValueError):
     """A user input is invalid. ``str(err)`` is a single line naming the field."""
 
@@ -18,7 +28,7 @@ class FreqscootError(ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
+        super().__init__(f"{field}: {allowed}" if value is MISSING else f"{field} = {value!r}: {allowed}")
 
 
 def check_finite(field: str, value: Any) -> float:
@@ -55,3 +65,13 @@ def check_range(field: str, value: Any, lo: float, hi: float, unit: str = "") ->
         u = f" {unit}" if unit else ""
         raise FreqscootError(field, value, f"must be within [{lo:g}, {hi:g}]{u}")
     return x
+
+
+class MissingExtraError(FreqscootError, ImportError):
+    """An optional dependency is not installed: a one-line :class:`FreqscootError` (the CLI
+    prints it as such) that is also an ``ImportError``, so ``except ImportError`` catches it."""
+
+
+def missing_extra(field: str, module: str, extra: str) -> MissingExtraError:
+    """The error for ``module`` missing, with the one install hint for ``extra``."""
+    return MissingExtraError(field, module, f"is not installed: pip install 'freqscoot[{extra}]'")

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from ..errors import FreqscootError, check_positive
-from ..files import check_not_input
+from ..files import check_not_input, check_suffix
 
 
 def cmd_diagnose(args) -> None:
@@ -43,7 +43,7 @@ def cmd_diagnose(args) -> None:
     write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
     if args.report:
         from .report import write_report
-        write_report(d, args.report)
+        write_report(d, args.report, run=run_path.name)
     for note in result["data_notes"]:
         print(f"note: {note}", file=sys.stderr)
     print(f"model: {result['config']} at {result['operating_point']['speed_kmh']:g} km/h, "
@@ -63,12 +63,10 @@ def _one(values, field):
 
 
 def _check_outputs(args, inputs):
-    if not str(args.json).lower().endswith(".json"):
-        raise FreqscootError("--json", args.json, "must end in .json")
+    check_suffix("--json", args.json, [".json"])
     check_not_input("--json", args.json, inputs)
     if args.report:
-        if not str(args.report).lower().endswith(".pdf"):
-            raise FreqscootError("--report", args.report, "must end in .pdf")
+        check_suffix("--report", args.report, [".pdf"])
         check_not_input("--report", args.report, inputs + [Path(args.json)])
 
 
@@ -130,7 +128,8 @@ def add_parser(subparsers):
     p.add_argument("--report", metavar="OUT.pdf", help="PDF report")
     p.add_argument("--resolution", type=float, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
     p.add_argument("--fmin", type=float, metavar="HZ", help="trusted band low edge (default 1 Hz)")
-    p.add_argument("--fmax", type=float, metavar="HZ", help="trusted band high edge (default 100 Hz, capped at 0.4·fs)")
+    p.add_argument("--fmax", type=float, metavar="HZ",
+                   help="trusted band high edge (default 100 Hz, capped at 0.4·fs; a larger value is refused)")
     p.add_argument("--speed", metavar="FILE", action="append",
                    help="speed trace (once per run): CSV on the run's clock (time + speed columns, units "
                    "in the header) or GPX (aligned by the sidecar's start_time); speed_kmh then optional")
