@@ -263,3 +263,17 @@ def test_jitter_alone_makes_no_gap(tmp_path):
     run = read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP))
     assert [n.kind for n in run.notes if n.kind in ("gap", "resampled")] == ["resampled"]
     assert run.segment_ranges == ((0, run.n_samples),)
+
+
+def test_a_text_cell_in_a_data_row_is_that_samples_gap_not_a_header(tmp_path):
+    """One non-numeric cell among the first rows (a logger's 'ovf', a hand edit) must not turn
+    every line above it into preamble: the header stays the header, the cell is a gap."""
+    t, x = _signal(n=4000, fs=500.0)
+    lines = [f"{a:.6f},{b:.6f},{c:.6f},{d:.6f}" for a, b, c, d in zip(t, *x)]
+    lines[99] = lines[99].rsplit(",", 1)[0] + ",abc"
+    path = _write(tmp_path, "time_s,front_hub,rear_hub,deck\n" + "\n".join(lines) + "\n", OP)
+    table = read_text_table(path)
+    assert table.preamble == () and list(table.columns) == ["time_s", "front_hub", "rear_hub", "deck"]
+    assert np.isnan(table.columns["deck"][99]) and np.isfinite(table.columns["deck"][98])
+    run = read_run(path)
+    assert any(n.kind == "gap" and "1 NaN/Inf/missing sample(s) (first at sample 99" in n for n in run.notes)

@@ -179,8 +179,10 @@ def _sniff(lines: list[str]) -> tuple[str, str, int, int] | None:
     for delimiter in (",", ";", "\t"):
         rows = [_fields(line, delimiter) for line in lines]
         for decimal in ((".",) if delimiter == "," else (".", ",")):
-            numeric = [any(f != "" for f in r) and all(_is_number(f, decimal) for f in r) for r in rows]
-            # Header: the last non-numeric line before a run of numeric lines reaching the sample's end.
+            # A data line: more than half of its fields are numbers (a stray text cell in a data
+            # row is that sample's gap, not a header; a header or preamble line is mostly words).
+            numeric = [any(f != "" for f in r) and 2 * sum(_is_number(f, decimal) for f in r) > len(r) for r in rows]
+            # Header: the last non-data line before a run of data lines reaching the sample's end.
             tail = len(numeric)
             while tail > 0 and numeric[tail - 1]:
                 tail -= 1
