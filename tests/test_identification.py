@@ -402,3 +402,15 @@ def test_default_factor_is_identified():
     p = identify(run, CASE, ["rider.deck_stiffness_scale"]).parameters["rider.deck_stiffness_scale"]
     assert p.identifiable and p.model_value == 1.0
     assert p.interval_95[0] <= 1.6 <= p.interval_95[1] and p.interval_95[1] - p.interval_95[0] < 0.2, p
+
+
+def test_a_fit_that_worsens_the_error_figure_says_so():
+    # The fit maximises the likelihood, not the mean |dB| error: where the two disagree the
+    # user is told, with both numbers (a fit of three free parameters on a test-bench run went
+    # 4.26 -> 4.90 dB and exited 0 without a word).
+    from freqscoot.identification.identify import error_worse_note
+
+    note = error_worse_note(4.26, 4.90, -1200.0, -1100.0)
+    assert note is not None and "4.26" in note and "4.90" in note and "-1100.0" in note
+    assert error_worse_note(4.26, 3.10, -1200.0, -1100.0) is None
+    assert error_worse_note(4.26, 4.26, -1200.0, -1100.0) is None

@@ -122,6 +122,22 @@ class Identification:
         }
 
 
+def error_worse_note(before_db: float, after_db: float, loglik_before: float, loglik_after: float) -> str | None:
+    """A note when the fit leaves the mean |dB| error [dB] higher than it found it, else None.
+
+    The fit maximises the Whittle likelihood [nepers] of the Welch spectra, which weighs the
+    bins by the estimator's statistics; the error figure is the df/f-weighted mean |dB|. The
+    two can disagree where the model cannot follow the data (a structural misfit), and the
+    user should not read the written configuration as an improvement of the figure shown.
+    """
+    if not after_db > before_db:
+        return None
+    return (f"the mean |dB| error rose from {before_db:.2f} to {after_db:.2f} dB although the likelihood the fit "
+            f"maximises went from {loglik_before:.1f} to {loglik_after:.1f}: the two weigh the bins differently, and "
+            "the model cannot follow the data with these free parameters; check the per-channel errors and the "
+            "intervals before using the written configuration")
+
+
 def _error_db(data: WelchData, S) -> dict:
     err = diagnosis_name("error_db")
     return {c: float(err(data.frequency_hz, data.psd[i], S[i])) for i, c in enumerate(data.channels)}
@@ -283,6 +299,10 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
         notes.append(f"the residuals after the fit are correlated over {unc.correlation_length:.1f} bins (a right model: "
                      f"{bin_correlation():.2f}): the model misses the data in ways the free parameters cannot absorb; "
                      "the intervals are widened for it, but the estimates carry the model's structural error")
+    worse = error_worse_note(float(np.mean(list(e0.values()))), float(np.mean(list(e1.values()))), float(ll0[0]),
+                             float(res.loglik))
+    if worse:
+        notes.append(worse)
     return Identification(out, new_cfg, float(np.mean(list(e0.values()))), float(np.mean(list(e1.values()))), e1,
                           float(res.gd_n0), float(g0[0]), float(res.loglik), float(ll0[0]), unc.correlation,
                           (float(data.frequency_hz[0]), float(data.frequency_hz[-1])), float(data.dof),
