@@ -113,14 +113,45 @@ def test_data_notes_reach_the_json_and_stderr(run_csv, tmp_path, capsys):
     (["{csv}", "--json", "{tmp}/o.json", "--fmin", "-1"], "band"),
     (["{csv}", "--json", "{tmp}/o.json", "--fmax", "5000"], "--fmax"),
     (["{csv}", "--json", "{tmp}/o.json", "--fmax", "100", "--fs", "200"], "--fmax"),   # the default's value, given
+    # A rate too low for the band names --fs (it named resolution_hz or the band the user never gave).
+    (["{csv}", "--json", "{tmp}/o.json", "--fs", "0.198"], "--fs"),
+    (["{csv}", "--json", "{tmp}/o.json", "--fs", "5"], "--fs"),
+    (["{csv}", "{csv2}", "--json", "{tmp}/o.json", "--fs", "5"], "--fs"),
 ])
 def test_bad_input_one_line(run_csv, tmp_path, argv, field):
     csv, _ = run_csv
-    fill = {"csv": str(csv), "meta": str(csv.with_suffix(".toml")), "tmp": str(tmp_path)}
+    csv2 = tmp_path / "second.csv"
+    csv2.write_text(csv.read_text())
+    csv2.with_suffix(".toml").write_text(csv.with_suffix(".toml").read_text())
+    fill = {"csv": str(csv), "csv2": str(csv2), "meta": str(csv.with_suffix(".toml")), "tmp": str(tmp_path)}
     args = _parse([a.format(**fill) for a in argv])
     with pytest.raises(FreqscootError) as exc:
         args.func(args)
     assert exc.value.field == field and "\n" not in str(exc.value)
+
+
+def test_low_rate_check_agrees_with_the_spectra():
+    """The CLI's rate check refuses exactly the rates whose capped default band holds fewer than the
+    16 bins measured_spectra needs (no rate passes the check and then fails in the fit)."""
+    import argparse
+
+    from freqscoot.diagnosis.cli import _check_rate
+    from freqscoot.diagnosis.spectra import BAND_HZ, measured_spectra
+    args = argparse.Namespace(fmax=None)
+    x = {"deck": np.random.default_rng(0).standard_normal(4096)}
+    for fs in (5.0, 12.0, 16.0, 16.5, 17.0, 18.0, 40.0):    # refused up to 16.x Hz at 0.5 Hz bins
+        try:
+            _check_rate(args, fs, BAND_HZ, 0.5)
+            refused = False
+        except FreqscootError as e:
+            refused = True
+            assert e.field == "--fs" and "16 Welch bins" in str(e)
+        try:
+            measured_spectra(x, fs, resolution_hz=0.5)
+            fails = False
+        except FreqscootError:
+            fails = True
+        assert refused == fails, fs
 
 
 def test_no_channel_mapped(tmp_path):

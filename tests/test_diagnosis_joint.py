@@ -126,6 +126,8 @@ def test_cause_of_one_ride_only_is_not_shared(rides, tmp_path):
     assert "unmodelled_mode" not in [f["cause"] for f in j["findings"]]
     ns = next(n for n in j["not_shared"] if n["cause"] == "unmodelled_mode")
     assert ns["rides"] == [0] and ns["evidence"]["held_out_delta_chi2"] <= 0
+    # Indices count from 0 in the JSON; the reason names the ride, so neither numbering is read into it.
+    assert ns["rides_not_improved"] == [1] and "without" in ns["reason"], ns["reason"]
 
 
 def test_one_run_output_unchanged(rides, tmp_path):

@@ -350,6 +350,22 @@ def test_bad_units(tmp_path, units, field):
     assert err.value.field == field
 
 
+def test_sidecar_units_accept_what_headers_accept(tmp_path):
+    """One table of acceleration units serves the sidecar and the headers: every spelling the error
+    lists is read (the error listed 'm/s2' and 'g' but the sidecar took 'm/s^2' too, and not 'ms^-2',
+    which a header may carry)."""
+    from freqscoot.measured.formats import ACCEL_UNITS
+
+    with pytest.raises(FreqscootError) as err:
+        read_run(write_run(tmp_path, sim_columns(), {**SIM_META, "units": "ft/s2"}))
+    listed = str(err.value)
+    ref = read_run(write_run(tmp_path, sim_columns(), SIM_META, name="REF"))
+    for k, (spelling, factor) in enumerate(ACCEL_UNITS.items()):
+        assert repr(spelling) in listed
+        run = read_run(write_run(tmp_path, sim_columns(), {**SIM_META, "units": spelling}, name=f"U{k}"))
+        np.testing.assert_allclose(run.channels["deck"], factor * ref.channels["deck"], rtol=1e-9, atol=1e-12)
+
+
 # --- time column ---------------------------------------------------------------------------------
 
 

@@ -13,6 +13,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import MISSING, FreqscootError, check_positive, check_range
 from ..files import check_not_input, check_suffix
 
@@ -39,9 +41,11 @@ def cmd_diagnose(args) -> None:
         load_config(args.config)                     # unknown case / bad file: one-line error now
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
     resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    if args.fs is not None:
+        _check_rate(args, check_positive("--fs", args.fs), band, resolution)
     _progress(f"reading {run_path.name}")
     run = read_run(run_path, meta, speed=args.speed, fs=args.fs, resolution_hz=resolution)
-    _check_fmax(args, run)
+    _check_rate(args, run.sample_rate_hz, band, resolution, f"sample rate of {run_path.name}")
     for note in getattr(run, "notes", ()):
         print(f"note: {note}", file=sys.stderr, flush=True)
     _progress(f"diagnosing {len(run.channels)} channel(s), {run.duration_s:.0f} s at {run.sample_rate_hz:.4g} Hz")
@@ -94,12 +98,26 @@ def _check_outputs(args, inputs):
             taken.append(Path(path))
 
 
-def _check_fmax(args, run) -> None:
-    """An --fmax the user gave above 0.4·fs is refused, naming --fmax (the default is capped instead)."""
-    top = 0.4 * float(run.sample_rate_hz)
+def _check_rate(args, fs: float, band, resolution: float, field: str = "--fs") -> None:
+    """The sample rate ``fs`` [Hz] must carry the band: an --fmax the user gave above 0.4·fs is
+    refused naming --fmax (the default top is capped at 0.4·fs instead, as
+    :func:`~freqscoot.diagnosis.spectra.measured_spectra` does), and a rate whose capped band
+    holds fewer than the diagnosis's 16 Welch bins is refused naming ``field`` (``--fs`` when the
+    user asked for the rate, else the run's own rate), before any fit."""
+    from ..spectra.welch import segment_length
+
+    top = 0.4 * float(fs)
     if args.fmax is not None and args.fmax > top:
         raise FreqscootError("--fmax", args.fmax, f"must be at most 0.4·fs = {top:.4g} Hz for this run (above it "
                              "the anti-alias filter and the clock jitter shape the spectrum)")
+    lo, hi = float(band[0]), min(float(band[1]), top)
+    df = float(fs) / segment_length(fs, resolution) if resolution <= fs / 2 else np.inf
+    n_bins = int(np.floor(hi / df) - np.ceil(lo / df) + 1) if hi > lo and np.isfinite(df) else 0
+    if n_bins < 16:
+        need = (lo + 16 * resolution) / 0.4
+        raise FreqscootError(field, f"{fs:g} Hz", f"is too low for the band from {lo:g} Hz: up to 0.4·fs = {top:.3g} Hz "
+                             f"it holds {max(n_bins, 0)} of the 16 Welch bins the diagnosis needs ({need:.3g} Hz or "
+                             "more gives them; or lower --fmin or --resolution)")
 
 
 def _wrote(args) -> str:
@@ -133,11 +151,13 @@ def cmd_diagnose_rides(args) -> None:
         load_config(args.config)
     band = (args.fmin if args.fmin is not None else BAND_HZ[0], args.fmax if args.fmax is not None else BAND_HZ[1])
     resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
+    if args.fs is not None:
+        _check_rate(args, check_positive("--fs", args.fs), band, resolution)
     rides = []
     for k, (r, m, s) in enumerate(zip(runs, metas, speeds), 1):
         _progress(f"reading ride {k} of {n}, {r.name}")
         rides.append(read_run(r, m, speed=s, fs=args.fs, resolution_hz=resolution))
-        _check_fmax(args, rides[-1])
+        _check_rate(args, rides[-1].sample_rate_hz, band, resolution, f"sample rate of {r.name}")
     _progress(f"diagnosing {n} rides alone, then jointly")
     j = diagnose_rides(rides, args.config, names=[str(r) for r in runs], band=band, resolution_hz=resolution,
                        wheel_tolerance=args.wheel_tolerance)

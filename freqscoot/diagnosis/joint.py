@@ -450,10 +450,13 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
         sc = _score(ctxs, states, res, found[cause])
         worse = [i for i, x in enumerate(sc["delta_chi2_per_ride"]) if not x > 0]
         if not sc["bic_gain"] > 0 or worse:
+            # The reason names the rides by their names: the JSON's index lists count from 0, the
+            # console's numbers from 1, and a name reads the same in both.
             reason = ("the pooled chi-square drop does not beat the BIC price" if not sc["bic_gain"] > 0 else
-                      f"it does not lower the misfit of ride(s) {', '.join(str(i + 1) for i in worse)}"
+                      f"it does not lower the misfit of {', '.join(names[i] for i in worse)}"
                       + (" (not found there alone)" if all(i not in found[cause] for i in worse) else ""))
-            not_shared.append({"cause": cause, "rides": rides_found, "reason": reason, "evidence": sc})
+            not_shared.append({"cause": cause, "rides": rides_found, "rides_not_improved": worse, "reason": reason,
+                               "evidence": sc})
             continue
         new, params, k, fr = res
         err_b = [c.error_db(s) for c, s in zip(ctxs, states)]

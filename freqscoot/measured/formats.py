@@ -58,7 +58,7 @@ SAMPLE_LINES = 200
 TIME_UNITS = {"ns": 1e-9, "nanoseconds": 1e-9, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "microseconds": 1e-6,
               "ms": 1e-3, "milliseconds": 1e-3, "s": 1.0, "sec": 1.0, "seconds": 1.0}
 # Acceleration units by spelling (lower case), factor to m/s^2 (g = 9.80665 m/s^2, CGPM 1901).
-_ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "ms^-2": 1.0, "ms-2": 1.0, "m s^-2": 1.0,
+ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "ms^-2": 1.0, "ms-2": 1.0, "m s^-2": 1.0,
                 "g": 9.80665}
 # Speed units by spelling (lower case), factor to m/s.
 _SPEED_UNITS = {"m/s": 1.0, "km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "mph": 0.44704}
@@ -130,7 +130,7 @@ def acceleration_factor(unit: str | None) -> float | None:
     """Factor to m/s² of an acceleration unit spelling, None if unknown or absent."""
     if unit is None:
         return None
-    return _ACCEL_UNITS.get(unit.strip().lower().replace(" ", ""), _ACCEL_UNITS.get(unit.strip().lower()))
+    return ACCEL_UNITS.get(unit.strip().lower().replace(" ", ""), ACCEL_UNITS.get(unit.strip().lower()))
 
 
 def speed_factor(unit: str | None) -> float | None:

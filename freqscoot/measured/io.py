@@ -95,10 +95,6 @@ REQUIRED_KEYS = ("speed_kmh", "tire_pressure_bar", "rider_mass_kg")
 READ_KEYS = REQUIRED_KEYS + ("sample_rate_hz", "time_column", "units", "channels", "orientation", "start_time",
                              "gyro")
 
-# Spellings accepted for the two supported units, with their factor to m/s^2.
-_UNIT_FACTORS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "g": STANDARD_GRAVITY}
-
-
 @dataclass(frozen=True, eq=False)
 class MeasuredRun:
     """One checked accelerometer run, in SI units.
@@ -433,10 +429,13 @@ def _refuse_misspelt_locations(mapping: dict, columns, time_name: str | None) ->
 
 
 def _unit_factor(field: str, value: Any) -> float:
-    key = value.strip().lower() if isinstance(value, str) else None
-    if key not in _UNIT_FACTORS:
-        raise FreqscootError(field, value, "must be 'm/s2' or 'g'")
-    return _UNIT_FACTORS[key]
+    from freqscoot.measured.formats import ACCEL_UNITS, acceleration_factor
+
+    factor = acceleration_factor(value) if isinstance(value, str) else None
+    if factor is None:
+        raise FreqscootError(field, value, "must be 'm/s2' or 'g' (also spelt "
+                             f"{', '.join(repr(u) for u in ACCEL_UNITS if u not in ('m/s2', 'g'))})")
+    return factor
 
 
 def _unit_spec(sidecar: dict, column: str, location: str):
