@@ -55,6 +55,7 @@ overlap.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -440,6 +441,9 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
     first = {c: fit(c, states) for c in found}
     order = sorted(found, key=lambda c: -_score(ctxs, states, first[c], found[c])["bic_gain"] if first[c] else np.inf)
     findings, extensions, not_shared = [], [], []
+    # Rides by file name where those are unique (the CLI names rides by their paths).
+    base = [Path(n).name for n in names]
+    short = base if len(set(base)) == len(base) else list(names)
     for cause in order:
         res = fit(cause, states)
         rides_found = sorted(found[cause])
@@ -453,7 +457,7 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
             # The reason names the rides by their names: the JSON's index lists count from 0, the
             # console's numbers from 1, and a name reads the same in both.
             reason = ("the pooled chi-square drop does not beat the BIC price" if not sc["bic_gain"] > 0 else
-                      f"it does not lower the misfit of {', '.join(names[i] for i in worse)}"
+                      f"it does not lower the misfit of {', '.join(short[i] for i in worse)}"
                       + (" (not found there alone)" if all(i not in found[cause] for i in worse) else ""))
             not_shared.append({"cause": cause, "rides": rides_found, "rides_not_improved": worse, "reason": reason,
                                "evidence": sc})
