@@ -468,6 +468,7 @@ def consistency(res: dict) -> dict:
         print(line)
         out["frequencies"][c] = {"median_hz": med, "spread": spread, "within": inside, "n": len(vals),
                                  "values_hz": vals.tolist()}
+    out["mode_speed_trend"] = mode_speed_trend(ok)
     # Calibration parameters: estimates inside each other's intervals.
     print("\nCalibration estimates (parameter: estimate [95 % interval] per ride; pairs where each estimate lies "
           "inside the other's interval):")
@@ -566,6 +567,72 @@ def consistency(res: dict) -> dict:
                  f"5°: {sum(1 for m in moving if m > 5.0)}/{len(moving)} rides)" if moving else ""))
     secs = [r["seconds"] for r in res["sessions"].values()]
     print(f"Diagnosis wall time per ride (one process each): median {np.median(secs):.1f} s")
+    return out
+
+
+#: Permutations of the within-day test of :func:`mode_speed_trend` (seeded; p resolves to 5e-5).
+TREND_PERMUTATIONS = 20000
+
+
+def mode_speed_trend(ok: dict) -> dict:
+    """Does a model mode the calibrations place move with the ride's speed?
+
+    Per mode label of the calibration findings (``frame_mismatch``, ``stiffness_mismatch``,
+    ``damping_mismatch``: the mode's frequency in the calibrated model), one value per ride (the
+    median over its findings on that mode) against the ride's mean speed [km/h]: Spearman's ρ
+    with its p-value over the rides, and the same within recording days (session names start
+    with the date; speed and frequency less their day's means, the p-value from permuting the
+    frequencies within each day, a seeded Generator) — the rides of one day share the tire
+    pressure and the rider's set-up, which a trend across days cannot tell from the speed.
+    Printed and returned for modes found in at least 6 rides."""
+    from scipy.stats import pearsonr, spearmanr
+
+    out = {}
+    by_mode = {}
+    for name, r in ok.items():
+        per = {}
+        for f in r["findings"]:
+            if f["cause"] in ("frame_mismatch", "stiffness_mismatch", "damping_mismatch") and f.get("mode") \
+                    and f["frequency_hz"]:
+                per.setdefault(f["mode"], []).append(f["frequency_hz"])
+        for m, fr in per.items():
+            by_mode.setdefault(m, []).append((name[:8], r["speed"]["mean_kmh"], float(np.median(fr))))
+    lines = []
+    rng = np.random.default_rng(0)
+    for m, rows in sorted(by_mode.items()):
+        if len(rows) < 6:
+            continue
+        day = np.array([x[0] for x in rows])
+        v, fr = np.array([x[1] for x in rows]), np.array([x[2] for x in rows])
+        rho, p = spearmanr(v, fr)
+        slope = float(np.polyfit(v, fr, 1)[0])
+        dv, dfr = v.copy(), fr.copy()
+        groups = [np.nonzero(day == d)[0] for d in sorted(set(day))]
+        for g in groups:
+            dv[g] -= v[g].mean()
+            dfr[g] -= fr[g].mean()
+        r_obs = pearsonr(dv, dfr)[0]
+        # Within-day permutations, all at once: per day, the frequencies in random order. The
+        # day-demeaned values keep their sums of squares under permutation, so dv·perm orders
+        # the permuted correlations as r does.
+        perm = np.tile(dfr, (TREND_PERMUTATIONS, 1))
+        for g in groups:
+            perm[:, g] = dfr[g][np.argsort(rng.random((TREND_PERMUTATIONS, g.size)), axis=1)]
+        stat = perm @ dv
+        hits = int(np.sum(stat <= dv @ dfr)) if r_obs < 0 else int(np.sum(stat >= dv @ dfr))
+        p_within = (hits + 1) / (TREND_PERMUTATIONS + 1)
+        rho_w = float(spearmanr(dv, dfr)[0])
+        out[m] = {"n_rides": len(rows), "days": len(groups), "spearman_rho": float(rho), "p": float(p),
+                  "slope_hz_per_kmh": slope, "within_day_spearman_rho": rho_w,
+                  "within_day_permutation_p": float(p_within),
+                  "rides": [{"day": d, "speed_kmh": float(a), "frequency_hz": float(b)} for d, a, b in rows]}
+        lines.append(f"  {m.replace('_', ' ')} mode: {len(rows)} rides on {len(groups)} days, {fr.min():.1f}-{fr.max():.1f} Hz at "
+                     f"{v.min():.1f}-{v.max():.1f} km/h; Spearman ρ {rho:+.2f} (p {p:.2g}), slope {slope:+.3f} Hz per "
+                     f"km/h; within days ρ {rho_w:+.2f} (permutation p {p_within:.2g}, one-sided)")
+    if lines:
+        print("\nModel modes placed by the calibrations against the ride's mean speed (a mode that moves with speed "
+              "is not one calibration for all rides):")
+        print("\n".join(lines))
     return out
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 try:
@@ -56,3 +57,35 @@ def rf_tilt() -> float:
     import numpy as np
     up = rf.up_vector(rf.rotation(15, 3))
     return float(np.degrees(np.arccos(np.max(np.abs(up)))))
+
+
+def _trend_rides(rng, day_offsets, slope_hz_per_kmh, n_per_day=6):
+    """Rides of three days, each with a front wheel-hop calibration at f = 24 + day offset +
+    slope·(v − 18) + scatter (0.3 Hz rms)."""
+    ok = {}
+    for d, off in enumerate(day_offsets):
+        for k in range(n_per_day):
+            v = float(rng.uniform(12.0, 26.0))
+            f = 24.0 + off + slope_hz_per_kmh * (v - 18.0) + float(rng.normal(0.0, 0.3))
+            ok[f"2021090{d + 1}_{k:06d}"] = {"speed": {"mean_kmh": v}, "findings": [
+                {"cause": "frame_mismatch", "mode": "front_wheel", "frequency_hz": f}]}
+    return ok
+
+
+def test_mode_speed_trend_tells_a_speed_trend_from_a_day_offset(bench, capsys):
+    """A trend within days is found within days; a day-to-day offset that happens to line up with
+    the days' speeds is a strong trend across rides but not within days."""
+    rng = np.random.default_rng(3)
+    within = bench.mode_speed_trend(_trend_rides(rng, (0.0, 0.0, 0.0), -0.25))["front_wheel"]
+    assert within["spearman_rho"] < -0.5 and within["within_day_permutation_p"] < 0.01
+    assert within["slope_hz_per_kmh"] == pytest.approx(-0.25, abs=0.08)
+    # No speed effect, but the fast day's frequencies are 2.5 Hz lower: speeds by day.
+    ok = {}
+    for d, (off, lo, hi) in enumerate(((0.0, 12.0, 16.0), (-1.0, 16.0, 21.0), (-2.5, 21.0, 26.0))):
+        for k in range(6):
+            ok[f"2021090{d + 1}_{k:06d}"] = {"speed": {"mean_kmh": float(rng.uniform(lo, hi))}, "findings": [
+                {"cause": "frame_mismatch", "mode": "front_wheel", "frequency_hz": 24.0 + off + float(rng.normal(0, 0.3))}]}
+    days = bench.mode_speed_trend(ok)["front_wheel"]
+    assert days["spearman_rho"] < -0.7 and days["p"] < 0.01
+    assert days["within_day_permutation_p"] > 0.05
+    assert "front wheel mode" in capsys.readouterr().out
