@@ -12,12 +12,13 @@ import io
 import json
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import tomli_w
 
-from .errors import MISSING, FreqscootError
+from .errors import MISSING, FreqscootError, FreqscootWarning
 
 SPEED_PROFILE_HELP = ("speed trace (time + speed columns, units in the header): a ride at varying speed, "
                       "the time-weighted mixture of steady-speed results")
@@ -307,10 +308,28 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _warning_printer():
+    """A ``warnings.showwarning`` that prints freqscoot's own warnings as one line on stderr, each
+    text once per command (a configuration is loaded more than once by some commands), and shows
+    any other warning as Python does."""
+    shown, default = set(), warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not issubclass(category, FreqscootWarning):
+            return default(message, category, filename, lineno, file, line)
+        if str(message) not in shown:
+            shown.add(str(message))
+            print(f"freqscoot: warning: {message}", file=sys.stderr)
+    return show
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", FreqscootWarning)
+            warnings.showwarning = _warning_printer()
+            args.func(args)
     except FreqscootError as exc:
         print(f"freqscoot: error: {exc}", file=sys.stderr)
         return 2

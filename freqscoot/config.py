@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import json
 import math
 import tomllib
@@ -359,7 +360,49 @@ def load_config(name_or_path: "str | Path | Config") -> Config:
     path = Path(name)
     if path.suffix.lower() != ".toml" and not path.exists():
         raise FreqscootError("config", name, f"must be a case name ({', '.join(SHIPPED)}) or a TOML file")
-    return Config(_read_toml(path), source=str(path))
+    cfg = Config(_read_toml(path), source=str(path))
+    _warn_unused_law_damping(cfg, path)
+    return cfg
+
+
+def _warn_unused_law_damping(cfg: Config, path: Path) -> None:
+    """A file whose ``[tires.law]`` gives ``damping_Ns_m`` while ``[tires]`` gives the damping of
+    both tires: the law's damping is not used ("given, those win", docs/rider-and-tires.md), and
+    ``freqscoot config show CASE`` writes both ``tires.damping_*``, so a law added to its output
+    would be ignored without a word. Warned once per load (:class:`FreqscootWarning`)."""
+    import warnings
+
+    from .errors import FreqscootWarning
+
+    flat = cfg.flat()
+    law = flat.get("tires.law") or {}
+    ends = [e for e in ("front", "rear") if f"tires.damping_{e}_Ns_m" in flat]
+    if "damping_Ns_m" not in law or not ends:
+        return
+    given = " and ".join(f"tires.damping_{e}_Ns_m = {flat[f'tires.damping_{e}_Ns_m']:g}" for e in ends)
+    warnings.warn(FreqscootWarning(
+        f"tires.law.damping_Ns_m = {law['damping_Ns_m']!r}: not used for the {' and '.join(ends)} tire{'s' if len(ends) == 2 else ''} in "
+        f"{path.name}, where {given} win{'s' if len(ends) == 1 else ''}; delete "
+        f"{'that line' if len(ends) == 1 else 'those lines'} to use the law's damping"), stacklevel=3)
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped_flat(name: str) -> tuple:
+    return tuple(sorted(load_config(name).flat().items(), key=lambda kv: kv[0]))
+
+
+def differences_from_case(cfg: Config) -> list[str] | None:
+    """Parameter paths where ``cfg`` differs from the shipped case its ``case`` key names (added,
+    removed or changed; ``description`` aside), ``[]`` if it is that case, None if the key names
+    no shipped case. A design started from ``freqscoot config show CASE`` keeps the key: this says
+    whether it is still that case (the report compares only the paper's own cases with the paper)."""
+    name = cfg.get("case")
+    if name not in SHIPPED:
+        return None
+    ref = dict(_shipped_flat(str(name)))
+    own = cfg.flat()
+    keys = sorted((set(ref) | set(own)) - {"description"})
+    return [k for k in keys if ref.get(k, MISSING) != own.get(k, MISSING)]
 
 
 def parameter_table(cfg: Config) -> list[tuple[str, Any, str, str]]:

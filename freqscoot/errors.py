@@ -21,6 +21,11 @@ class _Missing:
 MISSING = _Missing()
 
 
+class FreqscootWarning(UserWarning):
+    """An input is accepted but not all of it is used (``str(w)`` is a single line naming the
+    field): the CLI prints it as ``freqscoot: warning: …``."""
+
+
 class FreqscootError(ValueError):
     """A user input is invalid. ``str(err)`` is a single line naming the field."""
 

@@ -14,8 +14,24 @@ PAPER_MODES = {
 #: Wheelbase-filter frequency v/p the paper states [Hz] (Eq. 3: "about 8 Hz", "about 6 Hz").
 PAPER_WHEELBASE_FILTER_HZ = {"paper-2.5bar-23kmh": 8.0, "paper-1.5bar-17kmh": 6.0}
 
-#: Road-input cut-off the paper states [Hz] (above 60 Hz deviation; "about 50 Hz").
-PAPER_CUTOFF_HZ = {"paper-2.5bar-23kmh": 64.0, "paper-1.5bar-17kmh": 47.0}
+#: Road-input cut-off the paper states [Hz]: at 23 km/h "at frequencies above 60 Hz the simulated
+#: PSDs strongly deviate" (Figure 4, a lower bound), at 17 km/h "the numerical road input cut-off
+#: frequency ... switches to about 50 Hz" (Figure 5). Not the model's own v/λ_min (63.9 and
+#: 47.2 Hz with λ_min = 0.1 m), which the report compares with these.
+PAPER_CUTOFF_HZ = {"paper-2.5bar-23kmh": 60.0, "paper-1.5bar-17kmh": 50.0}
+
+
+def paper_case(cfg) -> str | None:
+    """The paper case ``cfg`` is (its ``case`` key, e.g. ``"paper-2.5bar-23kmh"``), or None.
+
+    Only a configuration with the shipped case's own parameters is that case: a design started
+    from ``freqscoot config show CASE`` keeps the key, and once any parameter differs
+    (:func:`freqscoot.config.differences_from_case`) its modes and cut-off are not the paper's to
+    compare with."""
+    from .config import differences_from_case
+
+    name = cfg.get("case")
+    return str(name) if name in PAPER_MODES and differences_from_case(cfg) == [] else None
 
 
 def wheelbase_filter_hz(cfg) -> float:

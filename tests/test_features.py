@@ -60,7 +60,11 @@ def test_ripple_follows_speed(factor):
 def test_road_cutoff_at_v_over_lambda_min(case):
     name, cfg, r = case
     fc = road_cutoff_hz(cfg)
-    assert fc == pytest.approx(PAPER_CUTOFF_HZ[name], rel=0.03)   # ≈64 Hz and ≈47 Hz
+    # The paper: deviation "above 60 Hz" at 23 km/h, a cut-off "about 50 Hz" at 17 km/h; the
+    # model's v/λ_min is 63.9 and 47.2 Hz (+6.5 %, −5.6 %).
+    assert fc == pytest.approx(PAPER_CUTOFF_HZ[name], rel=0.10)
+    if name == "paper-2.5bar-23kmh":
+        assert fc >= PAPER_CUTOFF_HZ[name]
     for p in POINTS:
         assert cutoff_frequency_hz(F, r[p]) == pytest.approx(fc, abs=0.02)
 

@@ -134,6 +134,32 @@ def test_rear_wheel_note_numbers_come_from_the_gap():
     assert rear_wheel_note(cfg.replace(case="my-scooter"), {"rear_wheel": 49.9}) is None   # no paper case
 
 
+def test_a_changed_copy_of_a_paper_case_is_not_the_paper_case(tmp_path):
+    """`config show CASE` keeps the case key: a design made from it and changed is titled by its
+    file and not compared with the paper (a linear tire law made the paper's rear-wheel gap divide
+    by a2 = 0, and a 3 bar copy was reported 'paper 64 Hz, +399 %')."""
+    from freqscoot.config import differences_from_case
+    from freqscoot.paper import paper_case
+    from freqscoot.report.figures import case_title
+    from freqscoot.report.pdf import modes_page
+
+    base = load_config("paper-1.5bar-17kmh")
+    assert paper_case(base) == "paper-1.5bar-17kmh" and differences_from_case(base) == []
+    f = tmp_path / "mine.toml"
+    f.write_text(base.to_toml() + "\n[tires.law]\nstiffness_N_m = 150000.0\n")
+    mine = load_config(f)
+    assert differences_from_case(mine) == ["tires.law"] and paper_case(mine) is None
+    assert case_title(mine) == "mine (from paper-1.5bar-17kmh)"
+    assert case_title(base.replace(tire_pressure_bar=2.0)) == "paper-1.5bar-17kmh (modified)"
+    assert rear_wheel_note(mine, {"rear_wheel": 60.0}) is None          # no ZeroDivisionError
+    text = " ".join(str(getattr(b, "text", "")) for b in modes_page(mine).blocks)
+    assert "differs from it in tires.law" in text
+    # The paper's own case keeps its comparison; the cut-off row holds the paper's "about 50 Hz".
+    page = modes_page(base)
+    rows = [r for b in page.blocks for r in getattr(b, "rows", [])]
+    assert ("road cut-off v/λ_min", "47.22", "50", "-5.6") in rows, rows
+
+
 def test_refuses_a_directory_as_output(tmp_path):
     folder = tmp_path / "r.pdf"
     folder.mkdir()

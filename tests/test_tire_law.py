@@ -93,3 +93,45 @@ def test_stiffness_scale_still_applies_on_a_user_law():
 def test_bad_laws_name_the_field(law, field):
     with pytest.raises(fs.FreqscootError, match=field):
         with_law(law)
+
+
+def test_law_damping_overridden_by_the_tires_table_is_warned(tmp_path):
+    """`config show` pins tires.damping_front/rear_Ns_m, so a [tires.law] damping_Ns_m added to its
+    output is not used: loading such a file warns (one line, naming both fields); the CLI prints it
+    as `freqscoot: warning: ...` once; without the pinned lines the law's damping is used."""
+    import warnings
+
+    from freqscoot.errors import FreqscootWarning
+
+    base = fs.load_config("paper-2.5bar-23kmh")
+    both = tmp_path / "both.toml"
+    both.write_text(base.to_toml() + "\n[tires.law]\nstiffness_N_m = 150000.0\ndamping_Ns_m = 300.0\n")
+    with pytest.warns(FreqscootWarning, match=r"^tires\.law\.damping_Ns_m = 300\.0: not used .*"
+                      r"tires\.damping_front_Ns_m = 100 and tires\.damping_rear_Ns_m = 100"):
+        fs.load_config(both)
+    lines = [ln for ln in base.to_toml().splitlines() if not ln.startswith(("damping_front_Ns_m", "damping_rear_Ns_m"))]
+    law_only = tmp_path / "law.toml"
+    law_only.write_text("\n".join(lines) + "\n\n[tires.law]\nstiffness_N_m = 150000.0\ndamping_Ns_m = 300.0\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FreqscootWarning)
+        cfg = fs.load_config(law_only)
+        fs.load_config("paper-2.5bar-23kmh")
+
+    def zeta(c):
+        return {m.character: m.damping_ratio for m in fs.modes(c)}.get("front_wheel")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FreqscootWarning)
+        pinned = fs.load_config(both)
+    assert zeta(pinned) == pytest.approx(zeta(pinned.replace(**{"tires.law": {"stiffness_N_m": 150000.0}})))
+    assert zeta(cfg) > 2.0 * zeta(pinned)                          # the law's 300 N·s/m against 100
+
+
+def test_cli_prints_a_warning_once(tmp_path, capsys):
+    from freqscoot.cli import main
+
+    both = tmp_path / "both.toml"
+    both.write_text(fs.load_config("paper-2.5bar-23kmh").to_toml() + "\n[tires.law]\nstiffness_N_m = 1.5e5\n"
+                    "damping_Ns_m = 300.0\n")
+    assert main(["modes", "--config", str(both)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("freqscoot: warning: tires.law.damping_Ns_m = 300.0") == 1 and "Traceback" not in err

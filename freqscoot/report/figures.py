@@ -27,7 +27,7 @@ from ..analysis import POINTS, modes, psd
 from ..config import load_config
 from ..errors import FreqscootError, check_positive
 from ..linearity import psd_deviation_db
-from ..paper import PAPER_CUTOFF_HZ, PAPER_WHEELBASE_FILTER_HZ, road_cutoff_hz, wheelbase_filter_hz
+from ..paper import PAPER_CUTOFF_HZ, PAPER_WHEELBASE_FILTER_HZ, paper_case, road_cutoff_hz, wheelbase_filter_hz
 from ..spectra.welch import welch_psd
 
 #: A4 portrait [in].
@@ -58,8 +58,20 @@ def case_name(cfg) -> str | None:
 
 
 def case_title(cfg) -> str:
-    """A short display name: the case key, else the file name, else the source."""
-    return case_name(cfg) or Path(str(cfg.source)).stem or str(cfg.source)
+    """A short display name: the case key where the configuration is that shipped case (or the key
+    names none); a changed copy of a shipped case by its file name and the case it came from
+    (``"mine (from paper-2.5bar-23kmh)"``, or ``"paper-2.5bar-23kmh (modified)"`` where the file is
+    not named otherwise); else the file name, else the source."""
+    from ..config import differences_from_case
+
+    src = str(cfg.source)
+    # A file's name without .toml; a case name or "<dict>" as it is ("paper-1.5bar-17kmh" has no suffix).
+    name, stem = case_name(cfg), Path(src).stem if src.lower().endswith(".toml") else src
+    if not name:
+        return stem or str(cfg.source)
+    if not differences_from_case(cfg):
+        return name
+    return f"{stem} (from {name})" if stem and stem != name else f"{name} (modified)"
 
 
 def new_figure(figsize=A4_PORTRAIT_IN) -> Figure:
@@ -247,7 +259,7 @@ def _wrap(text: str, width: int = 100) -> str:
 
 
 def _paper_hint(table: dict, cfg, fmt: str = "≈{:g} Hz") -> str:
-    name = case_name(cfg)
+    name = paper_case(cfg)
     return f" (paper: {fmt.format(table[name])})" if name in table else ""
 
 

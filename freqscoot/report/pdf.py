@@ -35,12 +35,12 @@ from ..errors import FreqscootError, check_positive
 from ..files import check_suffix
 from ..linearity import linearity_check
 from ..model.delay import pade_error
-from ..paper import (PAPER_CUTOFF_HZ, PAPER_MODES, PAPER_WHEELBASE_FILTER_HZ, rear_wheel_gap, road_cutoff_hz,
-                     wheelbase_filter_hz)
+from ..paper import (PAPER_CUTOFF_HZ, PAPER_MODES, PAPER_WHEELBASE_FILTER_HZ, paper_case, rear_wheel_gap,
+                     road_cutoff_hz, wheelbase_filter_hz)
 from ..road import class_gd_n0
 from ..simulation import simulate
 from .document import FigurePage, Heading, Metadata, Page, Paragraph, Plot, Table, write_html, write_pdf
-from .figures import (case_name, case_title, comfort_psd_figure, linearity_figure, operating_point_text,
+from .figures import (case_title, comfort_psd_figure, linearity_figure, operating_point_text,
                       overlay_figure, psd_figure, speed_figure)
 
 #: A rear-wheel mode further than this from the paper's value gets the explanatory note.
@@ -136,7 +136,7 @@ def rear_wheel_note(cfg: Config, model_hz: dict) -> str | None:
 
     The numbers come from :func:`freqscoot.paper.rear_wheel_gap` at the paper's value.
     """
-    paper_hz = PAPER_MODES.get(case_name(cfg) or "", {}).get("rear_wheel")
+    paper_hz = PAPER_MODES.get(paper_case(cfg) or "", {}).get("rear_wheel")
     if paper_hz is None or "rear_wheel" not in model_hz:
         return None
     if abs(model_hz["rear_wheel"] - paper_hz) <= REAR_WHEEL_NOTE_TOLERANCE * paper_hz:
@@ -174,9 +174,21 @@ def pade_rows(tau_s: float, band_hz=(0.5, 100.0), n: int = 800) -> list[tuple]:
     return rows
 
 
+def _no_paper_text(cfg: Config) -> str:
+    """Why a configuration's modes are not compared with the paper."""
+    from ..config import differences_from_case
+
+    diffs = differences_from_case(cfg)
+    if diffs and cfg.get("case") in PAPER_MODES:
+        shown = ", ".join(diffs[:6]) + (f" and {len(diffs) - 6} more" if len(diffs) > 6 else "")
+        return (f"This configuration started from {cfg['case']} but differs from it in {shown}, so it is not the "
+                "paper's case and is not compared with the paper.")
+    return "This configuration has no paper case, so there is nothing to compare with."
+
+
 def modes_page(cfg: Config) -> Page:
     """Mode table against the paper's Section 4 values, the delay and Padé table, the rear-wheel note."""
-    name = case_name(cfg)
+    name = paper_case(cfg)
     paper = PAPER_MODES.get(name or "", {})
     ms = modes(cfg)
     blocks = [Table(("mode", "model [Hz]", "damping ratio [-]", "paper [Hz]", "difference [%]"),
@@ -187,7 +199,10 @@ def modes_page(cfg: Config) -> Page:
     blocks.append(Table(("paper Eq. 3 / Section 4", "model [Hz]", "paper [Hz]", "difference [%]"),
                         [("wheelbase filter v/p", f"{fw:.2f}", _fmt_paper(PAPER_WHEELBASE_FILTER_HZ, name),
                           _pct(fw, PAPER_WHEELBASE_FILTER_HZ.get(name))),
-                         ("road cut-off v/λ_min", f"{fc:.2f}", _fmt_paper(PAPER_CUTOFF_HZ, name),
+                         # With tire enveloping λ_min is a numerical limit only (docs/enveloping.md): the
+                         # patch filters the road well below v/λ_min, so it is no cut-off of the answers.
+                         ("road cut-off v/λ_min" if cfg.get("short_wavelength", "cutoff") != "enveloping"
+                          else "numerical limit v/λ_min (tire enveloping)", f"{fc:.2f}", _fmt_paper(PAPER_CUTOFF_HZ, name),
                           _pct(fc, PAPER_CUTOFF_HZ.get(name)))], (30, 14, 14, 16), (L, R, R, R)))
     tau = cfg["wheelbase_m"] / (cfg["speed_kmh"] / 3.6)
     blocks += [Heading("Wheelbase delay and its Padé approximants"),
@@ -203,7 +218,7 @@ def modes_page(cfg: Config) -> Page:
         "Labels follow each mode's energy (frame-dominated modes are wheel hops, named after the tire that "
         "stores more strain energy; with a suspension, frame bounce), not its frequency. The paper names three "
         "modes in its Section 4: the pitch mode (seen in its Fig. 5 only), the front-wheel and the rear-wheel mode."
-        + ("" if paper else " This configuration has no paper case, so there is nothing to compare with.")))
+        + ("" if paper else " " + _no_paper_text(cfg))))
     note = rear_wheel_note(cfg, {m.character: m.frequency_hz for m in ms})
     if note:
         blocks += [Heading("Rear-wheel mode"), Paragraph(note)]
