@@ -313,12 +313,17 @@ def operating_point(config, result: dict | None = None) -> dict:
 
     Keys: ``speed_kmh`` [km/h], ``road_class``, ``short_wavelength`` ("enveloping" or
     "cutoff"), ``lambda_min_m`` [m] (the road's cut-off, or under enveloping its numerical
-    limit), and under enveloping ``enveloping_pressure`` and ``contact_length_front_m`` /
-    ``contact_length_rear_m`` [m] (from ``result`` of :func:`evaluate` if given).
+    limit), ``metric_band_hz`` [Hz] (the band the RMS values integrate over: the frequencies of
+    ``result`` if given, else :data:`DEFAULT_METRIC_FREQUENCIES`), and under enveloping
+    ``enveloping_pressure`` and ``contact_length_front_m`` / ``contact_length_rear_m`` [m] (from
+    ``result`` of :func:`evaluate` if given).
     """
     cfg = load_config(config)
+    f = np.asarray(result["frequency_hz"]) if result is not None and "frequency_hz" in result \
+        else DEFAULT_METRIC_FREQUENCIES
     op = {"speed_kmh": float(cfg["speed_kmh"]), "road_class": str(cfg["road_class"]).upper(),
-          "short_wavelength": model_of(cfg), "lambda_min_m": float(cfg["lambda_min_m"])}
+          "short_wavelength": model_of(cfg), "lambda_min_m": float(cfg["lambda_min_m"]),
+          "metric_band_hz": [float(f[0]), float(f[-1])]}
     if op["short_wavelength"] == "enveloping":
         from .enveloping import pressure_of
 
@@ -329,13 +334,20 @@ def operating_point(config, result: dict | None = None) -> dict:
 
 
 def describe_operating_point(op: dict) -> str:
-    """One line for tables and reports, e.g. ``23 km/h, class A road, road cut at λ_min = 0.1 m``."""
+    """One line for tables and reports, e.g. ``23 km/h, class A road, road cut at λ_min = 0.1 m
+    (no tire enveloping), RMS over 0.5-200 Hz``. On the cut-off road a cut above the band's
+    top is said to be left out: the unweighted RMS values and the DLC then depend on the band,
+    not on λ_min (below 0.032 m at 23 km/h)."""
     head = f"{op['speed_kmh']:g} km/h, class {op['road_class']} road, "
+    lo, hi = op.get("metric_band_hz", (None, None))
+    band = f", RMS over {lo:g}-{hi:g} Hz" if lo is not None else ""
     if op["short_wavelength"] == "cutoff":
-        return head + f"road cut at λ_min = {op['lambda_min_m']:g} m (no tire enveloping)"
+        fc = op["speed_kmh"] / 3.6 / op["lambda_min_m"]
+        left = f" (road content from {hi:g} Hz to v/λ_min = {fc:.0f} Hz left out)" if hi is not None and fc > hi else ""
+        return head + f"road cut at λ_min = {op['lambda_min_m']:g} m (no tire enveloping)" + band + left
     return head + (f"tire enveloping over {1e3 * op['contact_length_front_m']:.0f}/"
                    f"{1e3 * op['contact_length_rear_m']:.0f} mm (front/rear, {op['enveloping_pressure']} pressure; "
-                   f"numerical λ_min = {op['lambda_min_m']:g} m)")
+                   f"numerical λ_min = {op['lambda_min_m']:g} m)" + band)
 
 
 #: Short-wavelength assumptions of ``freqscoot metrics --sensitivity``: name -> overrides.

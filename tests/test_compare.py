@@ -31,7 +31,7 @@ def cmp():
 
 def test_metrics_are_each_designs_own_at_the_common_operating_point(cmp):
     assert cmp.operating_point == {"speed_kmh": 23.0, "road_class": "A", "short_wavelength": "cutoff",
-                                   "lambda_min_m": 0.1}
+                                   "lambda_min_m": 0.1, "metric_band_hz": [0.5, 200.0]}
     # The variant file rides on 'enveloping'; the memo puts it on the base's road.
     assert fs.load_config(VARIANT)["short_wavelength"] != cmp.designs[1]["short_wavelength"]
     b, v = metrics_json(BASE), metrics_json(on_base_road(VARIANT))

@@ -114,7 +114,8 @@ def test_metrics_report_their_operating_point_and_sensitivity():
     assert op["short_wavelength"] == "enveloping" and op["lambda_min_m"] == 0.02 and op["road_class"] == "A"
     assert 0.05 < op["contact_length_front_m"] < 0.09 and op["speed_kmh"] == 23.0
     assert metrics_json(CASE)["operating_point"] == {"speed_kmh": 23.0, "road_class": "A",
-                                                     "short_wavelength": "cutoff", "lambda_min_m": 0.1}
+                                                     "short_wavelength": "cutoff", "lambda_min_m": 0.1,
+                                                     "metric_band_hz": [0.5, 200.0]}
     s = sensitivity(CASE)
     v = s["variants"]
     # The paper's own assumption is one of the variants: no change; a shorter patch lets more through.
@@ -160,3 +161,21 @@ def test_patch_zeros_for_the_mode_test_are_the_filter_roots():
     got = np.sort(patch_zeros_hz(f, flat, v))
     assert len(got) == len(want) >= 4 and np.all(np.abs(got - np.array(want)) <= 0.25)
     assert patch_zeros_hz(f, fs.load_config("paper-2.5bar-23kmh").flat(), v).size == 0
+
+
+def test_the_metric_band_is_stated_and_a_cut_above_it_said_to_be_left_out():
+    """The RMS values integrate over 0.5-200 Hz: on the cut-off road a λ_min below v/200 Hz no longer
+    changes them (λ_min 0.03 and 0.005 m gave the same rear-hub RMS, 11.26 m/s²), so the operating
+    point says the band and what it leaves out."""
+    from freqscoot.metrics import describe_operating_point, evaluate, operating_point
+
+    cfg = fs.load_config(CASE)
+    txt = describe_operating_point(operating_point(cfg))
+    assert txt.endswith("RMS over 0.5-200 Hz") and "left out" not in txt
+    fine = cfg.replace(lambda_min_m=0.005)
+    txt = describe_operating_point(operating_point(fine))
+    assert "road content from 200 Hz to v/λ_min = 1278 Hz left out" in txt
+    a, b = (float(evaluate(c)["rear_hub.rms"][0]) for c in (cfg.replace(lambda_min_m=0.03), fine))
+    assert a == pytest.approx(b, rel=1e-6)          # what the sentence warns of
+    env = operating_point("design-suspension-isolation")
+    assert env["metric_band_hz"] == [0.5, 200.0] and "RMS over 0.5-200 Hz" in describe_operating_point(env)
