@@ -4,7 +4,8 @@ Compares the paper scooter (``paper-2.5bar-23kmh``) with the same scooter and th
 suspension of ``design-suspension-isolation`` only (``docs/examples/front-suspension.toml``)
 and with the full design case (front and rear suspension, deck and grip isolation), at the
 paper's operating point (23 km/h, class A, λ_min = 0.1 m) and over 10-30 km/h, and writes
-the memo (``freqscoot compare`` does the same from the command line).
+the memo (``freqscoot compare`` does the same from the command line); then the same designs on the
+cut-off-free road (tire enveloping, numerical λ_min = 0.02 m).
 
     python benchmarks/compare_front_suspension.py [--out reports/compare-front-suspension.pdf]
 """
@@ -42,6 +43,15 @@ def main(argv=None) -> None:
               "| DLC rear base | variant | Δ |\n|" + "---|" * 13)
         for row in cmp.speed_rows(i):
             print("| " + " | ".join(row) + " |")
+    # The same three designs on the cut-off-free road (tire enveloping, numerical λ_min = 0.02 m,
+    # docs/enveloping.md): the paper's λ_min = 0.1 m is a numerical limit that sets comfort numbers.
+    env = fs.compare(fs.load_config("paper-2.5bar-23kmh").replace(short_wavelength="enveloping", lambda_min_m=0.02),
+                     FRONT, "design-suspension-isolation", speed_range_kmh=np.linspace(10.0, 30.0, 5))
+    for i in (1, 2):
+        print(f"\n{env.names[i]} vs {env.names[0]} on the cut-off-free road: all metrics at {env.operating_point_text()}")
+        print("| metric | base | variant | change | ISO label |\n|---|---|---|---|---|")
+        for m, unit, b, v, ch, iso in env.metric_rows(i):
+            print(f"| {m} [{unit}] | {b} | {v} | {ch} | {iso} |")
     print(f"\nwrote {cmp.write(args.out)}")
 
 
