@@ -203,7 +203,7 @@ def test_diagnose_cli_json_with_a_speed_trace(varying):
 
 def test_calibrate_run_takes_the_speed_trace(tmp_path, capsys):
     # `calibrate --run` follows a diagnosis up on the same ride: it takes the same --speed (the
-    # sidecar then needs no speed_kmh) and says the speed mixture is not modelled.
+    # sidecar then needs no speed_kmh) and models the spectrum as the mixture over its speeds.
     import json
 
     from freqscoot.cli import main
@@ -213,7 +213,40 @@ def test_calibrate_run_takes_the_speed_trace(tmp_path, capsys):
                  "--config", rf.CASE, "--fmax", "70", "--free", "tires.damping_front_Ns_m", "--out", str(out),
                  "--json", str(js)]) == 0
     notes = json.loads(js.read_text())["notes"]
-    assert any(n.startswith("speed trace: modelled at the record's mean speed") for n in notes), notes
+    assert any(n.startswith("speed trace: the spectrum modelled as the time-weighted mixture") for n in notes), notes
     assert main(["calibrate", "--run", str(path), "--meta", str(tmp_path / "varying.toml"), "--config", rf.CASE,
                  "--free", "tires.damping_front_Ns_m", "--out", str(tmp_path / "b.toml")]) == 2
     assert "speed_kmh" in capsys.readouterr().err
+
+
+def test_identification_models_the_speed_mixture(tmp_path):
+    """With a speed trace the identification's expected spectrum is the time-weighted mixture of the
+    steady-speed spectra (as the diagnosis's), and on a ride at 14-26 km/h it fits better than the
+    model at the mean speed (it was modelled at the mean speed only, with a note saying so)."""
+    from freqscoot.config import load_config
+    from freqscoot.diagnosis.road_level import speed_ratios
+    from freqscoot.identification.identify import identify_spectra, run_spectra
+    from freqscoot.identification.likelihood import SpectralModel, profile_loglik
+    from freqscoot.measured import read_run
+
+    path, trace, mean_kmh = rf.varying_speed_ride(tmp_path)
+    run = read_run(path, tmp_path / "varying.toml", speed=trace)
+    data = run_spectra(run, band=(1.0, 70.0))
+    cfg = load_config(rf.CASE).replace(speed_kmh=float(run.speed_kmh))
+    ratios, weights = speed_ratios(run)
+    path_ = "tires.damping_front_Ns_m"
+    x = np.array([[100.0], [150.0]])
+    mixed = SpectralModel(data, cfg, [path_], speed_bins=(ratios, weights)).unit_psd(x)[0]
+    parts = [SpectralModel(data, cfg.replace(speed_kmh=float(run.speed_kmh) * r), [path_]).unit_psd(x)[0]
+             for r in ratios]
+    np.testing.assert_allclose(mixed, np.einsum("k,knij->nij", weights, np.stack(parts)), rtol=1e-9)
+    # The mixture explains the ride better than its mean speed does, at the case's own parameters.
+    steady = SpectralModel(data, cfg, [path_]).unit_psd(x[:1])[0]
+    assert profile_loglik(data, mixed[:1])[0][0] > profile_loglik(data, steady)[0][0]
+    # Both tire dampings (truth: the case's 100 N·s/m) inside their 95 % intervals with the mixture;
+    # at the mean speed the front one came out unidentifiable and the rear one at 252 [78, 500].
+    res = identify_spectra(data, cfg, ["tires.damping_front_Ns_m=20:500", "tires.damping_rear_Ns_m=20:500"],
+                           speed_bins=(ratios, weights))
+    for p in res.parameters.values():
+        assert p.identifiable and p.interval_95[0] <= 100.0 <= p.interval_95[1], p
+    assert res.to_dict()["error_db"]["before"] < 1.0      # the model at the mean speed misses by 2.5 dB

@@ -176,7 +176,7 @@ def road_band_limit(cfg: Config, params, df_hz: float) -> float:
 
 
 def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=None, multiplier=None,
-                     discrepancy: bool = False, seed: int = 0) -> Identification:
+                     discrepancy: bool = False, seed: int = 0, speed_bins=None) -> Identification:
     """Identify ``free`` parameters of ``config`` from Welch spectra.
 
     Parameters
@@ -206,6 +206,9 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
         Add the model-discrepancy term to the intervals (:mod:`.discrepancy`).
     seed : int
         Seed of the start scan's Sobol scrambling.
+    speed_bins : (ratios, weights), optional
+        A ride at varying speed: the model is the mixture over these speed bins (ratios to
+        ``speed_kmh`` [-], time shares [-]; :class:`~.likelihood.SpectralModel`).
 
     Returns
     -------
@@ -231,7 +234,7 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
         additive = None if additive is None else additive[:, : data.frequency_hz.size]
         notes.append(f"band cut at {data.frequency_hz[-1]:.2f} Hz, {EDGE_BINS} bins below the model's lowest road "
                      f"cut-off v/lambda_min over the bounds (no road input above it)")
-    model = SpectralModel(data, cfg, paths, additive=additive, multiplier=multiplier)
+    model = SpectralModel(data, cfg, paths, additive=additive, multiplier=multiplier, speed_bins=speed_bins)
     lo, hi = np.array([p.lo for p in params]), np.array([p.hi for p in params])
     theta0 = np.array([float(cfg[p]) for p in paths])
     B0, valid0 = model.unit_psd(theta0[None, :])
@@ -357,11 +360,12 @@ def identify(run, config=None, free=(), *, nuisance=(), band=BAND_HZ, resolution
     """
     cfg = diagnosis_name("operating_config")(config, run)
     data = run_spectra(run, band=band, resolution_hz=resolution_hz)
-    res = identify_spectra(data, cfg, free, nuisance=nuisance, discrepancy=discrepancy, seed=seed)
+    bins = diagnosis_name("speed_ratios")(run)
+    res = identify_spectra(data, cfg, free, nuisance=nuisance, discrepancy=discrepancy, seed=seed, speed_bins=bins)
     notes = tuple(run.notes)
     stats = getattr(run, "speed_stats", None)
-    if stats:
-        notes += (f"speed trace: modelled at the record's mean speed {stats['mean_kmh']:.1f} km/h, its 10-90 % "
-                  f"spanning {stats['p10_kmh']:.1f}-{stats['p90_kmh']:.1f} km/h (the diagnosis models the spectrum "
-                  "as a mixture over the speeds; the identification does not)",)
+    if stats and bins is not None:
+        notes += (f"speed trace: the spectrum modelled as the time-weighted mixture over {len(bins[0])} speed bins "
+                  f"about the record's mean {stats['mean_kmh']:.1f} km/h (10-90 %: {stats['p10_kmh']:.1f}-"
+                  f"{stats['p90_kmh']:.1f} km/h), as the diagnosis does",)
     return replace(res, notes=notes + res.notes) if notes else res

@@ -63,7 +63,8 @@ from ..road import temporal_psd
 #: What the identification reuses from the diagnosis's Welch-estimator stages, and where.
 _FROM_DIAGNOSIS = {"welch_kernel_matrix": "expected", "FINE_SUBDIVISION": "expected",
                    "KERNEL_MARGIN_BINS": "expected", "BIN_CORRELATION": "spectra", "measured_spectra": "spectra",
-                   "resolved_weight": "spectra", "operating_config": "road_level", "error_db": "road_level"}
+                   "resolved_weight": "spectra", "operating_config": "road_level", "error_db": "road_level",
+                   "speed_ratios": "road_level"}
 
 
 @cache
@@ -154,9 +155,21 @@ class SpectralModel:
     multiplier : callable, optional
         ``multiplier(f_fine) -> (n_channels, n_fine)`` or ``(n_fine,)`` factor [-] on
         ``|h_c|²·G`` before the Welch kernel (e.g. added modes, a contact-patch filter).
+    speed_bins : (ratios, weights), optional
+        A ride at varying speed (issue #9): speed bins as ratios ``v_k / v`` [-] to the
+        configuration's (or the free) ``speed_kmh`` and their time shares ``w_k`` [-]. The
+        expected spectrum is then the time-weighted mixture ``Σ_k w_k·|h(f; v_k)|²·G_d(f/v_k)/v_k``
+        (the road is stationary in distance), as in the diagnosis
+        (:meth:`freqscoot.diagnosis.road_level.Context.unit_batch`). The mechanics do not depend
+        on the speed, so each batch is assembled once; the wheelbase delay ``p/v_k`` and the road
+        are evaluated per bin. None: one steady speed.
     """
 
-    def __init__(self, data: WelchData, config: Config, paths, *, additive=None, multiplier=None):
+    def __init__(self, data: WelchData, config: Config, paths, *, additive=None, multiplier=None,
+                 speed_bins=None):
+        from ..spectra.speed_mixture import check_speed_bins
+
+        self.speed_bins = None if speed_bins is None else check_speed_bins(*speed_bins)
         self.data = data
         self.additive = None if additive is None else np.broadcast_to(np.asarray(additive, float), data.psd.shape)
         self.config = config
@@ -241,8 +254,17 @@ class SpectralModel:
         mf = modal_form(model)
         valid &= np.all(mf.eigenvalues.real < 0, axis=-1)
         idx = [model.outputs.index(c) for c in self.data.channels]
-        P = road_power(mf, self.f_fine, model.delay_s, idx, np.float64)          # (n, nc, n_fine)
-        P *= self.road(par)[:, None, :]
+        if self.speed_bins is None:
+            P = road_power(mf, self.f_fine, model.delay_s, idx, np.float64)      # (n, nc, n_fine)
+            P *= self.road(par)[:, None, :]
+        else:
+            ratios, weights = self.speed_bins
+            # Bins × members in one call: the delay p/v_k per bin, the road at v_k.
+            tau = np.broadcast_to(model.delay_s, (n,))[None, :] / ratios[:, None]
+            Pk = road_power(mf, self.f_fine, tau, idx, np.float64)              # (K, n, nc, n_fine)
+            v = np.broadcast_to(np.asarray(par["speed_kmh"], dtype=float), (n,))
+            roads = np.stack([self.road({**par, "speed_kmh": v * r}) for r in ratios])   # (K, n, n_fine)
+            P = np.einsum("k,kncf,knf->ncf", weights, Pk, roads)
         if self.multiplier is not None:
             P *= self.multiplier
         B = P @ self.kernel_t                                                   # (n, nc, nb)
