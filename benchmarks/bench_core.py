@@ -42,6 +42,19 @@ def median_time(fn, repeat=51, warmup=3):
     return statistics.median(ts)
 
 
+def time_vs_direct_db(cfg) -> tuple[dict, float]:
+    """Mean absolute dB deviation 1-60 Hz of a time-domain run (120 s at 2 kHz, road seed 1,
+    Welch 0.5 Hz) from the direct PSDs, per point, and the run's wall time [s] (simulation + Welch).
+    Deterministic (seeded road): docs/performance.md quotes these numbers."""
+    t0 = time.perf_counter()
+    sim = simulate(cfg, 120.0, 2000.0, seed=1)
+    wl = welch_psd(np.stack([sim.outputs[p] for p in POINTS]), 2000.0, resolution_hz=0.5)
+    elapsed = time.perf_counter() - t0
+    sel = (wl.frequency_hz >= 1) & (wl.frequency_hz <= 60)
+    d = fs.psd(cfg, wl.frequency_hz[sel], outputs=POINTS)
+    return {p: psd_deviation_db(wl.frequency_hz[sel], wl.psd[i][sel], d[p]) for i, p in enumerate(POINTS)}, elapsed
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", action="store_true")
@@ -74,14 +87,7 @@ def main():
                                                      for i, p in enumerate(POINTS)))
 
     # 3. Time-domain reference: 120 s at 2 kHz + Welch (0.5 Hz), and its accuracy.
-    t0 = time.perf_counter()
-    sim = simulate(cfg, 120.0, 2000.0, seed=1)
-    wl = welch_psd(np.stack([sim.outputs[p] for p in POINTS]), 2000.0, resolution_hz=0.5)
-    res["time_domain_s"] = time.perf_counter() - t0
-    sel = (wl.frequency_hz >= 1) & (wl.frequency_hz <= 60)
-    d = fs.psd(cfg, wl.frequency_hz[sel], outputs=POINTS)
-    res["time_vs_direct_db"] = {p: psd_deviation_db(wl.frequency_hz[sel], wl.psd[i][sel], d[p])
-                                for i, p in enumerate(POINTS)}
+    res["time_vs_direct_db"], res["time_domain_s"] = time_vs_direct_db(cfg)
     res["speedup_vs_time_domain"] = res["time_domain_s"] / (res["direct_psd_ms"] * 1e-3)
     res["speedup_vs_control"] = res["control_frequency_response_ms"] / res["direct_psd_ms"]
     res["modes_hz"] = {c: {m.character: round(m.frequency_hz, 3) for m in fs.modes(c)} for c in fs.CASES}

@@ -1,0 +1,30 @@
+"""Figures quoted in the docs are what the scripts that make them print (deterministic ones only)."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import freqscoot as fs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench_core():
+    spec = importlib.util.spec_from_file_location("bench_core", ROOT / "benchmarks" / "bench_core.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_performance_md_quotes_bench_cores_time_domain_deviation():
+    """docs/performance.md's 'time-domain vs direct' row against `python benchmarks/bench_core.py`
+    (seeded road, so the numbers are exact to the two printed decimals)."""
+    text = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
+    row = next(line for line in text.splitlines() if line.startswith("| time-domain vs direct"))
+    quoted = {k.replace(" ", "_"): float(v) for k, v in re.findall(r"(front hub|rear hub|deck|handlebar) ([0-9.]+)", row)}
+    bench = _bench_core()
+    dev, _ = bench.time_vs_direct_db(fs.load_config(bench.CASE))
+    assert set(quoted) == set(dev)
+    assert {p: f"{v:.2f}" for p, v in dev.items()} == {p: f"{v:.2f}" for p, v in quoted.items()}
