@@ -264,7 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="RUN.csv", help="output CSV; RUN.toml is written beside it")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("report", help="PDF report reproducing the simulation side of the paper's Figures 4-5")
+    report_help = "report (PDF, or HTML with --format html) reproducing the simulation side of the paper's Figures 4-5"
+    p = sub.add_parser("report", help=report_help, description=report_help[0].upper() + report_help[1:] + ".")
     p.add_argument("--config", action="append", metavar="CASE", help=CASE_HELP + " (repeatable; default both paper cases)")
     p.add_argument("--out", help="output file (default reports/freqscoot-report.pdf, or .html with --format html)")
     p.add_argument("--format", choices=("pdf", "html"), help="pdf (bookmarked, default) or one self-contained html "

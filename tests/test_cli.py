@@ -52,6 +52,30 @@ def test_help_everywhere(sub):
     assert r.returncode == 0 and "usage:" in r.stdout
 
 
+def _subcommands(parser, prefix=()):
+    """Every (sub)command path of the CLI, the top level first."""
+    import argparse
+    yield prefix
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _subcommands(sub, prefix + (name,))
+
+
+def test_help_texts_are_formatted_and_name_every_format():
+    """argparse %-formats argument help but not descriptions: no help page shows a literal '%%';
+    the report's help names both output formats."""
+    from freqscoot.cli import build_parser
+    paths = list(_subcommands(build_parser()))
+    assert ("compare",) in paths and ("report",) in paths
+    for path in paths:
+        r = run(*path, "--help")
+        assert r.returncode == 0 and "%%" not in r.stdout, path
+    for path in ((), ("report",)):
+        text = " ".join(run(*path, "--help").stdout.split())
+        assert "PDF, or HTML with --format html" in text, path
+
+
 def test_config_show_is_a_valid_config(tmp_path):
     r = run("config", "show", "paper-2.5bar-23kmh")
     assert r.returncode == 0

@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
 
     p = sub.add_parser("compare", help="design memo: a base design against variants (PDF or HTML)",
                        description="Overlaid PSDs at the four points, the modes side by side matched by shape "
-                       "(MAC), every comfort and road-holding metric with its change in %% and ISO label, at one "
+                       "(MAC), every comfort and road-holding metric with its change in % and ISO label, at one "
                        "operating point (--speed-kmh, default the base case's speed) or over a speed range.")
     p.add_argument("base", metavar="BASE", help=_CASE_HELP)
     p.add_argument("variants", nargs="+", metavar="VARIANT", help="one or more designs compared with BASE")
