@@ -17,6 +17,19 @@ from typing import Iterable
 from .errors import FreqscootError
 
 
+def _not_writable(field: str, given: "str | Path", parent: Path, exc: OSError) -> FreqscootError:
+    """The error for an output whose folder cannot be made or written: when a file stands where
+    a folder of the path should be (``f/x.csv`` with ``f`` a file), say so rather than the
+    system's "File exists" / "Not a directory"."""
+    for folder in (parent, *parent.parents):
+        if folder.exists() or folder.is_symlink():
+            if not folder.is_dir():
+                return FreqscootError(field, str(given), f"its folder {str(folder)!r} is a file, not a folder; "
+                                      "give a path inside a folder (or remove or rename that file)")
+            break
+    return FreqscootError(field, str(given), f"cannot be written ({exc.strerror or exc})")
+
+
 def check_writable(field: str, out: "str | Path") -> Path:
     """Raise now, before any work, if ``out`` could not be written later: its folder is created
     (as writing would create it) and a temporary file is made in it and removed at once, so a
@@ -32,7 +45,7 @@ def check_writable(field: str, out: "str | Path") -> Path:
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
-        raise FreqscootError(field, str(out), f"cannot be written ({exc.strerror or exc})") from None
+        raise _not_writable(field, out, parent, exc) from None
     return out
 
 
@@ -98,7 +111,7 @@ def atomic_open(path: "str | Path", mode: str = "w", *, field: str = "output", *
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
-        raise FreqscootError(field, str(given), f"cannot be written ({exc.strerror or exc})") from None
+        raise _not_writable(field, given, path.parent, exc) from None
     try:
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh

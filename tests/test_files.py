@@ -50,7 +50,7 @@ def test_unwritable_targets_name_the_field(tmp_path):
             pass
     blocker = tmp_path / "file"
     blocker.write_text("")
-    with pytest.raises(FreqscootError, match="--out = .*cannot be written"):
+    with pytest.raises(FreqscootError, match="--out = .*its folder .*file' is a file, not a folder"):
         with atomic_open(blocker / "x.csv", field="--out"):
             pass
 
@@ -64,7 +64,7 @@ def test_outputs_are_checked_before_any_work(tmp_path):
 
     blocker = tmp_path / "file"
     blocker.write_text("")
-    with pytest.raises(FreqscootError, match="--json = .*cannot be written"):
+    with pytest.raises(FreqscootError, match="--json = .*its folder .*file' is a file, not a folder"):
         check_not_input("--json", blocker / "sub" / "o.json", [])
     with pytest.raises(FreqscootError, match="--json = .*is a directory"):
         check_not_input("--json", tmp_path, [])
@@ -72,3 +72,15 @@ def test_outputs_are_checked_before_any_work(tmp_path):
     assert (tmp_path / "new" / "dir").is_dir() and list((tmp_path / "new" / "dir").iterdir()) == []
     with pytest.raises(FreqscootError, match="--json = '/proc/nope/o.json': cannot be written"):
         check_not_input("--json", "/proc/nope/o.json", [])          # a virtual file system (the newcomer's case)
+
+
+def test_a_file_where_the_folder_should_be_is_named(tmp_path):
+    """`psd --csv f/x.csv` with f a file: the message says f is a file, not a folder (it said
+    "cannot be written (File exists)"), in one line naming the option."""
+    from tests.test_cli import run
+
+    (tmp_path / "f").write_text("")
+    r = run("psd", "--config", "paper-2.5bar-23kmh", "--csv", "f/x.csv", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("freqscoot: error: --csv = 'f/x.csv': its folder ") and "is a file, not a folder" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
