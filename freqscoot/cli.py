@@ -26,8 +26,8 @@ CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspensio
 
 def _config_path(value: str):
     """The input file behind --config, if it is a file (to protect it from being overwritten)."""
-    p = Path(value)
-    return p if p.suffix.lower() == ".toml" else None
+    from .files import config_input
+    return config_input(value)
 
 
 def _write_csv(path, header: list[str], columns: list[np.ndarray], field: str = "output") -> None:

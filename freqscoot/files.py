@@ -64,6 +64,21 @@ def check_not_input(field: str, out: "str | Path", inputs: Iterable["str | Path 
     return out
 
 
+def config_input(config) -> "Path | None":
+    """The input file behind a configuration argument (``--config``, a design of ``compare``), for
+    :func:`check_not_input`: None for a shipped case name, else its path, whatever the suffix
+    (:func:`freqscoot.config.load_config` reads any existing file as TOML, so ``--config b.csv``
+    is an input too). A :class:`~freqscoot.config.Config` stands for its ``source`` if that is a file."""
+    from .config import SHIPPED, Config
+
+    if config is None:
+        return None
+    if isinstance(config, Config):
+        src = Path(str(config.source))
+        return src if str(config.source) not in SHIPPED and src.is_file() else None
+    return None if str(config) in SHIPPED else Path(config)
+
+
 def check_suffix(field: str, path: "str | Path", suffixes: Iterable[str], why: str = "") -> Path:
     """Return ``path`` as a Path, or raise unless its suffix is one of ``suffixes`` (any case).
 

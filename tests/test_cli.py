@@ -187,6 +187,18 @@ def test_bad_toml_and_protected_input(tmp_path):
         assert r.returncode == 2 and "input file" in r.stderr
     assert _sha(good) == before
     assert not list(tmp_path.glob(".*.tmp"))
+    # A configuration file is an input whatever its name (load_config reads any file as TOML).
+    odd = tmp_path / "g.csv"
+    odd.write_text(good.read_text())
+    for args in (["psd", "--config", str(odd), "--csv", str(odd)],
+                 ["check", "--config", str(odd), "--expect", "pitch=4:5", "--junit", str(odd)],
+                 ["compare", "paper-2.5bar-23kmh", str(odd), "--out", str(tmp_path / "g.html")]):
+        if args[0] == "compare":
+            odd.rename(tmp_path / "g.html")
+            args[2] = str(tmp_path / "g.html")
+        r = run(*args)
+        assert r.returncode == 2 and "input file" in r.stderr, args
+    assert _sha(tmp_path / "g.html") == before
 
 
 def test_metrics_json_keys():

@@ -283,6 +283,26 @@ def test_cli_checks_options_before_any_work(extra, out, needle, tmp_path, capsys
     assert len(err) == 1 and needle in err[0] and not list(tmp_path.iterdir())
 
 
+def test_cli_never_overwrites_its_config_whatever_its_name(tmp_path, capsys):
+    """load_config reads any existing file as TOML, so `--config b.csv --out b.csv` overwrote the
+    input (rc 0, "wrote b.csv"); like every other writer, sweep refuses before any work. The same
+    for the Sobol' indices file beside the result (OUT.sobol.csv)."""
+    import freqscoot as fs
+
+    text = fs.load_config(BASE).to_toml()
+    for name, argv, field in (("b.csv", ["--grid", "speed_kmh=10:20:2"], "--out = "),
+                              ("b.sobol.csv", ["--sobol", "8", "--range", "rider_mass_kg=60:100"],
+                               "--out (Sobol' indices) = ")):
+        cfg = tmp_path / name
+        cfg.write_text(text)
+        assert main(["sweep", "--config", str(cfg), *argv, "--no-progress", "--out", str(tmp_path / "b.csv")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("freqscoot: error: " + field)
+        assert "would overwrite an input file" in err[0]
+        assert cfg.read_text() == text and sorted(p.name for p in tmp_path.iterdir()) == [name]
+        cfg.unlink()
+
+
 def test_cli_rejects_bad_output(tmp_path, capsys):
     assert main(["sweep", "--config", BASE, "--grid", "speed_kmh=1:5:2", "--out", str(tmp_path / "o.txt")]) == 2
     assert ".nc (NetCDF) or .csv" in capsys.readouterr().err

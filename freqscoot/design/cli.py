@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ..errors import FreqscootError
 
@@ -60,7 +59,8 @@ def add_parser(sub) -> None:
 
 
 def _input_files(*values) -> list:
-    return [Path(v) if Path(v).suffix.lower() == ".toml" else None for v in values]
+    from ..files import config_input
+    return [config_input(v) for v in values]
 
 
 def cmd_check(args) -> None:

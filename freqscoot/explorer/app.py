@@ -17,7 +17,7 @@ import ipywidgets as w
 
 from ..config import Config, load_config
 from ..errors import FreqscootError
-from ..files import check_not_input, write_text
+from ..files import check_not_input, config_input, write_text
 from ..report.figures import case_title
 from .figure import PsdFigure
 from .state import Control, controls, snapshot
@@ -183,8 +183,7 @@ class Explorer(w.VBox):
     def save(self, path=None) -> Path:
         """Write the current design as TOML, atomically; never over the input configuration."""
         path = Path(path if path is not None else self.save_path.value).expanduser()
-        src = Path(str(self.base.source))
-        check_not_input("save as", path, [src if src.suffix.lower() == ".toml" else None])
+        check_not_input("save as", path, [config_input(self.base)])
         return write_text(path, self.design_toml(), field="save as")
 
     def _save_clicked(self) -> None:

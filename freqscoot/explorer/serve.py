@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..config import load_config
 from ..errors import FreqscootError, missing_extra
-from ..files import check_not_input
+from ..files import check_not_input, config_input
 
 #: Voilà's own default port.
 DEFAULT_PORT = 8866
@@ -60,7 +60,7 @@ def cmd_explore(args) -> None:
     config = str(src.resolve()) if src.suffix.lower() == ".toml" else str(cfg.source)
     name = cfg.get("case") or src.stem
     save = Path(args.save_as or f"{name}-explored.toml").resolve()
-    check_not_input("--save-as", save, [src if src.suffix.lower() == ".toml" else None])
+    check_not_input("--save-as", save, [config_input(cfg)])
     try:
         from voila.app import Voila
     except ModuleNotFoundError:

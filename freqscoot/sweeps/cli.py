@@ -41,12 +41,12 @@ def _sobol_path(out: Path) -> Path:
 
 
 def cmd_sweep(args) -> None:
-    from ..files import check_not_input
+    from ..files import check_not_input, config_input
     from .run import check_output, invalid_summary, run_sweep
     from .space import DEFAULT_CHUNK_SIZE, sobol_indices, sweep_spec
 
     out = check_output(args.out, psd=args.psd)
-    cfg_file = Path(args.config) if Path(args.config).suffix.lower() == ".toml" else None
+    cfg_file = config_input(args.config)
     check_not_input("--out", out, [cfg_file])
     spec = sweep_spec(args.config, args.grid, ranges=args.range, lhs=args.lhs, sobol=args.sobol, seed=args.seed,
                       psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE)
