@@ -54,8 +54,8 @@ def test_parse_grid_and_range():
     (None, ["speed_kmh=20:10"], {"lhs": 8}, "reversed"),
     (None, ["speed_kmh=10:10"], {"lhs": 8}, "empty range"),
     (None, ["road_class=A:C"], {"lhs": 8}, "categorical"),
-    (None, ["speed_kmh=10:20"], {}, "needs --lhs N or --sobol N"),
-    (None, None, {"lhs": 8}, "needs at least one --range"),
+    (None, ["speed_kmh=10:20"], {}, "ranges = 'speed_kmh': needs lhs=N or sobol=N"),
+    (None, None, {"lhs": 8}, "lhs = 8: needs at least one range: ranges="),
     (None, ["speed_kmh=10:20"], {"lhs": 0}, "must be an integer >= 1"),
     (None, ["speed_kmh=10:20"], {"sobol": 100}, "power of two"),
     (None, ["speed_kmh=10:20"], {"sobol": 64, "lhs": 8}, "choose one"),
@@ -69,6 +69,33 @@ def test_bad_input_is_one_line(grid, ranges, kw, needle):
     with pytest.raises(FreqscootError) as e:
         sweep_spec(BASE, grid, ranges=ranges, **kw)
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda: sweep(BASE, grid=["rider_mas_kg=50:100:3"]), "grid = 'rider_mas_kg'"),
+    (lambda: sweep(BASE, grid={"rider_mas_kg": [50, 100]}), "grid = 'rider_mas_kg'"),
+    (lambda: sweep(BASE, ranges=["speed_kmh=20:10"], lhs=4), "ranges = 'speed_kmh=20:10'"),
+    (lambda: sweep(BASE, ranges=["road_class=A:C"], lhs=4), "sweep it with grid road_class=A:C"),
+    (lambda: sweep(BASE, ranges={"speed_kmh": (10, 20)}, sobol=12), "sobol = 12: must be a power of two"),
+    (lambda: sweep(BASE), "nothing to sweep: give grid="),
+])
+def test_python_api_errors_name_its_arguments_not_cli_options(call, field):
+    """The Python API's errors name its arguments (grid, ranges, sobol); only the CLI says --grid."""
+    with pytest.raises(FreqscootError) as e:
+        call()
+    assert field in str(e.value) and "--" not in str(e.value).split(":")[0]
+    assert "did you mean 'rider_mass_kg'" in str(e.value) or "rider_mas" not in str(e.value)
+
+
+def test_cli_errors_name_its_options(tmp_path, capsys):
+    for argv, field in ((["--grid", "rider_mas_kg=50:100:3"], "--grid = 'rider_mas_kg': unknown parameter path (did "
+                                                               "you mean 'rider_mass_kg'?)"),
+                        (["--range", "speed_kmh=10:20"], "--range = 'speed_kmh': needs --lhs N or --sobol N"),
+                        (["--sobol", "12", "--range", "speed_kmh=10:20"], "--sobol = 12: must be a power of two")):
+        assert main(["sweep", "--config", BASE, *argv, "--out", str(tmp_path / "o.nc")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and field in err[0], err
+    assert not list(tmp_path.iterdir())
 
 
 def test_lhs_in_ranges_and_stratified():

@@ -43,13 +43,14 @@ def _sobol_path(out: Path) -> Path:
 def cmd_sweep(args) -> None:
     from ..files import check_not_input, config_input
     from .run import check_output, invalid_summary, run_sweep
-    from .space import DEFAULT_CHUNK_SIZE, sobol_indices, sweep_spec
+    from .space import CLI_NAMES, DEFAULT_CHUNK_SIZE, sobol_indices, sweep_spec
 
     out = check_output(args.out, psd=args.psd)
     cfg_file = config_input(args.config)
     check_not_input("--out", out, [cfg_file])
     spec = sweep_spec(args.config, args.grid, ranges=args.range, lhs=args.lhs, sobol=args.sobol, seed=args.seed,
-                      psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE)
+                      psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                      names=CLI_NAMES)
     if spec.method == "sobol":
         check_not_input("--out (Sobol' indices)", _sobol_path(out), [cfg_file])
     if args.dask_local is not None:

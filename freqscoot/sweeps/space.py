@@ -30,6 +30,28 @@ from ..road import ROAD_CLASSES
 DEFAULT_CHUNK_SIZE = 4096
 
 
+@dataclass(frozen=True)
+class InputNames:
+    """How errors name a sweep's inputs: the Python arguments or the command-line options."""
+
+    grid: str
+    range: str
+    lhs: str
+    sobol: str
+    grid_form: str      #: how to give a grid dimension
+    range_form: str     #: how to give a sampled range
+    lhs_form: str
+    sobol_form: str
+
+
+#: :func:`sweep_spec` / :func:`freqscoot.sweeps.sweep` arguments (the default).
+API_NAMES = InputNames("grid", "ranges", "lhs", "sobol", "grid={NAME: values} or grid=['NAME=START:STOP:NUM']",
+                       "ranges={NAME: (LO, HI)} or ranges=['NAME=LO:HI']", "lhs=N", "sobol=N")
+#: ``freqscoot sweep`` options.
+CLI_NAMES = InputNames("--grid", "--range", "--lhs", "--sobol", "--grid NAME=START:STOP:NUM", "--range NAME=LO:HI",
+                       "--lhs N", "--sobol N")
+
+
 def check_parameter(name: str, field_: str = "parameter") -> str:
     """Return ``name`` if it is a sweepable path, else raise naming the closest match."""
     if name == "road_class" or (name in SCHEMA and name not in TEXT_KEYS):
@@ -71,10 +93,11 @@ def _road_classes(field_: str, text: str) -> np.ndarray:
     return np.array(letters)
 
 
-def parse_grid(text: str) -> tuple[str, np.ndarray]:
+def parse_grid(text: str, field_: str = "--grid") -> tuple[str, np.ndarray]:
     """Parse ``NAME=START:STOP:NUM`` into ``(name, values)`` (``NUM`` evenly spaced values, ends included).
 
     ``road_class`` takes letters instead: ``road_class=A:C`` or ``road_class=A,B,D``.
+    Errors name ``field_`` (the option or argument the text came with).
 
     Raises
     ------
@@ -83,28 +106,30 @@ def parse_grid(text: str) -> tuple[str, np.ndarray]:
         (reversed), ``START == STOP`` with ``NUM > 1`` (empty range).
     """
     form = "NAME=START:STOP:NUM"
-    name, parts = _split(text, "--grid", form)
+    name, parts = _split(text, field_, form)
     if name == "road_class":
-        return name, _road_classes("--grid", text)
+        return name, _road_classes(field_, text)
     if len(parts) != 3:
-        raise FreqscootError("--grid", text, f"must look like {form}")
-    start = _number("--grid", parts[0], "START")
-    stop = _number("--grid", parts[1], "STOP")
+        raise FreqscootError(field_, text, f"must look like {form}")
+    start = _number(field_, parts[0], "START")
+    stop = _number(field_, parts[1], "STOP")
     try:
         num = int(parts[2])
     except ValueError:
-        raise FreqscootError("--grid", text, "NUM must be an integer >= 1") from None
+        raise FreqscootError(field_, text, "NUM must be an integer >= 1") from None
     if num < 1:
-        raise FreqscootError("--grid", text, "NUM must be >= 1")
+        raise FreqscootError(field_, text, "NUM must be >= 1")
     if start > stop:
-        raise FreqscootError("--grid", text, "reversed range: START must be <= STOP")
+        raise FreqscootError(field_, text, "reversed range: START must be <= STOP")
     if start == stop and num > 1:
-        raise FreqscootError("--grid", text, "empty range: START == STOP with NUM > 1")
+        raise FreqscootError(field_, text, "empty range: START == STOP with NUM > 1")
     return name, np.linspace(start, stop, num)
 
 
-def parse_range(text: str) -> tuple[str, float, float]:
+def parse_range(text: str, field_: str = "--range", grid: str = "--grid") -> tuple[str, float, float]:
     """Parse ``NAME=LO:HI`` into ``(name, lo, hi)`` for Latin-hypercube or Sobol' sampling.
+
+    Errors name ``field_``; ``grid`` is what a categorical parameter is pointed to instead.
 
     Raises
     ------
@@ -112,17 +137,17 @@ def parse_range(text: str) -> tuple[str, float, float]:
         Unknown path, ``road_class`` (categorical: use a grid), malformed, ``LO >= HI``.
     """
     form = "NAME=LO:HI"
-    name, parts = _split(text, "--range", form)
+    name, parts = _split(text, field_, form)
     if name == "road_class":
-        raise FreqscootError("--range", text, "road_class is categorical; sweep it with --grid road_class=A:C")
+        raise FreqscootError(field_, text, f"road_class is categorical; sweep it with {grid} road_class=A:C")
     if len(parts) != 2:
-        raise FreqscootError("--range", text, f"must look like {form}")
-    lo = _number("--range", parts[0], "LO")
-    hi = _number("--range", parts[1], "HI")
+        raise FreqscootError(field_, text, f"must look like {form}")
+    lo = _number(field_, parts[0], "LO")
+    hi = _number(field_, parts[1], "HI")
     if lo > hi:
-        raise FreqscootError("--range", text, "reversed range: LO must be < HI")
+        raise FreqscootError(field_, text, "reversed range: LO must be < HI")
     if lo == hi:
-        raise FreqscootError("--range", text, "empty range: LO == HI")
+        raise FreqscootError(field_, text, "empty range: LO == HI")
     return name, lo, hi
 
 
@@ -315,7 +340,8 @@ def _grid_values(name: str, values) -> tuple:
 
 
 def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol: int | None = None, seed: int = 0,
-               psd: bool = False, riding_time_h: float = 1.0, chunk_size: int = DEFAULT_CHUNK_SIZE) -> SweepSpec:
+               psd: bool = False, riding_time_h: float = 1.0, chunk_size: int = DEFAULT_CHUNK_SIZE,
+               names: InputNames = API_NAMES) -> SweepSpec:
     """Validate and build a :class:`SweepSpec`.
 
     Parameters
@@ -338,6 +364,9 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
         Daily riding time for A(8) [h].
     chunk_size : int
         Configurations per chunk (memory per worker ≈ chunk_size × 30 kB with PSDs).
+    names : InputNames
+        How errors name the inputs: :data:`API_NAMES` (``grid``, ``ranges``, ...; default) or
+        :data:`CLI_NAMES` (``--grid``, ``--range``, ...; ``freqscoot sweep``).
 
     Raises
     ------
@@ -352,35 +381,37 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
         grid = [grid]
     if isinstance(ranges, (str, bytes)):
         ranges = [ranges]
-    gitems = [parse_grid(g) for g in grid] if grid is not None and not hasattr(grid, "items") else \
-        [(check_parameter(k, "grid"), v) for k, v in (grid or {}).items()]
+    o = names
+    gitems = [parse_grid(g, o.grid) for g in grid] if grid is not None and not hasattr(grid, "items") else \
+        [(check_parameter(k, o.grid), v) for k, v in (grid or {}).items()]
     gtuple = tuple((p, _grid_values(p, v)) for p, v in gitems)
     if ranges is not None and not hasattr(ranges, "items"):
-        ritems = [parse_range(r) for r in ranges]
+        ritems = [parse_range(r, o.range, o.grid) for r in ranges]
     else:
         ritems = []
         for k, (lo, hi) in (ranges or {}).items():
-            ritems.append(parse_range(f"{k}={float(lo)!r}:{float(hi)!r}"))
+            ritems.append(parse_range(f"{k}={float(lo)!r}:{float(hi)!r}", o.range, o.grid))
     if lhs is not None and sobol is not None:
-        raise FreqscootError("--sobol", sobol, "choose one of --lhs and --sobol")
+        raise FreqscootError(o.sobol, sobol, f"choose one of {o.lhs} and {o.sobol}")
     method = "lhs" if lhs is not None else "sobol" if sobol is not None else None
-    n = _check_count("--lhs" if method == "lhs" else "--sobol", lhs if lhs is not None else sobol) if method else 0
+    n = _check_count(o.lhs if method == "lhs" else o.sobol, lhs if lhs is not None else sobol) if method else 0
     if method == "sobol" and n & (n - 1):
-        raise FreqscootError("--sobol", n, "must be a power of two (e.g. 256, 1024) for a balanced Sobol' sequence")
+        raise FreqscootError(o.sobol, n, "must be a power of two (e.g. 256, 1024) for a balanced Sobol' sequence")
     if method and not ritems:
-        raise FreqscootError(f"--{method}", n, "needs at least one --range NAME=LO:HI")
+        raise FreqscootError(getattr(o, method), n, f"needs at least one range: {o.range_form}")
     if ritems and not method:
-        raise FreqscootError("--range", ritems[0][0], "needs --lhs N or --sobol N")
+        raise FreqscootError(o.range, ritems[0][0], f"needs {o.lhs_form} or {o.sobol_form}")
     if not gtuple and not method:
-        raise FreqscootError("--grid/--lhs/--sobol", "none given",
-                             "nothing to sweep: give --grid NAME=START:STOP:NUM, or --lhs/--sobol with --range")
-    names = [p for p, _ in gtuple] + [r[0] for r in ritems]
-    dup = sorted({p for p in names if names.count(p) > 1})
+        raise FreqscootError(f"{o.grid}/{o.lhs}/{o.sobol}", "none given",
+                             f"nothing to sweep: give {o.grid_form}, or {o.lhs_form} / {o.sobol_form} with "
+                             f"{o.range_form}")
+    swept = [p for p, _ in gtuple] + [r[0] for r in ritems]
+    dup = sorted({p for p in swept if swept.count(p) > 1})
     if dup:
-        where = ([f"--grid {p}={v[0]}..{v[-1]} ({len(v)} values)" for p, v in gtuple if p == dup[0]]
-                 + [f"--range {r[0]}={r[1]:g}:{r[2]:g}" for r in ritems if r[0] == dup[0]])
+        where = ([f"{o.grid} {p}={v[0]}..{v[-1]} ({len(v)} values)" for p, v in gtuple if p == dup[0]]
+                 + [f"{o.range} {r[0]}={r[1]:g}:{r[2]:g}" for r in ritems if r[0] == dup[0]])
         raise FreqscootError(dup[0], " and ".join(where), "is swept twice; give each parameter once")
-    _section_check(cfg, names)
+    _section_check(cfg, swept)
     check_range("riding_time_h", riding_time_h, 0.0, 24.0, "h")
     chunk_size = _check_count("chunk_size", chunk_size)
     return SweepSpec(base=cfg.source, base_config=cfg.to_dict(), grid=gtuple, ranges=tuple(ritems), method=method,
