@@ -195,8 +195,8 @@ def cmd_calibrate(args) -> None:
         if not given:
             raise FreqscootError(opt, MISSING, "is required without --run (see `freqscoot calibrate --help`)")
     check_not_input("--out", args.out, [_config_path(args.config)])
-    targets = dict(parse_target(t) for t in args.target)
-    free = dict(parse_free(s) for s in args.free)
+    targets = dict(parse_target(t, "--target") for t in args.target)
+    free = dict(parse_free(s, "--free") for s in args.free)
     res = calibrate(args.config, targets, free)
     write_text(args.out, res.config.to_toml(), field="--out")
     for label, f in targets.items():

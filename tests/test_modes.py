@@ -121,3 +121,15 @@ def test_bad_targets(spec):
 def test_unknown_target_label():
     with pytest.raises(fs.FreqscootError, match="mode label"):
         calibrate("paper-2.5bar-23kmh", {"steering": 3.0}, {"frame.mass_kg": (7, 20)})
+
+
+def test_a_misspelt_free_name_gets_the_nearest_path(tmp_path, capsys):
+    """calibrate (mode targets) suggests the path as sweep and calibrate --run do, naming --free."""
+    from freqscoot.cli import main
+    assert main(["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "pitch=4.5", "--free",
+                 "frame.pitch_inertia_kgm", "--out", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("freqscoot: error: --free = 'frame.pitch_inertia_kgm': unknown "
+                                               "parameter path (did you mean 'frame.pitch_inertia_kgm2'?)")
+    with pytest.raises(fs.FreqscootError, match=r"^free = 'short_wavelength': is not numeric"):
+        parse_free("short_wavelength")

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..config import SCHEMA, Config, load_config
+from ..config import SCHEMA, TEXT_KEYS, Config, load_config, not_numeric_path
 from ..errors import MISSING, FreqscootError
 from .assembly import assemble
 from .modes import mode_list
@@ -56,36 +56,39 @@ class CalibrationResult:
         return all(self.met.values())
 
 
-def parse_free(spec: str) -> tuple[str, tuple[float, float]]:
-    """``"NAME"`` or ``"NAME=LO:HI"`` -> (path, (lo, hi))."""
+def parse_free(spec: str, field: str = "free") -> tuple[str, tuple[float, float]]:
+    """``"NAME"`` or ``"NAME=LO:HI"`` -> (path, (lo, hi)); errors name ``field`` (the CLI: ``--free``)
+    and, for an unknown name, the nearest parameter path."""
     name, _, rng = spec.partition("=")
     name = name.strip()
-    if name not in SCHEMA or name in ("road_class",):
-        raise FreqscootError("free", name, "must be a numeric parameter path, e.g. frame.mass_kg")
+    if name in TEXT_KEYS:
+        raise FreqscootError(field, name, "is not numeric; give a numeric parameter path, e.g. frame.mass_kg")
+    if name not in SCHEMA:
+        raise FreqscootError(field, name, not_numeric_path(name))
     if rng:
         try:
             lo, hi = (float(v) for v in rng.split(":"))
         except ValueError:
-            raise FreqscootError("free", spec, "bounds must read NAME=LO:HI") from None
+            raise FreqscootError(field, spec, "bounds must read NAME=LO:HI") from None
     elif name in PLAUSIBLE:
         lo, hi = PLAUSIBLE[name]
     else:
-        raise FreqscootError("free", name, f"has no default plausible range; give NAME=LO:HI ({SCHEMA[name].unit})")
+        raise FreqscootError(field, name, f"has no default plausible range; give NAME=LO:HI ({SCHEMA[name].unit})")
     s = SCHEMA[name]
     if not (lo < hi) or lo < s.lo or hi > s.hi:
-        raise FreqscootError("free", spec, f"bounds must satisfy {s.lo:g} <= LO < HI <= {s.hi:g} {s.unit}")
+        raise FreqscootError(field, spec, f"bounds must satisfy {s.lo:g} <= LO < HI <= {s.hi:g} {s.unit}")
     return name, (lo, hi)
 
 
-def parse_target(spec: str) -> tuple[str, float]:
-    """``"label=Hz"`` -> (label, frequency)."""
+def parse_target(spec: str, field: str = "target") -> tuple[str, float]:
+    """``"label=Hz"`` -> (label, frequency); errors name ``field`` (the CLI: ``--target``)."""
     label, _, val = spec.partition("=")
     try:
         f = float(val)
     except ValueError:
-        raise FreqscootError("target", spec, "must read LABEL=HZ, e.g. pitch=4.5") from None
+        raise FreqscootError(field, spec, "must read LABEL=HZ, e.g. pitch=4.5") from None
     if not np.isfinite(f) or f <= 0:
-        raise FreqscootError("target", spec, "frequency must be > 0 Hz")
+        raise FreqscootError(field, spec, "frequency must be > 0 Hz")
     return label.strip(), f
 
 
