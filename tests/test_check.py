@@ -218,3 +218,28 @@ def test_shipped_ci_example_runs_as_written(tmp_path, monkeypatch, capsys):
     assert n >= 7 and capsys.readouterr().out.count("PASS  ") == n
     root = ET.parse(argv[argv.index("--junit") + 1]).getroot()
     assert root.get("failures") == "0" and int(root.get("tests")) == n
+
+
+@pytest.mark.parametrize("at, needle", [
+    ("rider_mas_kg=60", "--at = 'rider_mas_kg': unknown parameter path (did you mean 'rider_mass_kg'?)"),
+    ("short_wavelength=envelope", "--at short_wavelength = 'envelope': must be 'enveloping' or 'cutoff'"),
+    ("enveloping_pressure=flat", "--at enveloping_pressure = 'flat': must be one of parabolic, uniform"),
+    ("road_class=Q", "--at road_class = 'Q': must be one of A, B, C, D, E, F, G, H"),
+    ("rider_mass_kg=heavy", "--at rider_mass_kg = 'heavy': must be a number [kg]"),
+])
+def test_cli_at_errors_name_the_option_the_nearest_path_and_the_allowed_values(at, needle, capsys):
+    assert main(["check", "--config", CASE, "--at", at, "--expect", "pitch=4:5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("freqscoot: error: " + needle)
+
+
+def test_cli_at_takes_the_configurations_text_keys(capsys):
+    """--at accepts the non-numeric keys a configuration file accepts (it said "must be a number"):
+    the road model switch gives the same numbers as a file with that setting."""
+    args = ["check", "--config", CASE, "--at", "short_wavelength=enveloping", "--at", "enveloping_pressure=uniform",
+            "--at", "lambda_min_m=0.02", "--expect", "deck.wk_rms=0:"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    want = metrics_json(fs.load_config(CASE).replace(short_wavelength="enveloping", enveloping_pressure="uniform",
+                                                         lambda_min_m=0.02))["deck"]["wk_rms"]
+    assert f"{want:.4g}" in out and "tire enveloping" in out and "uniform pressure" in out

@@ -9,18 +9,41 @@ from ..errors import FreqscootError
 _CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspension-isolation) or TOML file"
 
 
+def _text_checks() -> dict:
+    """The configuration's own checks of its non-numeric keys with a fixed set of values (the
+    checks a config file's value passes), by key; other text keys (case, description) take any text."""
+    from ..enveloping import model_of, pressure_of
+    from ..road import class_gd_n0
+
+    return {"road_class": class_gd_n0,
+            "short_wavelength": lambda v: model_of({"short_wavelength": v}),
+            "enveloping_pressure": lambda v: pressure_of({"enveloping_pressure": v})}
+
+
 def parse_at(spec: str) -> tuple[str, object]:
-    """``NAME=VALUE`` of ``--at`` -> (dotted path, float, or the text for ``road_class``)."""
+    """``NAME=VALUE`` of ``--at`` -> (dotted path, float), or the text of a non-numeric key
+    (``road_class``, ``short_wavelength``, ``enveloping_pressure``, ``case``, ``description``),
+    checked as a configuration file's value is; an unknown name gets the nearest path."""
+    from ..config import SCHEMA, TEXT_KEYS, not_numeric_path
+
     name, eq, value = spec.partition("=")
     name = name.strip()
     if not eq or not name:
-        raise FreqscootError("--at", spec, "must read NAME=VALUE, e.g. rider_mass_kg=110 or road_class=B")
-    if name in ("road_class", "case", "description"):
-        return name, value.strip()
+        raise FreqscootError("--at", spec, "must read NAME=VALUE, e.g. rider_mass_kg=110, road_class=B or "
+                             "short_wavelength=enveloping")
+    if name in TEXT_KEYS:
+        text = value.strip()
+        try:
+            _text_checks().get(name, str)(text)
+        except FreqscootError as exc:
+            raise FreqscootError(f"--at {name}", text, exc.allowed) from None
+        return name, text
+    if name not in SCHEMA:
+        raise FreqscootError("--at", name, not_numeric_path(name))
     try:
         return name, float(value)
     except ValueError:
-        raise FreqscootError(f"--at {name}", value, "must be a number") from None
+        raise FreqscootError(f"--at {name}", value, f"must be a number [{SCHEMA[name].unit}]") from None
 
 
 def add_parser(sub) -> None:
@@ -37,8 +60,8 @@ def add_parser(sub) -> None:
                    help="mode label (pitch, front_wheel, ...) [Hz] or metric (deck.wk_rms, front.dlc, ...) and its "
                    "band; repeatable")
     p.add_argument("--at", action="append", default=[], metavar="NAME=VALUE",
-                   help="check the case with this parameter changed (speed_kmh=15, rider_mass_kg=110, road_class=B); "
-                   "repeatable")
+                   help="check the case with this parameter changed (speed_kmh=15, rider_mass_kg=110, road_class=B, "
+                   "short_wavelength=enveloping, enveloping_pressure=uniform); repeatable")
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h]")
     p.add_argument("--junit", metavar="OUT.xml", help="also write the result as JUnit XML (for CI test reports)")
     p.set_defaults(func=cmd_check)
