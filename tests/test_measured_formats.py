@@ -291,3 +291,39 @@ def test_a_text_cell_in_a_data_row_is_that_samples_gap_not_a_header(tmp_path):
     assert np.isnan(table.columns["deck"][99]) and np.isfinite(table.columns["deck"][98])
     run = read_run(path)
     assert any(n.kind == "gap" and "1 NaN/Inf/missing sample(s) (first at sample 99" in n for n in run.notes)
+
+
+@pytest.mark.parametrize("text, needle", [
+    # Rows separated by spaces under a comma header (it said "has a header but no data rows", field `path`).
+    ("time_s,speed_kmh\n" + "".join(f"{0.5 * i} {15 + i % 3}\n" for i in range(40)),
+     "row 2 of the speed file ('0.0 15') is separated by spaces; write values separated by ',', ';' or a tab"),
+    # A text cell in a two-column row (it took that row for the header: "no time column; columns: 1, abc").
+    ("time_s,speed_kmh\n0,10\n1,abc\n2,20\n", "row 3, column 'speed_kmh': 'abc' is not a number"),
+    ("# exported\ntime_s,speed_kmh\n\n0,10\n1,12\nx2,20\n3,12\n", "row 6, column 'time_s': 'x2' is not a number"),
+    ("time_s,speed_kmh\n", "speed file has a header but no data rows"),
+])
+def test_speed_file_errors_name_the_option_the_row_and_what_is_allowed(tmp_path, text, needle):
+    from freqscoot.spectra.speed_mixture import read_speed_profile
+
+    path = tmp_path / "sp.csv"
+    path.write_text(text)
+    with pytest.raises(FreqscootError) as e:
+        read_speed_file(path)
+    assert str(e.value).startswith(f"--speed = '{path}': ") and needle in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(FreqscootError) as e:             # the same file given as a speed profile
+        read_speed_profile(path)
+    assert str(e.value).startswith(f"--speed-profile = '{path}': ") and needle in str(e.value)
+
+
+def test_a_missing_fix_is_an_empty_field_and_a_runs_text_cell_stays_a_gap(tmp_path):
+    path = tmp_path / "sp.csv"
+    path.write_text("time_s,speed_kmh\n0,10\n1,\n2,20\n3,NaN\n4,12\n")
+    prof = read_speed_file(path)
+    np.testing.assert_allclose(prof.time_s, [0, 2, 4])
+    np.testing.assert_allclose(prof.speed_m_s * 3.6, [10, 20, 12])
+    table = read_text_table(path)
+    assert table.text_cells == {}
+    path.write_text("time_s,deck\n0,1\n1,abc\n2,3\n")
+    table = read_text_table(path)
+    assert list(table.columns) == ["time_s", "deck"] and table.text_cells == {"deck": (3, "abc")}
+    assert np.isnan(table.columns["deck"][1])

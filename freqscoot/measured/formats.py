@@ -79,6 +79,9 @@ class TextTable:
     decimal: str = "."
     encoding: str = "utf-8"
     preamble: tuple = ()     #: lines before the header
+    #: name -> (line number in the file, 1-based; the cell) of the column's first text cell that is
+    #: not a number nor a missing-value spelling (read as NaN: a run's gap; a speed trace refuses it)
+    text_cells: dict = field(default_factory=dict)
 
 
 def decode_bytes(raw: bytes) -> tuple[str, str]:
@@ -183,8 +186,12 @@ def _sniff(lines: list[str]) -> tuple[str, str, int, int] | None:
             # row is that sample's gap, not a header; a header or preamble line is mostly words).
             numeric = [any(f != "" for f in r) and 2 * sum(_is_number(f, decimal) for f in r) > len(r) for r in rows]
             # Header: the last non-data line before a run of data lines reaching the sample's end.
+            # A line with a number, as wide as the data line before it, is a data row with a text
+            # cell (a two-column row '1,abc' is half text), not the header.
             tail = len(numeric)
-            while tail > 0 and numeric[tail - 1]:
+            while tail > 0 and (numeric[tail - 1] or (
+                    tail >= 2 and numeric[tail - 2] and len(rows[tail - 1]) == len(rows[tail - 2])
+                    and any(f != "" and _is_number(f, decimal) for f in rows[tail - 1]))):
                 tail -= 1
             if tail == 0 or tail == len(numeric):
                 continue
@@ -197,12 +204,41 @@ def _sniff(lines: list[str]) -> tuple[str, str, int, int] | None:
     return None if best is None else best[1:]
 
 
-def _malformed(path: Path, exc: Exception) -> FreqscootError:
+def _malformed(path: Path, exc: Exception, field_: str = "path") -> FreqscootError:
     detail = " ".join(str(exc).split())[:200]
-    return FreqscootError("path", str(path), f"cannot be read ({type(exc).__name__}: {detail})")
+    return FreqscootError(field_, str(path), f"cannot be read ({type(exc).__name__}: {detail})")
 
 
-def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
+def _no_table(path: Path, lines: list[str], numbers: list[int], what: str, field_: str) -> FreqscootError:
+    """Why no delimiter gives a header followed by rows of numbers, naming the first row at fault."""
+    allowed = "values separated by ',', ';' or a tab"
+    if len(lines) == 1:
+        return FreqscootError(field_, str(path), f"{what} file has a header but no data rows (rows of {allowed})")
+    for line, k in zip(lines[1:], numbers[1:]):
+        parts = line.split()
+        if len(parts) > 1 and all(_is_number(f, ".") for f in parts):
+            return FreqscootError(field_, str(path), f"row {k + 1} of the {what} file ({line.strip()[:40]!r}) is "
+                                  f"separated by spaces; write {allowed}, as in the header ({lines[0].strip()[:40]!r})")
+    if all(not _is_number(f, ".") for f in _fields(lines[-1], ",")):
+        return FreqscootError(field_, str(path), f"{what} file has a header but no data rows (rows of numbers, "
+                              f"{allowed}; row {numbers[-1] + 1} reads {lines[-1].strip()[:40]!r})")
+    return FreqscootError(field_, str(path), f"{what} file needs a header row naming the columns before the numbers")
+
+
+def _line_numbers(text: str, header_line: int, rows) -> dict:
+    """Data row index (0-based, as the parser counts: blank and '#' lines skipped) -> 1-based file line."""
+    wanted, out, k = set(rows), {}, -1
+    for lineno, line in enumerate(text.split("\n")[header_line + 1:], start=header_line + 2):
+        if line.strip() and not line.lstrip().startswith("#"):
+            k += 1
+            if k in wanted:
+                out[k] = lineno
+                if len(out) == len(wanted):
+                    break
+    return out
+
+
+def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path") -> TextTable:
     """Read a delimited text file (module docstring) into numeric columns.
 
     Parameters
@@ -211,12 +247,15 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
         The file; only opened for reading.
     what : str
         Word used in messages ("CSV", "speed file").
+    field : str
+        What the messages call the file (the option it came with, e.g. ``--speed``).
 
     Returns
     -------
     TextTable
         ``columns`` keyed by the header's names (stripped), in file order; non-numeric
-        fields are NaN (the run's gap handling decides what that means).
+        fields are NaN (the run's gap handling decides what that means) and the first text
+        cell of each column is in ``text_cells``.
 
     Raises
     ------
@@ -245,27 +284,26 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
             numbers.append(lineno)
         start, lineno = end + 1, lineno + 1
     if not head_lines:
-        raise FreqscootError("path", str(path), f"{what} file is empty (needs a header row and data rows)")
+        raise FreqscootError(field, str(path), f"{what} file is empty (needs a header row and data rows)")
     sniffed = _sniff(head_lines)
     if sniffed is None:
-        if len(head_lines) == 1 or all(not _is_number(f, ".") for f in _fields(head_lines[-1], ",")):
-            raise FreqscootError("path", str(path), f"{what} file has a header but no data rows")
-        raise FreqscootError("path", str(path), f"{what} file needs a header row naming the columns before the numbers")
+        raise _no_table(path, head_lines, numbers, what, field)
     delimiter, decimal, header, width = sniffed
     names = _fields(head_lines[header], delimiter)
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated or "" in names:
         bad = ", ".join(map(repr, duplicated)) if duplicated else "an empty name"
-        raise FreqscootError("path", str(path), f"{what} header must name each column once (found {bad})")
+        raise FreqscootError(field, str(path), f"{what} header must name each column once (found {bad})")
     counts = [len(_fields(line, delimiter)) for line in head_lines[header + 1:]]
     if width > len(names) and min(counts) < width:
-        raise _malformed(path, ValueError(f"rows have {min(counts)} to {width} values; the header names {len(names)}"))
+        raise _malformed(path, ValueError(f"rows have {min(counts)} to {width} values; the header names {len(names)}"),
+                         field)
     if width > len(names):
         hint = ""
         if delimiter == "," and width >= 2 * len(names) - 1:
             hint = ("; the values look like decimal commas in a comma-separated file: export with ';' or a tab as "
                     "separator, or with a decimal point")
-        raise FreqscootError("path", str(path),
+        raise FreqscootError(field, str(path),
                              f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:header])
     try:
@@ -278,17 +316,17 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
                             skipinitialspace=True, index_col=False, names=range(len(names) + 1),
                             low_memory=False)
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OverflowError) as exc:
-        raise _malformed(path, exc) from None
+        raise _malformed(path, exc, field) from None
     del text, raw, source
     extra = frame.iloc[:, len(names)]
     if extra.notna().any():
-        raise _malformed(path, ValueError(f"a row has more than the header's {len(names)} values"))
+        raise _malformed(path, ValueError(f"a row has more than the header's {len(names)} values"), field)
     if width < len(names) or frame.shape[0] == 0:
         if frame.shape[0] == 0:
-            raise FreqscootError("path", str(path), f"{what} file has a header but no data rows")
-        raise FreqscootError("path", str(path),
+            raise FreqscootError(field, str(path), f"{what} file has a header but no data rows")
+        raise FreqscootError(field, str(path),
                              f"{what} rows have {width} values but the header names {len(names)} columns")
-    columns = {}
+    columns, text_cells = {}, {}
     for j, name in enumerate(names):
         col = frame.iloc[:, j]
         if col.dtype.kind in "iu":
@@ -296,7 +334,16 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
         elif col.dtype.kind == "f":
             columns[name] = col.to_numpy(dtype=float)
         else:
-            columns[name] = pd.to_numeric(col, errors="coerce").to_numpy(dtype=float)
+            num = pd.to_numeric(col, errors="coerce")
+            is_text = (num.isna() & col.notna()).to_numpy()     # the parser read missing-value spellings as NaN
+            if is_text.any():
+                i = int(np.argmax(is_text))
+                text_cells[name] = (i, str(col.iloc[i]).strip())
+            columns[name] = num.to_numpy(dtype=float)
+    if text_cells:          # rare: the file again, for the line numbers the messages give
+        lines = _line_numbers(decode_bytes(path.read_bytes())[0].replace("\r\n", "\n").replace("\r", "\n"),
+                              numbers[header], [i for i, _ in text_cells.values()])
+        text_cells = {k: (lines.get(i, i + numbers[header] + 2), c) for k, (i, c) in text_cells.items()}
     if delimiter != "," or decimal != "." or preamble or head_lines[header].rstrip().endswith(delimiter):
         parts = [f"delimiter {'tab' if delimiter == chr(9) else repr(delimiter)}", f"decimal {decimal!r}"]
         if preamble:
@@ -304,4 +351,4 @@ def read_text_table(path: str | Path, *, what: str = "CSV") -> TextTable:
         if head_lines[min(header + 1, len(head_lines) - 1)].rstrip().endswith(delimiter):
             parts.append("trailing separator ignored")
         notes.append(note("format", f"{path.name}: read with " + ", ".join(parts), preamble_lines=len(preamble)))
-    return TextTable(columns, notes, delimiter, decimal, encoding, preamble)
+    return TextTable(columns, notes, delimiter, decimal, encoding, preamble, text_cells)

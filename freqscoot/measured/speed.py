@@ -174,7 +174,7 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None, relat
         raise FreqscootError("--speed", str(path), "speed file not found")
     if path.suffix.lower() == ".gpx":
         return _read_gpx(path, start_time, relative)
-    table = read_text_table(path, what="speed")
+    table = read_text_table(path, what="speed", field="--speed")
     names = list(table.columns)
     layout = app_layout(names)
     tname = "seconds_elapsed" if layout == "sensor_logger" else _pick(names, _TIME_NAMES, "time", path,
@@ -187,6 +187,11 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None, relat
     if factor is None:
         raise FreqscootError("--speed", sname, f"speed column of {path.name} needs its unit in the header, e.g. "
                              "'Speed [m/s]', 'speed (km/h)' or 'speed_kmh'")
+    for col in (tname, sname):
+        if col in table.text_cells:
+            line, cell = table.text_cells[col]
+            raise FreqscootError("--speed", str(path), f"row {line}, column {col!r}: {cell!r} is not a number; times "
+                                 "and speeds must be numbers (write a missing fix as an empty field)")
     traw = table.columns[tname]
     # Integer clocks (ns since boot/epoch) are shifted in integers first: float64 cannot hold them exactly.
     t = (traw - int(round(clock_origin_s / tf))) * tf if traw.dtype.kind == "i" else traw * tf - clock_origin_s
