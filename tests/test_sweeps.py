@@ -13,11 +13,13 @@ matplotlib.use("Agg")
 
 import xarray as xr  # noqa: E402  (sweeps extra: required, not skipped)
 
+import freqscoot as fs  # noqa: E402
 from freqscoot.cli import main  # noqa: E402
 from freqscoot.errors import FreqscootError  # noqa: E402
 from freqscoot.metrics import METRICS, evaluate  # noqa: E402
 from freqscoot.sweeps import (invalid_summary, latin_hypercube, load_sweep, metrics_array, parse_grid,  # noqa: E402
-                              parse_range, run_sweep, save_sweep, sobol_indices, sweep, sweep_spec, to_dataset)
+                              parse_range, run_sweep, save_sweep, sobol_indices, sweep, sweep_spec, to_dataset,
+                              SweepSpec)
 from freqscoot.sweeps.plots import pareto_front, plot_map, plot_pareto  # noqa: E402
 from freqscoot.sweeps.run import parts_dir  # noqa: E402
 
@@ -228,7 +230,9 @@ def test_progress_bar_runs():
 def test_sobol_wiring_on_ishigami():
     """Feed the Ishigami function through the sweep's design and analysis (analytic indices)."""
     names = ["road_waviness", "lambda_max_m", "frame.cg_x_m"]     # any three paths: only the design matters
-    spec = sweep_spec(BASE, ranges={n: (-np.pi, np.pi) for n in names}, sobol=1024, seed=1)
+    # Built directly: sweep_spec refuses Sobol' ranges outside the parameters' valid values.
+    spec = SweepSpec(BASE, fs.load_config(BASE).to_dict(), ranges=tuple((n, -np.pi, np.pi) for n in names),
+                     method="sobol", n=1024, seed=1)
     x = spec.samples
     y = np.sin(x[:, 0]) + 7 * np.sin(x[:, 1]) ** 2 + 0.1 * x[:, 2] ** 4 * np.sin(x[:, 0])
     arrays = {k: y for k in METRICS}
@@ -260,7 +264,54 @@ def test_sobol_with_invalid_points_gives_nan_not_crash():
         sobol_indices(sweep(BASE, ["speed_kmh=10:20:2"]))
 
 
+def test_a_sobol_range_outside_its_parameters_valid_values_is_refused_up_front(tmp_path):
+    """Every point of a Saltelli design must be valid; a range past the parameter's own limits
+    (schema range, the tire law's pressures) made an all-NaN table with exit 0 (newcomer finding 7)."""
+    with pytest.raises(FreqscootError) as e:
+        sweep_spec(BASE, ranges={"tire_pressure_bar": (1.5, 3.0), "rider_mass_kg": (50, 110)}, sobol=8)
+    assert str(e.value) == ("ranges = 'tire_pressure_bar=1.5:3': leaves the valid values [1.5, 2.5] bar (paper "
+                            "Table 1); Sobol' indices need every point valid: narrow it, e.g. tire_pressure_bar=1.5:2.5")
+    with pytest.raises(FreqscootError, match=r"'speed_kmh=0:30': leaves the valid values \(0, 200\] km/h"):
+        sweep_spec(BASE, ranges=["speed_kmh=0:30"], sobol=8)
+    # A tire law of one's own sets the pressures.
+    law = tmp_path / "law.toml"
+    law.write_text(fs.load_config(BASE).to_toml().replace("tire_pressure_bar = 2.5", "tire_pressure_bar = 1.5")
+                   + "\n[tires.law]\npressure_bar = [1.0, 2.0]\na1_N_mm = [20.0, 30.0]\na2_N_mm2 = [1.0, 1.5]\n")
+    with pytest.raises(FreqscootError, match=r"\[1, 2\] bar \(the \[tires.law\] pressures\)"):
+        sweep_spec(str(law), ranges=["tire_pressure_bar=0.5:2.5"], sobol=8)
+    assert sweep_spec(str(law), ranges=["tire_pressure_bar=1:2"], sobol=8).n == 8
+    # A Latin hypercube keeps such points as invalid, as before.
+    assert sweep_spec(BASE, ranges=["tire_pressure_bar=1.5:3"], lhs=8).n == 8
+
+
+def test_sobol_indices_count_only_groups_with_invalid_points():
+    # The contact length is undefined on the cut-off road at valid points: NaN, not "invalid".
+    ds = sweep(BASE, ranges={"rider_mass_kg": (60, 100)}, sobol=8)
+    si = sobol_indices(ds)
+    assert si.attrs["n_groups_with_invalid"] == 0 and np.isnan(si.ST.sel(metric="front.contact_length_m")).all()
+
+
 # -- CLI --------------------------------------------------------------------------------------
+
+
+def test_cli_sobol_refuses_a_range_past_the_valid_values_and_warns_when_a_combination_is_invalid(tmp_path, capsys):
+    out = tmp_path / "sob.nc"
+    argv = ["sweep", "--config", "design-suspension-isolation", "--sobol", "16", "--no-progress",
+            "--range", "suspension_front.stiffness_N_m=8000:30000", "--range", "tire_pressure_bar=1.5:3",
+            "--range", "rider_mass_kg=50:110", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("freqscoot: error: --range = 'tire_pressure_bar=1.5:3': leaves the "
+                                               "valid values [1.5, 2.5] bar") and not list(tmp_path.iterdir())
+    # Invalid points that a combination makes are known only after evaluating: one warning line.
+    assert main(["sweep", "--config", BASE, "--sobol", "8", "--range", "frame.cg_x_m=0.2:1.5", "--range",
+                 "rider_mass_kg=60:100", "--no-progress", "--out", str(out)]) == 0
+    warn = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
+    assert len(warn) == 1 and "Sobol' indices undefined (NaN) in 22 of 22" in warn[0]
+    assert "frame.cg_x_m beyond the wheelbase" in warn[0]
+    assert main(["sweep", "--config", BASE, "--sobol", "8", "--range", "rider_mass_kg=60:100", "--no-progress",
+                 "--out", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().err
 
 def test_cli_grid_sweep(tmp_path, capsys):
     out = tmp_path / "c.nc"
@@ -314,8 +365,6 @@ def test_cli_never_overwrites_its_config_whatever_its_name(tmp_path, capsys):
     """load_config reads any existing file as TOML, so `--config b.csv --out b.csv` overwrote the
     input (rc 0, "wrote b.csv"); like every other writer, sweep refuses before any work. The same
     for the Sobol' indices file beside the result (OUT.sobol.csv)."""
-    import freqscoot as fs
-
     text = fs.load_config(BASE).to_toml()
     for name, argv, field in (("b.csv", ["--grid", "speed_kmh=10:20:2"], "--out = "),
                               ("b.sobol.csv", ["--sobol", "8", "--range", "rider_mass_kg=60:100"],

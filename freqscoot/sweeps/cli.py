@@ -78,7 +78,22 @@ def cmd_sweep(args) -> None:
         si_path = _sobol_path(out)
         _save_indices(si, si_path)
         print(f"wrote {si_path} (Sobol' S1, ST with {si.attrs['conf_level']:.0%} confidence)", file=sys.stderr)
+        if si.attrs["n_groups_with_invalid"]:
+            print(f"warning: {undefined_indices(si, ds)}", file=sys.stderr)
         _print_indices(si, ("deck.wk_rms", "handlebar.wh_rms", "front.dlc", "rear.dlc"))
+
+
+def undefined_indices(si, ds) -> str:
+    """One line: how many of a Sobol' analysis's (metric, grid point) groups have NaN indices, and
+    the invalid points that cause it (each reason names the parameter or the combination)."""
+    import numpy as np
+
+    from .run import invalid_summary
+
+    groups = int(np.prod([si.sizes[d] for d in si.ST.dims if d != "parameter"]))
+    return (f"Sobol' indices undefined (NaN) in {si.attrs['n_groups_with_invalid']} of {groups} (metric, grid "
+            f"point) groups: Saltelli's estimator needs every point valid, and {invalid_summary(ds)}; narrow the "
+            "--range or --grid the reasons name")
 
 
 def _save_indices(si, path: Path) -> None:

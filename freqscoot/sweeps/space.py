@@ -9,7 +9,13 @@ that a remote Dask worker needs no file, and its hash identifies finished chunks
 Parameters are dotted configuration paths (:data:`freqscoot.config.SCHEMA`) or
 ``road_class`` (letters; grid only, being categorical). Values outside the schema bounds
 are *not* rejected here: those points come back invalid from the evaluator, so that a sweep
-that crosses a physical limit still runs and reports how many points were invalid.
+that crosses a physical limit still runs and reports how many points were invalid. The one
+exception is a Sobol' range: Saltelli's estimator needs every point of the design valid, so a
+``--range`` that leaves its parameter's own valid values (:func:`parameter_domain`: the schema
+range, and the tire law's pressures for ``tire_pressure_bar``) is refused before any work.
+Invalid points that only a combination of values makes (a centre of gravity beyond the
+wheelbase, an unstable model) are known only after evaluating; ``freqscoot sweep`` then warns
+that the indices are undefined, naming the reasons.
 """
 
 from __future__ import annotations
@@ -178,6 +184,39 @@ def saltelli_sample(names, ranges, n: int, seed=0) -> np.ndarray:
     from SALib.sample import sobol as sobol_sample
 
     return sobol_sample.sample(sobol_problem(names, ranges), n, calc_second_order=False, seed=seed)
+
+
+def parameter_domain(cfg: Config, path: str) -> tuple[float, bool, float, str]:
+    """Values of ``path`` that are valid on their own in ``cfg``: ``(lo, lo_open, hi, text)``.
+
+    The schema range (:data:`freqscoot.config.SCHEMA`) and, for ``tire_pressure_bar``, the
+    pressures of the configuration's tire law (paper Table 1: 1.5-2.5 bar); ``text`` states the
+    interval with its unit and source. Points outside it are the evaluator's invalid points.
+    """
+    from ..model import tire
+
+    spec = SCHEMA[path]
+    lo, lo_open, hi, src = spec.lo, spec.lo_open, spec.hi, "the parameter's range"
+    if path == "tire_pressure_bar":
+        law = cfg.flat().get("tires.law")
+        rng = tire.pressure_range(law)
+        if rng is not None:
+            lo, lo_open, hi = max(lo, rng[0]), lo_open and rng[0] <= lo, min(hi, rng[1])
+            src = "paper Table 1" if not law else "the [tires.law] pressures"
+    text = f"{'(' if lo_open else '['}{lo:g}, {'inf' if math.isinf(hi) else f'{hi:g}'}] {spec.unit} ({src})"
+    return lo, lo_open, hi, text
+
+
+def _check_sobol_ranges(cfg: Config, ritems, o: "InputNames") -> None:
+    """Refuse a Sobol' range that leaves its parameter's valid values (its indices would be NaN)."""
+    for name, lo, hi in ritems:
+        dlo, lo_open, dhi, text = parameter_domain(cfg, name)
+        if (lo > dlo if lo_open else lo >= dlo) and hi <= dhi:
+            continue
+        a, b = max(lo, dlo), min(hi, dhi)
+        fix = (f", e.g. {name}={a:g}:{b:g}" if a < b and not (lo_open and a == dlo) else f" into {text.split(' (')[0]}")
+        raise FreqscootError(o.range, f"{name}={lo:g}:{hi:g}",
+                             f"leaves the valid values {text}; Sobol' indices need every point valid: narrow it{fix}")
 
 
 def _check_count(field_: str, n) -> int:
@@ -412,6 +451,8 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
                  + [f"{o.range} {r[0]}={r[1]:g}:{r[2]:g}" for r in ritems if r[0] == dup[0]])
         raise FreqscootError(dup[0], " and ".join(where), "is swept twice; give each parameter once")
     _section_check(cfg, swept)
+    if method == "sobol":
+        _check_sobol_ranges(cfg, ritems, o)
     check_range("riding_time_h", riding_time_h, 0.0, 24.0, "h")
     chunk_size = _check_count("chunk_size", chunk_size)
     return SweepSpec(base=cfg.source, base_config=cfg.to_dict(), grid=gtuple, ranges=tuple(ritems), method=method,
@@ -435,7 +476,9 @@ def sobol_indices(ds, metrics=None, *, num_resamples: int = 100, conf_level: flo
     xarray.Dataset
         ``S1``, ``S1_conf``, ``ST``, ``ST_conf`` on ``(grid dims..., metric, parameter)``.
         A metric with any invalid point in a group has NaN indices (Saltelli's estimator
-        needs every row of the design); ``attrs["n_groups_with_invalid"]`` counts them.
+        needs every row of the design); ``attrs["n_groups_with_invalid"]`` counts those
+        (metric, grid point) groups. A metric the model leaves undefined at valid points (the
+        contact length on the cut-off road) is NaN too, but not counted.
     """
     import warnings
 
@@ -456,12 +499,13 @@ def sobol_indices(ds, metrics=None, *, num_resamples: int = 100, conf_level: flo
     keys = ("S1", "S1_conf", "ST", "ST_conf")
     res = {k: np.full(gshape + (len(metrics), len(spec.sample_names)), np.nan) for k in keys}
     bad_groups = 0
+    valid = ds["valid"].values.reshape(gshape + (-1,))
     for j, m in enumerate(metrics):
         y = ds[m].values.reshape(gshape + (-1,))
         for g in np.ndindex(gshape):
             yy = y[g]
             if not np.all(np.isfinite(yy)):
-                bad_groups += 1
+                bad_groups += int(not valid[g].all())
                 continue
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")   # constant outputs divide 0/0: NaN is the honest answer
