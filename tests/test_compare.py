@@ -120,3 +120,43 @@ def test_bad_input(tmp_path, capsys):
         fs.compare(BASE)
     with pytest.raises(FreqscootError):
         parse_speed_range("5:10")
+
+
+def test_designs_from_files_of_one_case_are_named_by_file(tmp_path):
+    """Two files from one `config show` carry the same case key: the memo named them
+    "paper-2.5bar-23kmh (1) vs paper-2.5bar-23kmh (0)". A file's design is named by its file."""
+    text = fs.load_config(BASE).to_toml()
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    soft, stiff, again = tmp_path / "soft.toml", tmp_path / "a" / "stiff.toml", tmp_path / "b" / "stiff.toml"
+    soft.write_text(text.replace("rider_mass_kg = 80.0", "rider_mass_kg = 70.0"))
+    stiff.write_text(text)
+    again.write_text(text)
+    assert "rider_mass_kg = 70.0" in soft.read_text()
+    c = fs.compare(BASE, soft, stiff, again)
+    assert c.names == [BASE, "soft", str(stiff), str(again)]          # equal stems: the paths
+    assert fs.compare(BASE, BASE).names == [f"{BASE} (0)", f"{BASE} (1)"]
+    assert fs.compare(BASE, VARIANT).names == [BASE, VARIANT]
+    assert c.summary_lines()[1:].count("soft vs paper-2.5bar-23kmh:") == 1
+
+
+def test_a_variants_replaced_road_setting_is_said(tmp_path):
+    """The base's road is every design's; when that replaces a variant's own setting, the console
+    and the memo say so (it was silent: the design's enveloping numbers became cut-off numbers)."""
+    c = fs.compare(BASE, VARIANT)
+    own = fs.load_config(VARIANT)
+    want = (f"design {VARIANT}'s lambda_min_m = {own['lambda_min_m']:g} m and short_wavelength = 'enveloping' "
+            "replaced by the base's 0.1 m and 'cutoff' so that all designs ride one road")
+    assert c.road_notes == [want]
+    assert c.summary_lines()[1] == "note: " + want
+    out = tmp_path / "m.html"
+    c.write(out)
+    assert "so that all designs ride one road" in out.read_text(encoding="utf-8")
+    # The other way round, the paper case is the one whose road is replaced.
+    (note,) = fs.compare(VARIANT, BASE).road_notes
+    assert note.startswith(f"design {BASE}'s lambda_min_m = 0.1 m and short_wavelength = 'cutoff' replaced")
+    # A speed or class the caller gives is no replacement to report; a design on the base's road has none.
+    slow = fs.load_config(BASE).replace(speed_kmh=15.0, case="slow")
+    assert fs.compare(BASE, slow, speed_kmh=20.0).road_notes == []
+    assert fs.compare(BASE, slow).road_notes == ["design slow's speed_kmh = 15 km/h replaced by the base's 23 km/h "
+                                                 "so that all designs ride one road"]

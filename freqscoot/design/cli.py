@@ -69,14 +69,17 @@ def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="design memo: a base design against variants (PDF or HTML)",
                        description="Overlaid PSDs at the four points, the modes side by side matched by shape "
                        "(MAC), every comfort and road-holding metric with its change in % and ISO label, at one "
-                       "operating point (--speed-kmh, default the base case's speed) or over a speed range.")
+                       "operating point (--speed-kmh, default the base case's speed) or over a speed range. Every "
+                       "design rides the base's road (class, short_wavelength, λ_min); a variant's own setting that "
+                       "is replaced is noted. Designs are named by their case key, or by file name when two share "
+                       "one.")
     p.add_argument("base", metavar="BASE", help=_CASE_HELP)
     p.add_argument("variants", nargs="+", metavar="VARIANT", help="one or more designs compared with BASE")
     p.add_argument("--out", required=True, metavar="MEMO.pdf|MEMO.html", help="the memo; format from the suffix")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--speed-kmh", type=float, metavar="V", help="operating speed of every design [km/h]")
     g.add_argument("--speed-range", metavar="LO:HI:N", help="also tabulate the metrics over N speeds [km/h]")
-    p.add_argument("--road-class", metavar="X", help="ISO 8608 road class of every design (default: each file's)")
+    p.add_argument("--road-class", metavar="X", help="ISO 8608 road class of every design (default: the base's)")
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h]")
     p.set_defaults(func=cmd_compare)
 

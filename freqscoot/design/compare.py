@@ -2,9 +2,15 @@
 
 Every design is evaluated at **one operating point**: the base design's speed, ISO 8608
 road class, short-wavelength model (``short_wavelength``) and λ_min, unless ``speed_kmh`` /
-``road_class`` say otherwise, so that the comparison is between designs, not between roads. Over a speed range the comfort and
+``road_class`` say otherwise, so that the comparison is between designs, not between roads.
+Where a variant's own setting differs from the base's and is replaced, the memo and the console
+say so (:attr:`Comparison.road_notes`). Over a speed range the comfort and
 road-holding metrics are also evaluated at every speed (one batched
 :func:`freqscoot.metrics.evaluate` per design).
+
+Designs are named by their ``case`` key; a design given as a file whose case name another design
+shares (two copies of one ``freqscoot config show``) is named by its file name without the
+suffix, or by its path when the file names are equal too (:func:`design_labels`).
 
 Modes are compared by shape: each variant's modes are assigned one-to-one to the base's by
 mass-weighted MAC (:func:`freqscoot.model.matching.match_modes`) on the DOFs both designs
@@ -82,6 +88,46 @@ def _name(cfg: Config) -> str:
     return case_title(cfg)
 
 
+def design_labels(designs) -> list[str]:
+    """Display names of ``designs`` (Configs, base first): the case name; where another design
+    has the same one, a design read from a file is named by the file's stem, then by its path if
+    the stems are equal too; names still equal get their position, " (k)"."""
+    from ..files import config_input
+
+    def rename(names, new):
+        counts = {n: names.count(n) for n in names}          # the names before this pass
+        return [new(i) or n if counts[n] > 1 else n for i, n in enumerate(names)]
+
+    files = [config_input(c) for c in designs]
+    names = [_name(c) for c in designs]
+    names = rename(names, lambda i: files[i] and files[i].stem)
+    names = rename(names, lambda i: files[i] and str(files[i]))
+    return rename(names, lambda i: f"{names[i]} ({i})")
+
+
+def _road_notes(loaded, names, road: dict, given: set) -> list[str]:
+    """One line per variant setting that the common road replaced (not those the caller gave)."""
+    from ..config import SCHEMA
+    from ..enveloping import model_of
+
+    def shown(key, v):
+        return f"{v:g} {SCHEMA[key].unit}" if isinstance(v, float) else repr(v)
+
+    notes = []
+    for cfg, name in zip(loaded[1:], names[1:]):
+        own, base = [], []
+        for key, v in road.items():
+            mine = model_of(cfg) if key == "short_wavelength" else cfg[key]
+            if key in given or mine == v or (key == "road_class" and str(mine).upper() == v):
+                continue
+            own.append(f"{key} = {shown(key, mine)}")
+            base.append(shown(key, v))
+        if own:
+            notes.append(f"design {name}'s {' and '.join(own)} replaced by the base's {' and '.join(base)} so that "
+                         "all designs ride one road")
+    return notes
+
+
 def _options(cfg: Config) -> str:
     from ..config import OPTIONAL_SECTIONS
     fitted = [s for s in OPTIONAL_SECTIONS if s in cfg]
@@ -103,6 +149,8 @@ class Comparison:
     riding_time_h: float = 1.0
     speeds_kmh: np.ndarray | None = None
     speed_metrics: list = field(default_factory=list)   #: per design: SPEED_METRICS name -> (n,) array
+    #: a variant's own road setting replaced by the base's, one sentence each
+    road_notes: list = field(default_factory=list)
 
     # -- tables (shared by the text summary, the PDF and the HTML memo)
     def metric_rows(self, variant: int = 1) -> list[tuple]:
@@ -151,7 +199,7 @@ class Comparison:
 
     def summary_lines(self) -> list[str]:
         """What ``freqscoot compare`` prints: the headline metrics and the shape-matched main modes."""
-        lines = [f"compare at {self.operating_point_text()}"]
+        lines = [f"compare at {self.operating_point_text()}"] + [f"note: {n}" for n in self.road_notes]
         for i in range(1, len(self.designs)):
             lines.append(f"{self.names[i]} vs {self.names[0]}:")
             for (group, key, *_), row in zip(MEMO_METRICS, self.metric_rows(i)):
@@ -221,33 +269,34 @@ def compare(base, *variants, speed_kmh: float | None = None, speed_range_kmh=Non
 
     if not variants:
         raise FreqscootError("variants", [], "compare needs at least one variant design besides the base")
-    base_cfg = load_config(base)
+    loaded = [load_config(c) for c in (base, *variants)]
+    base_cfg = loaded[0]
     # The road is the base's (class, short-wavelength model, λ_min), the speed too unless given.
     road = {"speed_kmh": check_positive("speed_kmh", speed_kmh) if speed_kmh is not None else base_cfg["speed_kmh"],
             "road_class": str(road_class or base_cfg["road_class"]).upper(), "lambda_min_m": base_cfg["lambda_min_m"],
             "short_wavelength": model_of(base_cfg)}
-    designs = [load_config(c).replace(**road) for c in (base, *variants)]
+    designs = [c.replace(**road) for c in loaded]
     op = operating_point(designs[0])
-    names = [_name(c) for c in designs]
-    for i, n in enumerate(names):          # two variants from files of one name stay apart
-        if names.count(n) > 1:
-            names[i] = f"{n} ({i})"
+    names = design_labels(designs)
+    given = {k for k, v in (("speed_kmh", speed_kmh), ("road_class", road_class)) if v is not None}
+    notes = _road_notes(loaded, names, road, given)
     f = MEMO_FREQUENCIES
     spectra = [psd(c, f, outputs=POINTS).psd for c in designs]
     mode_lists = [modes(c) for c in designs]
     matches = [match_modes(mode_lists[0], ms) for ms in mode_lists[1:]]
     docs = [metrics_json(c, riding_time_h=riding_time_h) for c in designs]
-    cmp = Comparison(designs, names, op, f, spectra, mode_lists, matches, docs, riding_time_h)
+    cmp = Comparison(designs, names, op, f, spectra, mode_lists, matches, docs, riding_time_h, road_notes=notes)
     if speed_range_kmh is not None:
         v = np.asarray(speed_range_kmh, dtype=float)
         if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or np.any(v <= 0):
             raise FreqscootError("speed_range_kmh", speed_range_kmh, "must hold at least two speeds > 0 km/h")
         cmp.speeds_kmh = v
-        for c in designs:
+        for c, name in zip(designs, names):
             r = evaluate(c, {"speed_kmh": v}, riding_time_h=riding_time_h)
             bad = ~r["valid"]
             if bad.any():
                 raise FreqscootError("speed_range_kmh", float(v[bad][0]),
-                                     f"gives an invalid point for {_name(c)}: {r['invalid_reason'][bad][0]}")
+                                     f"gives an invalid point for {name}: "
+                                     f"{r['invalid_reason'][bad][0]}")
             cmp.speed_metrics.append({k: r[k] for k in SPEED_METRICS})
     return cmp

@@ -55,8 +55,9 @@ def memo_pages(cmp) -> list:
     designs = Table(("design", "source", "description", "design options"),
                     [(n, str(c.source), c.get("description", "—"), _options(c)) for n, c in zip(cmp.names, cmp.designs)],
                     (20, 22, 38, 20))
-    blocks = [Paragraph(f"Operating point of every design: {cmp.operating_point_text()}.", weight="bold"),
-              designs]
+    blocks = [Paragraph(f"Operating point of every design: {cmp.operating_point_text()}.", weight="bold")]
+    blocks += [Paragraph("Note: " + "; ".join(cmp.road_notes) + ".", size=9)] if cmp.road_notes else []
+    blocks.append(designs)
     for i in range(1, len(cmp.designs)):
         blocks += [Heading(f"{cmp.names[i]} vs {cmp.names[0]} (base)"),
                    Table(("metric", "unit", "base", "variant", "change", "ISO label (base → variant)"),
@@ -80,10 +81,11 @@ def memo_pages(cmp) -> list:
     pages.append(FigurePage(overlay_psd_figure(cmp), ("PSDs at the four points", "")))
     if cmp.speeds_kmh is not None:
         v = cmp.speeds_kmh
+        labelled = [d.replace(case=n) for d, n in zip(cmp.designs, cmp.names)]   # the figure names designs by case
         road = cmp.operating_point_text().split(", ", 1)[1].split(";")[0]
         blocks = [Paragraph(f"Each design on the same road ({road}) at {v.size} speeds, "
                             f"{v[0]:g}-{v[-1]:g} km/h; dots: the operating point of the summary."),
-                  Plot(lambda fig: speed_figure(cmp.designs, v, fig=fig, riding_time_h=cmp.riding_time_h), 5.6)]
+                  Plot(lambda fig: speed_figure(labelled, v, fig=fig, riding_time_h=cmp.riding_time_h), 5.6)]
         every = max(1, int(np.ceil(v.size / 12)))
         for i in range(1, len(cmp.designs)):
             head = ["v [km/h]"]
