@@ -27,8 +27,8 @@ CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspensio
 
 def _config_path(value: str):
     """The input file behind --config, if it is a file (to protect it from being overwritten)."""
-    p = Path(value)
-    return p if p.suffix.lower() == ".toml" else None
+    from .files import config_input
+    return config_input(value)
 
 
 def _write_csv(path, header: list[str], columns: list[np.ndarray], field: str = "output") -> None:
@@ -196,8 +196,8 @@ def cmd_calibrate(args) -> None:
         if not given:
             raise FreqscootError(opt, MISSING, "is required without --run (see `freqscoot calibrate --help`)")
     check_not_input("--out", args.out, [_config_path(args.config)])
-    targets = dict(parse_target(t) for t in args.target)
-    free = dict(parse_free(s) for s in args.free)
+    targets = dict(parse_target(t, "--target") for t in args.target)
+    free = dict(parse_free(s, "--free") for s in args.free)
     res = calibrate(args.config, targets, free)
     write_text(args.out, res.config.to_toml(), field="--out")
     for label, f in targets.items():
@@ -265,7 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="RUN.csv", help="output CSV; RUN.toml is written beside it")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("report", help="PDF report reproducing the simulation side of the paper's Figures 4-5")
+    report_help = "report (PDF, or HTML with --format html) reproducing the simulation side of the paper's Figures 4-5"
+    p = sub.add_parser("report", help=report_help, description=report_help[0].upper() + report_help[1:] + ".")
     p.add_argument("--config", action="append", metavar="CASE", help=CASE_HELP + " (repeatable; default both paper cases)")
     p.add_argument("--out", help="output file (default reports/freqscoot-report.pdf, or .html with --format html)")
     p.add_argument("--format", choices=("pdf", "html"), help="pdf (bookmarked, default) or one self-contained html "
