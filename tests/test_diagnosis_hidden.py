@@ -157,3 +157,24 @@ def test_without_step_puts_back_every_road_shape_field():
         final = after.with_(waviness=2.2 if name != "waviness" else 0.0123)
         back = _without_step(final, before, after)
         assert getattr(back, name) == getattr(before, name), name
+
+
+def test_a_speed_finding_names_the_wheelbase_that_would_explain_it_too():
+    """The ripple sees v/p only: each speed_mismatch finding states the wheelbase that explains the
+    same spacing at the logged speed, p/x, and whether it lies in the wheelbase's plausible ±7 % (on
+    the public rides 33 of 559 named a speed error of median +6.5 %, i.e. a 0.751 m wheelbase, where
+    90 others calibrated the wheelbase to 0.776 m)."""
+    from freqscoot.diagnosis.report import finding_summary
+    from freqscoot.diagnosis.scoring import run_seed
+
+    _, res = run_seed(0, "speed_mismatch")
+    i = next(k for k, f in enumerate(res["findings"]) if f["cause"] == "speed_mismatch")
+    fd, ex = res["findings"][i], res["extensions"][i]
+    ev, x = fd["evidence"], fd["evidence"]["speed_ratio"]
+    p = 0.8
+    assert ev["equivalent_wheelbase_m"] == pytest.approx(p / x)
+    lo, hi = ev["wheelbase_plausible_range_m"]
+    assert (lo, hi) == pytest.approx((0.93 * p, 1.07 * p))
+    assert ev["equivalent_wheelbase_plausible"] == (lo <= p / x <= hi)
+    text = finding_summary(fd, ex)
+    assert f"a wheelbase of {p / x:.3f} m" in text and "cannot tell them apart" in text

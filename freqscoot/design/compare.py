@@ -84,8 +84,17 @@ def fmt_change(base: float, variant: float) -> str:
 
 
 def _name(cfg: Config) -> str:
+    """A design's own name: its case name where it is that shipped case, a changed copy of one by
+    its file's stem (``case_title`` would add "(from CASE)", too long for a memo's columns), else
+    the report's title."""
+    from ..config import differences_from_case
+    from ..files import config_input
     from ..report.figures import case_title
-    return case_title(cfg)
+
+    if cfg.get("case") and not differences_from_case(cfg):
+        return str(cfg["case"])
+    f = config_input(cfg)
+    return f.stem if f else case_title(cfg)
 
 
 def design_labels(designs) -> list[str]:
@@ -277,7 +286,7 @@ def compare(base, *variants, speed_kmh: float | None = None, speed_range_kmh=Non
             "short_wavelength": model_of(base_cfg)}
     designs = [c.replace(**road) for c in loaded]
     op = operating_point(designs[0])
-    names = design_labels(designs)
+    names = design_labels(loaded)              # the designs as given, before they share the base's road
     given = {k for k, v in (("speed_kmh", speed_kmh), ("road_class", road_class)) if v is not None}
     notes = _road_notes(loaded, names, road, given)
     f = MEMO_FREQUENCIES

@@ -245,11 +245,24 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     lr = (chi0 - chi1) / dispersion
     if not lr > thr:
         return None
+    # The ripple sees v/p only: the same spacing is the logged speed on a wheelbase p/x. Said in the
+    # finding, with the wheelbase's plausible range (frame_mismatch), so that a scooter whose wheelbase
+    # differs from the model's is not read as a wrong speed log without a word.
+    wb_lo, wb_hi = (p * r for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
+    wb = p / x
+    inside = wb_lo <= wb <= wb_hi
+    statement = (f"the wheelbase ripple's spacing v/p is {100 * (x - 1):+.1f} % off the model's: a speed of "
+                 f"{v0 * x:.3g} km/h, not the logged {v0:.3g} km/h, or at the logged speed a wheelbase of "
+                 f"{wb:.3f} m instead of {p:.3g} m (the ripple alone cannot tell them apart; "
+                 + (f"that wheelbase lies inside its plausible {wb_lo:.3f}-{wb_hi:.3f} m, so check both)" if inside
+                    else f"that wheelbase lies outside its plausible {wb_lo:.3f}-{wb_hi:.3f} m, so the speed is the likelier)"))
     return Candidate("speed_mismatch", "speed_estimate", new, {"speed_kmh": v0 * x, "logged_speed_kmh": v0},
                      ctx.channels, v0 * x / 3.6 / p, 1,
                      {"ripple_spacing_logged_hz": v0 / 3.6 / p, "ripple_spacing_fitted_hz": v0 * x / 3.6 / p,
                       "speed_ratio": x, "likelihood_ratio": lr, "likelihood_ratio_threshold": thr,
-                      "dispersion": dispersion})
+                      "dispersion": dispersion, "equivalent_wheelbase_m": wb,
+                      "wheelbase_plausible_range_m": [wb_lo, wb_hi], "equivalent_wheelbase_plausible": inside,
+                      "statement": statement})
 
 
 #: Causes whose finding is a calibrated model parameter (they get an interval).
