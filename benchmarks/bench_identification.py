@@ -136,6 +136,45 @@ def bench(seeds, nuisance, discrepancy, duration, fs):
           f"nuisance: {', '.join(nuisance) or 'none'}; discrepancy term: {'on' if discrepancy else 'off'})\n")
 
 
+def varying(seeds) -> None:
+    """A ride at piecewise 14/22/18/26/16 km/h with its GPS trace (tests/ride_fixtures.py), both tire
+    dampings free (truth: the case's 100 N·s/m): modelled at the mean speed and as the mixture over
+    the trace's speed bins (docs/identification.md, "Speed trace")."""
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import ride_fixtures as rf
+
+    from freqscoot.config import load_config
+    from freqscoot.diagnosis.road_level import speed_ratios
+    from freqscoot.identification.identify import identify_spectra, run_spectra
+    from freqscoot.measured import read_run
+
+    free = ["tires.damping_front_Ns_m=20:500", "tires.damping_rear_Ns_m=20:500"]
+    print("| seed | model | front damping [N·s/m] | rear damping [N·s/m] | error before → after [dB] |\n|---|---|---|---|---|")
+    for seed in seeds:
+        with tempfile.TemporaryDirectory() as d:
+            d = Path(d)
+            path, trace, _ = rf.varying_speed_ride(d, seed=seed)
+            run = read_run(path, d / "varying.toml", speed=trace)
+        data = run_spectra(run, band=(1.0, 70.0))
+        cfg = load_config(rf.CASE).replace(speed_kmh=float(run.speed_kmh))
+        for label, bins in (("mean speed", None), ("speed mixture", speed_ratios(run))):
+            r = identify_spectra(data, cfg, free, speed_bins=bins)
+            cells = []
+            for p in r.parameters.values():
+                if not p.identifiable:
+                    cells.append("unidentifiable")
+                else:
+                    lo, hi = p.interval_95
+                    cells.append(f"{p.estimate:.1f} [{lo:.1f}, {hi:.1f}]" + (" ✓" if lo <= 100.0 <= hi else ""))
+            e = r.to_dict()["error_db"]
+            print(f"| {seed} | {label} | {' | '.join(cells)} | {e['before']:.2f} → {e['after']:.2f} |")
+    print("\n(✓: the truth, 100 N·s/m, inside the 95 % interval)\n")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
@@ -149,11 +188,15 @@ def main():
                     "(e.g. wheelbase_m, or structural)")
     ap.add_argument("--discrepancy", action="store_true", help="the model-discrepancy term in the intervals (--bench)")
     ap.add_argument("--skip-timing", action="store_true")
+    ap.add_argument("--varying", type=int, default=0, metavar="N",
+                    help="N fixture rides at varying speed: mean-speed model against the speed mixture")
     args = ap.parse_args()
     if not args.skip_timing:
         timing(args.repeats)
     if args.coverage:
         coverage(args.coverage, args.duration)
+    if args.varying:
+        varying(range(5, 5 + args.varying))
     if args.bench:
         bench(range(args.first_seed, args.first_seed + args.bench), [s for s in args.nuisance.split(",") if s],
               args.discrepancy, args.bench_duration, args.bench_fs)
