@@ -161,14 +161,20 @@ def is_optional(path: str) -> bool:
 TABLES = ("tires.law",)
 
 
-def not_numeric_path(name: str) -> str:
-    """The "allowed" text of an error for ``name``, which is not a numeric parameter path (the
-    paths that sweeps and :func:`freqscoot.metrics.evaluate` take arrays for, plus road_class)."""
-    if name in TEXT_KEYS or name in TABLES:
-        return "is not numeric: numeric parameters only (and road_class); set it in the base configuration"
-    close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS or k == "road_class"], n=1)
+def not_numeric_path(name: str, *, road_class: bool = True, text_keys: bool = False) -> str:
+    """The "allowed" text of an error for ``name``, which is not a parameter path the caller takes:
+    the numeric ones (which sweeps and :func:`freqscoot.metrics.evaluate` take arrays for), plus
+    ``road_class`` where ``road_class``, or every key of a configuration file where ``text_keys``
+    (``freqscoot check --at``). The nearest accepted path is suggested."""
+    text = TEXT_KEYS if text_keys else ("road_class",) if road_class else ()
+    if (name in TEXT_KEYS and name not in text) or name in TABLES:
+        return (f"is not numeric: numeric parameters only{' (and road_class)' if road_class else ''}; set it "
+                "in the base configuration")
+    close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS] + list(text), n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return f"unknown parameter path{hint}; numeric parameters only, see `freqscoot config show CASE`"
+    what = (f"numeric parameters or the text keys {', '.join(TEXT_KEYS)}" if text_keys else
+            "numeric parameters only" + (" (and road_class)" if road_class else ""))
+    return f"unknown parameter path{hint}; {what}, see `freqscoot config show CASE`"
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:

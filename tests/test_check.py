@@ -243,3 +243,15 @@ def test_cli_at_takes_the_configurations_text_keys(capsys):
     want = metrics_json(fs.load_config(CASE).replace(short_wavelength="enveloping", enveloping_pressure="uniform",
                                                          lambda_min_m=0.02))["deck"]["wk_rms"]
     assert f"{want:.4g}" in out and "tire enveloping" in out and "uniform pressure" in out
+
+
+def test_a_misspelt_text_key_in_at_gets_the_nearest_key():
+    """`--at` takes the configuration's text keys, so a misspelt one is suggested too and the error
+    says text keys are allowed (it said "numeric parameters only")."""
+    from freqscoot.design.cli import parse_at
+    from freqscoot.errors import FreqscootError
+
+    with pytest.raises(FreqscootError) as e:
+        parse_at("short_wavelenght=enveloping")
+    msg = str(e.value)
+    assert e.value.field == "--at" and "did you mean 'short_wavelength'?" in msg and "text keys" in msg

@@ -128,7 +128,8 @@ def test_spectra_api_matches_run_api(short_run):
     assert a.parameters["tires.damping_front_Ns_m"].estimate == b.parameters["tires.damping_front_Ns_m"].estimate
 
 
-@pytest.mark.parametrize("spec,what", [("nope.x", "numeric parameter path"), ("road_class", "numeric parameter path"),
+@pytest.mark.parametrize("spec,what", [("nope.x", "unknown parameter path; numeric parameters only,"),
+                                       ("road_class", "is not numeric: numeric parameters only;"),
                                        ("suspension_front.stiffness_N_m", "design option"),
                                        ("tires.damping_front_Ns_m=5:1", "LO < HI"),
                                        ("tires.damping_front_Ns_m=a:b", "NAME=LO:HI")])

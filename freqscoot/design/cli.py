@@ -39,7 +39,7 @@ def parse_at(spec: str) -> tuple[str, object]:
             raise FreqscootError(f"--at {name}", text, exc.allowed) from None
         return name, text
     if name not in SCHEMA:
-        raise FreqscootError("--at", name, not_numeric_path(name))
+        raise FreqscootError("--at", name, not_numeric_path(name, text_keys=True))
     try:
         return name, float(value)
     except ValueError:

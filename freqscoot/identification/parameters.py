@@ -132,12 +132,9 @@ def parse_free(spec: str, config: Config, field: str = "--free") -> FreeParamete
     name, _, rng = str(spec).partition("=")
     name = name.strip()
     if name not in SCHEMA or name in TEXT_KEYS:
-        import difflib
+        from ..config import not_numeric_path
 
-        close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS], n=1, cutoff=0.8)
-        hint = f" (did you mean '{close[0]}'?)" if close else ", e.g. tires.damping_front_Ns_m or speed_kmh"
-        raise FreqscootError(field, name, "must be a numeric parameter path (see `freqscoot config show CASE`)"
-                             + hint)
+        raise FreqscootError(field, name, not_numeric_path(name, road_class=False))
     try:
         config[name]                       # given, derived from the rider's size, or a default factor
     except KeyError:
