@@ -386,10 +386,11 @@ def _warn_unused_law_damping(cfg: Config, path: Path) -> None:
     if "damping_Ns_m" not in law or not ends:
         return
     given = " and ".join(f"tires.damping_{e}_Ns_m = {flat[f'tires.damping_{e}_Ns_m']:g}" for e in ends)
+    one = len(ends) == 1
     warnings.warn(FreqscootWarning(
-        f"tires.law.damping_Ns_m = {law['damping_Ns_m']!r}: not used for the {' and '.join(ends)} tire{'s' if len(ends) == 2 else ''} in "
-        f"{path.name}, where {given} win{'s' if len(ends) == 1 else ''}; delete "
-        f"{'that line' if len(ends) == 1 else 'those lines'} to use the law's damping"), stacklevel=3)
+        f"tires.law.damping_Ns_m = {law['damping_Ns_m']!r}: not used for the {' and '.join(ends)} "
+        f"tire{'' if one else 's'} in {path.name}, where {given} win{'s' if one else ''}; delete "
+        f"{'that line' if one else 'those lines'} to use the law's damping"), stacklevel=3)
 
 
 @functools.lru_cache(maxsize=None)
