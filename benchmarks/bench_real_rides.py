@@ -469,6 +469,7 @@ def consistency(res: dict) -> dict:
         out["frequencies"][c] = {"median_hz": med, "spread": spread, "within": inside, "n": len(vals),
                                  "values_hz": vals.tolist()}
     out["mode_speed_trend"] = mode_speed_trend(ok)
+    out["ripple"] = ripple_summary(ok)
     # Calibration parameters: estimates inside each other's intervals.
     print("\nCalibration estimates (parameter: estimate [95 % interval] per ride; pairs where each estimate lies "
           "inside the other's interval):")
@@ -567,6 +568,44 @@ def consistency(res: dict) -> dict:
                  f"5°: {sum(1 for m in moving if m > 5.0)}/{len(moving)} rides)" if moving else ""))
     secs = [r["seconds"] for r in res["sessions"].values()]
     print(f"Diagnosis wall time per ride (one process each): median {np.median(secs):.1f} s")
+    return out
+
+
+def ripple_summary(ok: dict) -> dict:
+    """The wheelbase ripple's spacing v/p over the rides: the ``speed_mismatch`` findings' speed
+    ratio x (true/logged) and the wheelbase p/x that gives the same spacing at the logged speed
+    (model p: the ride's case), beside the rides that calibrate ``wheelbase_m`` itself. Printed and
+    returned (medians and quartiles), or {} when neither occurs."""
+    from freqscoot.config import load_config
+
+    ratio, equiv, wb = [], [], []
+    for r in ok.values():
+        for f in r["findings"]:
+            p = f["parameters"]
+            if f["cause"] == "speed_mismatch":
+                x = p["speed_kmh"] / p["logged_speed_kmh"]
+                ratio.append(x)
+                equiv.append(float(load_config(r["config"])["wheelbase_m"]) / x)
+            elif f.get("parameter") == "wheelbase_m":
+                wb.append(p["wheelbase_m"])
+    if not ratio and not wb:
+        return {}
+
+    def q(a):
+        return [float(v) for v in np.percentile(a, [25, 50, 75])] if a else None
+
+    out = {"speed_mismatch_rides": len(ratio), "speed_ratio_quartiles": q(ratio),
+           "equivalent_wheelbase_m_quartiles": q(equiv), "wheelbase_rides": len(wb), "wheelbase_m_quartiles": q(wb)}
+    txt = []
+    if ratio:
+        a, m, b = out["speed_ratio_quartiles"]
+        e = out["equivalent_wheelbase_m_quartiles"]
+        txt.append(f"speed_mismatch in {len(ratio)} rides: v/p {100 * (m - 1):+.1f} % (quartiles {100 * (a - 1):+.1f} to "
+                   f"{100 * (b - 1):+.1f} %), i.e. at the logged speed a wheelbase of {e[1]:.3f} m ({e[0]:.3f}-{e[2]:.3f})")
+    if wb:
+        a, m, b = out["wheelbase_m_quartiles"]
+        txt.append(f"wheelbase_m calibrated in {len(wb)} rides: {m:.3f} m (quartiles {a:.3f}-{b:.3f})")
+    print("\nWheelbase ripple (the spacing v/p; the ripple alone cannot tell v from p): " + "; ".join(txt))
     return out
 
 

@@ -89,3 +89,16 @@ def test_mode_speed_trend_tells_a_speed_trend_from_a_day_offset(bench, capsys):
     assert days["spearman_rho"] < -0.7 and days["p"] < 0.01
     assert days["within_day_permutation_p"] > 0.05
     assert "front wheel mode" in capsys.readouterr().out
+
+
+def test_ripple_summary_gives_the_wheelbase_a_speed_finding_stands_for(bench, capsys):
+    ok = {"a": {"config": "paper-2.5bar-23kmh", "findings": [
+              {"cause": "speed_mismatch", "parameters": {"speed_kmh": 24.38, "logged_speed_kmh": 23.0}}]},
+          "b": {"config": "paper-2.5bar-23kmh", "findings": [
+              {"cause": "frame_mismatch", "parameter": "wheelbase_m", "parameters": {"wheelbase_m": 0.77}}]}}
+    out = bench.ripple_summary(ok)
+    assert out["speed_mismatch_rides"] == 1 and out["wheelbase_rides"] == 1
+    assert out["equivalent_wheelbase_m_quartiles"][1] == pytest.approx(0.8 * 23.0 / 24.38)
+    assert out["wheelbase_m_quartiles"] == pytest.approx([0.77, 0.77, 0.77])
+    assert "a wheelbase of 0.755 m" in capsys.readouterr().out
+    assert bench.ripple_summary({"c": {"config": "paper-2.5bar-23kmh", "findings": []}}) == {}
