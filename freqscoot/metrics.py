@@ -338,11 +338,15 @@ def describe_operating_point(op: dict) -> str:
     (no tire enveloping), RMS over 0.5-200 Hz``. On the cut-off road a cut above the band's
     top is said to be left out: the unweighted RMS values and the DLC then depend on the band,
     not on λ_min (below 0.032 m at 23 km/h)."""
-    head = f"{op['speed_kmh']:g} km/h, class {op['road_class']} road, "
+    bins = op.get("speed_bins_kmh")
+    # A speed profile's mixture is no steady speed: its mean and range (it read "16.4719 km/h").
+    speed = (f"mean {op['speed_kmh']:.3g} km/h over {len(bins)} speed bins ({min(bins):.3g}-{max(bins):.3g} km/h)"
+             if bins else f"{op['speed_kmh']:g} km/h")
+    head = f"{speed}, class {op['road_class']} road, "
     lo, hi = op.get("metric_band_hz", (None, None))
     band = f", RMS over {lo:g}-{hi:g} Hz" if lo is not None else ""
     if op["short_wavelength"] == "cutoff":
-        fc = op["speed_kmh"] / 3.6 / op["lambda_min_m"]
+        fc = (max(bins) if bins else op["speed_kmh"]) / 3.6 / op["lambda_min_m"]
         left = f" (road content from {hi:g} Hz to v/λ_min = {fc:.0f} Hz left out)" if hi is not None and fc > hi else ""
         return head + f"road cut at λ_min = {op['lambda_min_m']:g} m (no tire enveloping)" + band + left
     return head + (f"tire enveloping over {1e3 * op['contact_length_front_m']:.0f}/"

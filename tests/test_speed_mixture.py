@@ -108,6 +108,17 @@ def test_metrics_mix_mean_squares(tmp_path):
     assert main(["metrics", "--config", CASE, "--speed-profile", str(trace), "--json"]) == 0
 
 
+def test_a_speed_profile_operating_point_reads_as_a_mean_over_its_bins(tmp_path):
+    """The mixture's mean speed is no steady speed: the operating point line gives it as a mean with
+    the bins' range (it read '16.4719 km/h')."""
+    from freqscoot.metrics import describe_operating_point
+    trace = tmp_path / "speed.csv"
+    trace.write_text("time_s,speed_kmh\n0,12\n60,12\n60.01,20\n120,20\n")
+    op = metrics_json(CASE, speed_profile=read_speed_profile(trace))["operating_point"]
+    txt = describe_operating_point(op)
+    assert txt.startswith(f"mean {op['speed_kmh']:.3g} km/h over {len(op['speed_bins_kmh'])} speed bins (12-20 km/h), ")
+
+
 def test_speed_profile_errors_name_the_option(tmp_path, capsys):
     from freqscoot.cli import main
 

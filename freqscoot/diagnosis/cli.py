@@ -61,9 +61,12 @@ def cmd_diagnose(args) -> None:
         write_report(d, args.report, run=run_path.name)
     from .report import finding_summary
 
-    print(f"model: {result['config']} at {result['operating_point']['speed_kmh']:g} km/h, "
-          f"{result['operating_point']['tire_pressure_bar']:g} bar, {result['operating_point']['rider_mass_kg']:g} kg; "
-          f"band {result['band_hz'][0]:g}-{result['band_hz'][1]:g} Hz", file=sys.stderr)
+    op, dist = result["operating_point"], result["operating_point"].get("speed_distribution")
+    # A speed trace's mean is no steady speed (it read "at 24.2707 km/h").
+    at = (f"a mean {op['speed_kmh']:.3g} km/h (speed trace, 10-90 % {dist['p10_kmh']:.3g}-{dist['p90_kmh']:.3g} km/h)"
+          if dist else f"{op['speed_kmh']:g} km/h")
+    print(f"model: {result['config']} at {at}, {op['tire_pressure_bar']:g} bar, {op['rider_mass_kg']:g} kg; "
+          f"band {result['band_hz'][0]:.4g}-{result['band_hz'][1]:.4g} Hz", file=sys.stderr)
     for fd, ex in zip(result["findings"], result["extensions"]):
         fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
         print(f"{fd['cause']}{fr} ({', '.join(fd['channels'])}): {finding_summary(fd, ex, result['operating_point']['speed_kmh'])}",
