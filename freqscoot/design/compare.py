@@ -84,17 +84,10 @@ def fmt_change(base: float, variant: float) -> str:
 
 
 def _name(cfg: Config) -> str:
-    """A design's own name: its case name where it is that shipped case, a changed copy of one by
-    its file's stem (``case_title`` would add "(from CASE)", too long for a memo's columns), else
-    the report's title."""
-    from ..config import differences_from_case
-    from ..files import config_input
+    """A design's own name: the report's short title (a changed copy of a case by its file's stem)."""
     from ..report.figures import case_title
 
-    if cfg.get("case") and not differences_from_case(cfg):
-        return str(cfg["case"])
-    f = config_input(cfg)
-    return f.stem if f else case_title(cfg)
+    return case_title(cfg, short=True)
 
 
 def design_labels(designs) -> list[str]:

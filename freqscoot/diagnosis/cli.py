@@ -108,18 +108,19 @@ def _check_rate(args, fs: float, band, resolution: float, field: str = "--fs") -
     holds fewer than the diagnosis's 16 Welch bins is refused naming ``field`` (``--fs`` when the
     user asked for the rate, else the run's own rate), before any fit."""
     from ..spectra.welch import segment_length
+    from .spectra import MIN_BAND_BINS, USABLE_FS_FRACTION
 
-    top = 0.4 * float(fs)
+    top = USABLE_FS_FRACTION * float(fs)
     if args.fmax is not None and args.fmax > top:
         raise FreqscootError("--fmax", args.fmax, f"must be at most 0.4·fs = {top:.4g} Hz for this run (above it "
                              "the anti-alias filter and the clock jitter shape the spectrum)")
     lo, hi = float(band[0]), min(float(band[1]), top)
     df = float(fs) / segment_length(fs, resolution) if resolution <= fs / 2 else np.inf
     n_bins = int(np.floor(hi / df) - np.ceil(lo / df) + 1) if hi > lo and np.isfinite(df) else 0
-    if n_bins < 16:
-        need = (lo + 16 * resolution) / 0.4
+    if n_bins < MIN_BAND_BINS:
+        need = (lo + MIN_BAND_BINS * resolution) / USABLE_FS_FRACTION
         raise FreqscootError(field, f"{fs:g} Hz", f"is too low for the band from {lo:g} Hz: up to 0.4·fs = {top:.3g} Hz "
-                             f"it holds {max(n_bins, 0)} of the 16 Welch bins the diagnosis needs ({need:.3g} Hz or "
+                             f"it holds {max(n_bins, 0)} of the {MIN_BAND_BINS} Welch bins the diagnosis needs ({need:.3g} Hz or "
                              "more gives them; or lower --fmin or --resolution)")
 
 

@@ -29,6 +29,11 @@ from ..errors import FreqscootError
 from ..spectra.welch import pooled_welch_psd, welch_psd
 from .expected import sidelobe_leakage
 
+#: Usable top of a record's spectrum as a fraction of its rate [-]: above 0.4·fs the anti-alias
+#: filter and the clock jitter shape the spectrum.
+USABLE_FS_FRACTION = 0.4
+#: Fewest Welch bins a trusted band may hold [-] (the fits have a few parameters per channel).
+MIN_BAND_BINS = 16
 #: Default trusted band [Hz]: the paper's 1-100 Hz plots (this default, only, is capped at 0.4·fs).
 BAND_HZ = (1.0, 100.0)
 #: Default Welch bin spacing [Hz] (the segment is the next power of two ≥ fs/0.5).
@@ -73,17 +78,18 @@ def measured_spectra(channels: dict, fs: float, *, band=BAND_HZ, resolution_hz=R
         raise FreqscootError("channels", sorted(channels), f"no channel mapped to a location ({', '.join(POINTS)})")
     lo, hi = float(band[0]), float(band[1])
     if tuple(band) == BAND_HZ:
-        hi = min(hi, 0.4 * fs)          # the default serves every rate; a band asked for is not cut silently
-    if not 0 < lo < hi <= 0.4 * fs:
-        raise FreqscootError("band", band, f"must satisfy 0 < low < high <= 0.4·fs = {0.4 * fs:g} Hz")
+        hi = min(hi, USABLE_FS_FRACTION * fs)   # the default serves every rate; a band asked for is not cut silently
+    if not 0 < lo < hi <= USABLE_FS_FRACTION * fs:
+        raise FreqscootError("band", band, f"must satisfy 0 < low < high <= 0.4·fs = {USABLE_FS_FRACTION * fs:g} Hz")
     X = np.stack([np.asarray(channels[c], dtype=float) for c in names])
     if segments is not None and len(segments) > 1:
         w = pooled_welch_psd([X[:, a:b] for a, b in segments], fs, resolution_hz=resolution_hz)
     else:
         w = welch_psd(X, fs, resolution_hz=resolution_hz)
     sel = (w.frequency_hz >= lo) & (w.frequency_hz <= hi)
-    if sel.sum() < 16:
-        raise FreqscootError("band", band, "holds fewer than 16 Welch bins; widen it or refine resolution_hz")
+    if sel.sum() < MIN_BAND_BINS:
+        raise FreqscootError("band", band, f"holds fewer than {MIN_BAND_BINS} Welch bins; widen it or refine "
+                             "resolution_hz")
     S = np.maximum(w.psd[:, sel], np.finfo(float).tiny)
     return MeasuredSpectra(names, w.frequency_hz[sel], S, float(w.dof),
                            float(w.frequency_hz[1] - w.frequency_hz[0]), (lo, hi), w)

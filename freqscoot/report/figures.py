@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import textwrap
 from dataclasses import dataclass
-from pathlib import Path
 
 import matplotlib as mpl
 import numpy as np
@@ -57,21 +56,25 @@ def case_name(cfg) -> str | None:
     return str(name) if name else None
 
 
-def case_title(cfg) -> str:
+def case_title(cfg, *, short: bool = False) -> str:
     """A short display name: the case key where the configuration is that shipped case (or the key
     names none); a changed copy of a shipped case by its file name and the case it came from
-    (``"mine (from paper-2.5bar-23kmh)"``, or ``"paper-2.5bar-23kmh (modified)"`` where the file is
-    not named otherwise); else the file name, else the source."""
+    (``"mine (from paper-2.5bar-23kmh)"``, or with ``short`` (a memo's columns) ``"mine"``;
+    ``"paper-2.5bar-23kmh (modified)"`` where it is not a file of another name); else the file
+    name, else the source."""
     from ..config import differences_from_case
+    from ..files import config_input
 
-    src = str(cfg.source)
-    # A file's name without .toml; a case name or "<dict>" as it is ("paper-1.5bar-17kmh" has no suffix).
-    name, stem = case_name(cfg), Path(src).stem if src.lower().endswith(".toml") else src
+    # A file's name without its suffix; a case name or "<dict>" as it is ("paper-1.5bar-17kmh" has none).
+    f = config_input(cfg)
+    name, stem = case_name(cfg), f.stem if f is not None else str(cfg.source)
     if not name:
-        return stem or str(cfg.source)
+        return stem
     if not differences_from_case(cfg):
         return name
-    return f"{stem} (from {name})" if stem and stem != name else f"{name} (modified)"
+    if stem == name:
+        return f"{name} (modified)"
+    return stem if short else f"{stem} (from {name})"
 
 
 def new_figure(figsize=A4_PORTRAIT_IN) -> Figure:
