@@ -48,8 +48,8 @@ SHORTFALL = {
                                      "model covers stay in the band",
     ("criterion", "unmodelled_mode"): "0/10 (2 found)",
     ("criterion", "rider_input"): "0/10 (none found)",
-    ("criterion", "orientation_leak"): "7/10 (9 found; seeds 0 and 4 gain 1.99 and 2.96 dB over the finding band from "
-                                       "3.1 and 3.7 dB before; seed 1's leak, rigid-frame share 0.71 against 0.65, "
+    ("criterion", "orientation_leak"): "8/10 (9 found; seed 4 gains 2.96 dB over the finding band from 3.70 dB "
+                                       "before, 0.74 dB after; seed 1's leak, rigid-frame share 0.71 against 0.65, "
                                        "buys less than its information-criterion price in the model's band)",
 }
 

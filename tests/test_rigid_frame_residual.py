@@ -80,3 +80,31 @@ def test_needs_both_hubs_and_a_frame_point():
     state = SimpleNamespace(config=CFG)
     assert rigid_residual(_ctx({k: v for k, v in ch.items() if k != "rear_hub"}), state, "handlebar") is None
     assert rigid_residual(_ctx(ch), state, "front_hub") is None
+
+
+@pytest.mark.parametrize("fc", [3.0, 5.5])
+def test_term_corner_recovered_up_to_the_low_band_top(fc):
+    # A non-rigid part of exactly the extension's shape (2nd-order Butterworth: |H|² = 1/(1 + (f/f_c)⁴))
+    # gets its corner back, also above the rider band's 4 Hz top: a frame sensor turns with the
+    # frame's pitch (4.6 Hz here), so the leak's corner may reach LOW_BAND_TOP × the pitch mode.
+    from scipy.signal import butter, lfilter
+
+    from freqscoot.diagnosis.causes.rider import LOW_BAND_TOP, _FC_FINE, _pitch_hz
+
+    assert fc < LOW_BAND_TOP * _pitch_hz(CFG)
+    b, a = butter(2, fc, fs=FS)
+    k = CFG.flat()["frame.handlebar_x_m"] / CFG.flat()["wheelbase_m"]
+    kd = CFG.flat()["frame.deck_x_m"] / CFG.flat()["wheelbase_m"]
+    est = []
+    for seed in range(8):
+        rng = np.random.default_rng(40 + seed)
+        n = int(60 * FS)
+        front, rear = _smooth_noise(rng, n), _smooth_noise(rng, n)
+        ch = {"front_hub": front, "rear_hub": rear, "deck": (1 - kd) * rear + kd * front,
+              "handlebar": (1 - k) * rear + k * front + 3.0 * lfilter(b, a, rng.standard_normal(n))}
+        est.append(rigid_residual(_ctx(ch), SimpleNamespace(config=CFG), "handlebar")["term"]["fc"])
+    ln = np.log(est)
+    # The median's standard error (1.25 σ/√n of a normal sample) from the seeds' own scatter, and
+    # half a step of the corner grid.
+    tol = 3 * 1.25 * ln.std(ddof=1) / np.sqrt(ln.size) + 0.5 * np.log(_FC_FINE[1] / _FC_FINE[0])
+    assert abs(np.median(ln) - np.log(fc)) < tol, (est, tol)

@@ -3,7 +3,8 @@ gravity leaking into the projected vertical of a sensor that rotates (``orientat
 
 Both show as an excess in the band below the model's pitch mode that the road input
 cannot produce, and both are fitted with the same extension, ``P_c/(1 + (f/f_c)⁴)`` per
-channel (:mod:`freqscoot.diagnosis.expected`), ``f_c`` within ``CUTOFF_RANGE``. They
+channel (:mod:`freqscoot.diagnosis.expected`), ``f_c`` within ``CUTOFF_RANGE`` (a kinematic
+leak's up to ``LOW_BAND_TOP`` × the pitch mode, :func:`rigid_residual`). They
 differ in *where* the content is and what it is coherent with:
 
 * ``rider_input``: a force on the vehicle (kicks, weight shifts, sway) moves the deck:
@@ -89,6 +90,11 @@ RIDER_FORCE_RMS_FRACTION = 0.5 / np.sqrt(2.0)
 RIDER_INTERFACES = ("deck", "handlebar")
 _G = 9.80665
 _FC = np.geomspace(CUTOFF_RANGE[0], CUTOFF_RANGE[1], 10)
+#: Top of the low band [-, × the model's pitch-mode frequency]: the rider's force is integrated,
+#: the gyro's bound compared and the axes' coherence sought up to it, and a leak's corner may reach
+#: it (a sensor on the frame turns with the frame's pitch motion as well as with the rider's
+#: steering, so the rotation that leaks gravity has content up to the pitch mode and through it).
+LOW_BAND_TOP = 1.5
 _LEVELS = np.linspace(-6.0, 8.0, 29)       # ln(P / Ŝ at the lowest bin); the profile refines it
 _FC_FINE = np.geomspace(CUTOFF_RANGE[0], CUTOFF_RANGE[1], 49)   # 5.5 % steps: the corner's profile
 #: ln-level offsets [-] of the profile about the coarse best level at each corner: ±1.5 (3× the
@@ -257,7 +263,7 @@ def fit_rider_input(ctx: Context, state: ModelState) -> Candidate | None:
     sig = _significant(fits)
     # A term larger than a rider can push is not the rider's (RIDER_FORCE_RMS_FRACTION; the
     # power margin of the gyro bound, LEAK_MARGIN, covers the term's estimation scatter).
-    f_top = 1.5 * _pitch_hz(state.config)
+    f_top = LOW_BAND_TOP * _pitch_hz(state.config)
     bound = RIDER_FORCE_RMS_FRACTION * float(state.config["rider_mass_kg"]) * _G
     force = {c: rider_force_rms(ctx, state, c, fits[c], f_top) for c in sig}
     sig = [c for c in sig if force[c][0] ** 2 <= LEAK_MARGIN * bound ** 2]
@@ -338,7 +344,9 @@ def rigid_residual(ctx: Context, state: ModelState, channel: str) -> dict | None
     Returns ``{"ratio", "threshold", "band_hz", "position_fraction", "term"}`` or None when the
     run lacks either hub or the channel is not a frame point (x/p from the model's configuration);
     ``term`` is ``{"P" [(m/s²)²/Hz], "fc" [Hz]}`` of ``P/(1 + (f/f_c)⁴)`` fitted (least squares in
-    log, f_c on the corner grid) to S_e over 2·Δf to the pitch mode: the extension's term.
+    log) to S_e over 2·Δf to the pitch mode: the extension's term, f_c on a 49-point log grid
+    from ``CUTOFF_RANGE``'s bottom to ``LOW_BAND_TOP`` × the pitch mode. (With the rider band's
+    4 Hz top, five of the ten orientation-leak bench seeds put the corner on it.)
     """
     from scipy.signal import resample_poly
 
@@ -377,15 +385,19 @@ def rigid_residual(ctx: Context, state: ModelState, channel: str) -> dict | None
     z = normal_threshold(per_test_alpha("orientation_leak", n_tests))
     # The non-rigid part's own low-pass fit (P, f_c) over the bins up to the pitch mode: the
     # term the extension adds, shaped by the measured leak, not by the model's broad misfit.
+    # Least squares per corner in closed form, so the corner grid can be as fine as the profile's.
     up = (fw >= 2.0 * (fw[1] - fw[0])) & (fw <= 2.0 * f_hi)
-    L = low_shape(fw[up][None, :], _FC[:, None])                          # (nfc, nb)
+    # Corners from the rider band's bottom to the low band's top: the leak's rotation follows the
+    # frame's pitch too (LOW_BAND_TOP), not only the rider's steering (CUTOFF_RANGE's top).
+    fcs = np.geomspace(CUTOFF_RANGE[0], LOW_BAND_TOP * 2.0 * f_hi, _FC_FINE.size)
+    L = low_shape(fw[up][None, :], fcs[:, None])                          # (nfc, nb)
     lnE = np.log(np.maximum(S_all[1, up], 1e-300))
     lnP = np.mean(lnE[None, :] - np.log(L), axis=1)                       # least squares level per corner
     sse = np.sum((lnE[None, :] - lnP[:, None] - np.log(L)) ** 2, axis=1)
     j = int(np.argmin(sse))
     return {"ratio": ratio, "threshold": float(0.5 + z / np.sqrt(2.0 * nu_b)),
             "band_hz": [float(fw[sel][0]), float(fw[sel][-1])], "position_fraction": k,
-            "term": {"P": float(np.exp(lnP[j])), "fc": float(_FC[j])}}
+            "term": {"P": float(np.exp(lnP[j])), "fc": float(fcs[j])}}
 
 
 def leak_bound_psd(ctx: Context, channel: str) -> np.ndarray | None:
@@ -454,7 +466,7 @@ def fit_orientation_leak(ctx: Context, state: ModelState) -> Candidate | None:
     with both hubs measured), coherent with its other axes, or absent on the deck."""
     fits = low_band_fit(ctx, state, "orientation_leak")
     sig = _significant(fits)
-    f_top = 1.5 * _pitch_hz(state.config)
+    f_top = LOW_BAND_TOP * _pitch_hz(state.config)
     axes = getattr(ctx.record, "axes", None) or {}
     chans, ev, bounds, rigid = [], {}, {}, {}
     for c in fits:
