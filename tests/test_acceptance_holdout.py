@@ -55,3 +55,16 @@ def test_refit_is_used_on_half_a_and_judged_on_half_b(monkeypatch):
 
 def test_no_halves_no_check():
     assert acceptance.holdout_gain(_cand(1.0), None, SimpleNamespace(chi=10.0)) is None
+
+
+def test_a_change_within_rounding_is_no_gain_and_is_not_accepted(monkeypatch):
+    # A refit on half A that leaves the model as it was differs from it on half B by float64
+    # rounding only (a real parked session: +4.5e-13, four ulps of a misfit of ~1e3, was taken for a gain);
+    # that is 0.0, which best_candidate's "must lower the misfit" refuses. A real gain stays.
+    chi_b = 1.0e3
+    tiny = 4.5e-13
+    A, B = _Half("A"), _Half("B")
+    same = _cand(1.0, lambda c, s: _cand(s.chi - tiny))
+    assert acceptance.holdout_gain(same, (A, B), SimpleNamespace(chi=chi_b)) == 0.0
+    one_bin = _cand(1.0, lambda c, s: _cand(s.chi - 1.0))
+    assert acceptance.holdout_gain(one_bin, (A, B), SimpleNamespace(chi=chi_b)) == 1.0

@@ -78,8 +78,19 @@ def halves(run, band, resolution_hz, cache, speed_bins=None):
         return None
 
 
+#: Relative size [-] of a held-out misfit change below which it is no change: float64 rounding of
+#: a chi-square summed over some 10³ bins is ~1e-13 of it, one independent bin's worth ~1e-4.
+#: Without it an extension that the refit on half A left as the model was (a road cut-off placed
+#: beyond the band) passed on a held-out "gain" of 4.5e-13 and failed on -0.0 when the split moved
+#: by 1 % of the record (a parked scooter's clips, docs/diagnosis.md).
+HOLDOUT_ROUNDING = 1e-9
+
+
 def holdout_gain(cand, halves, state: ModelState):
     """Fit candidate ``cand``'s extension on half A; misfit drop on half B (positive = generalises), or None.
+
+    A drop within :data:`HOLDOUT_ROUNDING` of half B's misfit is returned as 0.0 (no change, which
+    does not generalise anything).
 
     The cause is fitted on A afresh, detector included, unless the candidate carries a
     ``refit``: then its detected structure (channels, terms) is refitted on A without the
@@ -95,7 +106,9 @@ def holdout_gain(cand, halves, state: ModelState):
     cand = fit(A, A.fit_level(state))
     if cand is None:
         return -np.inf
-    return B.chi2(B.fit_level(state)) - B.chi2(B.fit_level(cand.state))
+    before = B.chi2(B.fit_level(state))
+    gain = before - B.chi2(B.fit_level(cand.state))
+    return 0.0 if abs(gain) <= HOLDOUT_ROUNDING * abs(before) else gain
 
 
 def best_candidate(ctx: Context, state: ModelState, remaining, halves):
