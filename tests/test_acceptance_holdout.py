@@ -68,3 +68,19 @@ def test_a_change_within_rounding_is_no_gain_and_is_not_accepted(monkeypatch):
     assert acceptance.holdout_gain(same, (A, B), SimpleNamespace(chi=chi_b)) == 0.0
     one_bin = _cand(1.0, lambda c, s: _cand(s.chi - 1.0))
     assert acceptance.holdout_gain(one_bin, (A, B), SimpleNamespace(chi=chi_b)) == 1.0
+
+
+def test_a_piece_too_short_for_a_window_does_not_move_the_split():
+    # The pooled Welch skips a gap-free piece shorter than one window, so the halves must split the
+    # data it uses: a record with such a piece in front has the same halves as the record without it
+    # (the CLI's read drops those pieces, the Python API's default read keeps them).
+    from freqscoot.diagnosis.acceptance import Record, halves
+
+    fs, n, short = 200.0, 24000, 300            # a window at 0.5 Hz is 400 samples
+    x = np.random.default_rng(5).standard_normal(n)
+    with_piece = Record({"deck": x}, fs, segments=((0, short), (short, n)))
+    without = Record({"deck": x[short:]}, fs, segments=((0, n - short),))
+    a = halves(with_piece, (1.0, 80.0), 0.5, {})
+    b = halves(without, (1.0, 80.0), 0.5, {})
+    for ha, hb in zip(a, b):
+        np.testing.assert_array_equal(ha.spectra.psd, hb.spectra.psd)

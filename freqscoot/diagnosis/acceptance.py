@@ -21,6 +21,7 @@ from ..errors import FreqscootError
 from .causes import CAUSES
 from .expected import ModelState
 from .road_level import Context, bin_ratios, speed_ratios
+from ..spectra.welch import segment_length
 from .spectra import measured_spectra
 
 
@@ -57,15 +58,30 @@ def _half_ratios(part, speed, ratios):
     return bin_ratios(part.speed_m_s, float(np.mean(speed)))
 
 
+def _middle(ranges, n: int, window: int) -> int:
+    """The sample that halves the data the spectra use: the samples of the gap-free pieces that
+    hold a Welch window of ``window`` samples (the pooled Welch skips shorter ones), so pieces too
+    short to be used do not move the split (``n // 2`` for one piece; all pieces if none is long
+    enough)."""
+    used = [(a, b) for a, b in ranges if b - a >= window] or list(ranges) or [(0, n)]
+    half, before = sum(b - a for a, b in used) // 2, 0
+    for a, b in used:
+        if before + (b - a) >= half:
+            return a + half - before
+        before += b - a
+    return n // 2
+
+
 def halves(run, band, resolution_hz, cache, speed_bins=None):
     """Contexts of the first and second half of the record, or None if a half is too short."""
     n = len(next(iter(run.channels.values())))
     ranges = getattr(run, "segment_ranges", None) or ((0, n),)
     axes = getattr(run, "axes", None) or {}
     ratios = speed_ratios(run) if speed_bins is None else speed_bins
+    mid = _middle(ranges, n, segment_length(run.sample_rate_hz, resolution_hz))
     # Each half keeps the gap-free segments (cut at the middle sample), for the pooled Welch.
-    cuts = [(slice(0, n // 2), [(a, min(b, n // 2)) for a, b in ranges if a < n // 2]),
-            (slice(n // 2, n), [(max(a, n // 2) - n // 2, b - n // 2) for a, b in ranges if b > n // 2])]
+    cuts = [(slice(0, mid), [(a, min(b, mid)) for a, b in ranges if a < mid]),
+            (slice(mid, n), [(max(a, mid) - mid, b - mid) for a, b in ranges if b > mid])]
     speed = getattr(run, "speed_m_s", None)
     parts = [Record({c: x[sl] for c, x in run.channels.items()}, run.sample_rate_hz,
                     {c: x[sl] for c, x in axes.items()}, tuple(seg), None if speed is None else speed[sl],
