@@ -29,6 +29,7 @@ the run like any missing sample. Linear interpolation between two samples of a
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,7 +37,8 @@ from freqscoot.errors import MISSING, FreqscootError
 from freqscoot.files import missing_input
 from freqscoot.measured.notes import note
 
-__all__ = ["GYRO_KEYS", "RATE_UNITS", "GyroColumns", "read_gyro"]
+__all__ = ["GYRO_KEYS", "RATE_UNITS", "SCALE_LOWPASS_HZ", "SCALE_LAG_S", "SCALE_Z", "GyroColumns", "GyroScale",
+           "read_gyro", "gyro_scale", "unit_verdict", "gyro_units_note"]
 
 #: Keys of ``[gyro]`` that are not column names.
 GYRO_KEYS = ("file", "time_column", "units")
@@ -48,15 +50,18 @@ class GyroColumns(dict):
     """``{location: [key, ...]}`` of the gyro columns (3 per location), with their samples.
 
     ``samples[key]`` [rad/s] on the run's raw instants; ``run_columns`` the run file's columns
-    used (for the unmapped-columns note); ``source`` the file they came from.
+    used (for the unmapped-columns note); ``source`` the file they came from; ``units``
+    ``{location: (unit, where)}``, the unit the rates were read in and where it was said
+    (``"gyro.units"``, ``"header"`` or ``"default"``), for :func:`gyro_units_note`.
     """
 
-    def __init__(self, mapping, samples, run_columns, source, notes=()):
+    def __init__(self, mapping, samples, run_columns, source, notes=(), units=None):
         super().__init__(mapping)
         self.samples = samples
         self.run_columns = run_columns
         self.source = source
         self.notes = list(notes)
+        self.units = dict(units or {})
 
 
 def _rate_factor(unit, field: str) -> float:
@@ -154,7 +159,7 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
         # An empty [gyro] (or one with only file/units) was accepted and did nothing.
         raise FreqscootError("gyro", table, "maps no column: give three column = \"location\" entries per triaxial "
                              "location (and optional file, time_column, units)")
-    samples, used, notes = {}, [], []
+    samples, used, notes, units = {}, [], [], {}
     for loc, cols in mapping.items():
         if len(cols) != 3:
             raise FreqscootError(f"gyro.{cols[0]}", loc, f"a gyroscope needs 3 columns per location, {loc} has "
@@ -166,7 +171,9 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
             stated = header_unit(col)
             if "units" not in table:
                 factor = _rate_factor(stated or "rad/s", f"gyro.{col}")
+                units.setdefault(loc, (stated, "header") if stated else ("rad/s", "default"))
             else:
+                units.setdefault(loc, (table["units"], "gyro.units"))
                 factor = _rate_factor(table["units"], "gyro.units")
                 header = RATE_UNITS.get(stated.strip().lower().replace(" ", "")) if stated else None
                 if header is not None and header != factor:
@@ -193,4 +200,150 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
         notes.append(note("resampled", f"gyroscope {cols} from {source} ({rate:.6g} Hz) interpolated linearly onto "
                           f"the run's instants; {outside} run sample(s) outside its time span are missing",
                           rate_hz=rate, outside_samples=outside))
-    return GyroColumns(keyed, samples, used, source, notes)
+    return GyroColumns(keyed, samples, used, source, notes, units)
+
+
+# --- The unit check: the gravity direction turns at the gyroscope's rate ------------------------
+
+#: Low-pass [Hz] of the unit check (zero-phase Butterworth, order 2 each way); below it the low-passed
+#: accelerometer is mostly gravity. The ride's own accelerations bias the scale ``s``: in a balanced
+#: lean the specific force stays in the scooter's plane, so the accelerometer misses the roll the
+#: gyroscope sees (``s`` < 1, most at the lowest frequencies); a sensor at a distance h from the
+#: rotation's axis feels h·α, a tilt h·(2πf)²/g times the rotation's own (``s`` > 1 above the axis,
+#: < 1 or negative below it). Chosen on the public pavement rides (handlebar phones, rad/s, 145
+#: sessions read raw): a low-pass at 0.5 / 1 / 2 Hz measured a median ``s`` of 0.29 / 0.38 / 0.97
+#: (5-95 %: 0.10-0.76 / 0.14-0.93 / 0.55-1.81); docs/measured-data.md.
+SCALE_LOWPASS_HZ = 2.0
+#: Lag window [s] of the Newey-West standard error: the period of the slowest steering or lean motion
+#: considered (0.1 Hz), over which the residuals of the low-passed regression stay correlated.
+SCALE_LAG_S = 10.0
+#: Standard errors on each side of the measured scale that must all lie past the decision boundary
+#: (3: a one-sided normal tail of 0.13 %).
+SCALE_Z = 3.0
+#: Ratio [-] of the two units' factors, deg/s -> rad/s: 180/π = 57.3.
+DEG_PER_RAD = 180.0 / np.pi
+
+
+class GyroScale(NamedTuple):
+    """The scale ``s`` [-] between the gravity direction's turning and the gyroscope's rates.
+
+    ``dĝ/dt = −s·ω×ĝ`` over the ride (``s`` = 1 for rates in the unit declared); ``se`` its
+    Newey-West standard error [-]; ``rate_rms_rad_s`` the rms of ``ω×ĝ``, the low-passed rates
+    perpendicular to ĝ [rad/s, as declared] (the observable part); ``duration_s`` the stretch fitted [s].
+    """
+
+    scale: float
+    se: float
+    rate_rms_rad_s: float
+    duration_s: float
+
+
+def gyro_scale(acc: np.ndarray, rates: np.ndarray, segments, fs: float,
+               lowpass_hz: float = SCALE_LOWPASS_HZ) -> GyroScale | None:
+    """Fit ``s`` in ``dĝ/dt = −s·ω×ĝ`` (least squares) on one sensor's accelerometer and gyroscope.
+
+    ĝ is the unit vector of the accelerometer zero-phase low-passed to ``lowpass_hz`` (gravity,
+    pointing up in sensor axes: a direction fixed in the world turns in a frame rotating at ω as
+    ``dĝ/dt = −ω×ĝ``, right-handed axes and rates, as phones and IMUs report them); ω the gyroscope
+    low-passed the same way. Only ω's components perpendicular to ĝ turn ĝ. Per segment both
+    sides have their mean removed (a constant gyro bias b adds ``b×ĝ``, nearly constant while ĝ
+    moves a few degrees) and ``1/lowpass_hz`` trimmed at each end (the filter's edge). The
+    standard error is Newey-West's (Bartlett weights to ``SCALE_LAG_S``): the low-passed residuals are
+    correlated, and their size may follow the rotation (acceleration in turns).
+
+    Parameters
+    ----------
+    acc : ndarray, shape (3, n)
+        Accelerations in sensor axes [m/s²], gravity included (any scale: only the direction is used).
+    rates : ndarray, shape (3, n)
+        Angular rates in the same axes, as read [rad/s if the declared unit is right].
+    segments : list of (int, int)
+        Usable ``[start, stop)`` ranges (all finite).
+    fs : float
+        Sample rate [Hz] (approximately uniform).
+    lowpass_hz : float, optional
+        The low-pass [Hz] (default ``SCALE_LOWPASS_HZ``).
+
+    Returns
+    -------
+    GyroScale or None
+        None when no segment is long enough (4 filter lengths, 2 s at 2 Hz) or the rates
+        perpendicular to ĝ are all zero.
+    """
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(2, lowpass_hz, fs=fs, output="sos")
+    trim = int(np.ceil(fs / lowpass_hz))
+    lag = int(np.ceil(SCALE_LAG_S * fs))
+    xs, ys = [], []
+    for a, b in segments:
+        if b - a < 4 * trim:
+            continue
+        g = sosfiltfilt(sos, np.asarray(acc[:, a:b], dtype=float), axis=1)
+        g = g / np.linalg.norm(g, axis=0, keepdims=True)
+        w = sosfiltfilt(sos, np.asarray(rates[:, a:b], dtype=float), axis=1)
+        y = np.gradient(g, 1.0 / fs, axis=1)[:, trim:-trim]
+        x = -np.cross(w, g, axis=0)[:, trim:-trim]
+        xs.append(x - x.mean(axis=1, keepdims=True))
+        ys.append(y - y.mean(axis=1, keepdims=True))
+    if not xs:
+        return None
+    sxx = sum(float(np.sum(x * x)) for x in xs)
+    if not sxx > 0:
+        return None
+    s = sum(float(np.sum(x * y)) for x, y in zip(xs, ys)) / sxx
+    # Newey-West: Var(s) = Σ_k w_k Σ_i u_i u_{i+k} / Sxx², u_i = x_i·r_i, Bartlett weights w_k = 1 − k/(L+1).
+    total = 0.0
+    for x, y in zip(xs, ys):
+        u = np.sum(x * (y - s * x), axis=0)
+        m = min(lag, u.size - 1)
+        spec = np.fft.rfft(u, 2 * u.size)
+        c = np.fft.irfft(spec * np.conj(spec), 2 * u.size)[:m + 1]     # Σ_i u_i u_{i+k}, k = 0..m
+        total += float(c[0] + 2.0 * np.sum((1.0 - np.arange(1, m + 1) / (lag + 1)) * c[1:]))
+    se = float(np.sqrt(max(total, 0.0))) / sxx
+    count = sum(x.shape[1] for x in xs)
+    return GyroScale(s, se, float(np.sqrt(sxx / count)), count / fs)
+
+
+def unit_verdict(fit: GyroScale | None) -> str | None:
+    """``"deg/s"`` or ``"rad/s"``, the unit the rates are in when the data clearly say it is not the
+    declared one, else None.
+
+    The measured ``s`` is set against the two units: 1 (as declared) and ``DEG_PER_RAD^±1`` (the
+    other unit: deg/s read as rad/s gives ``s`` = 1/57.3, rad/s read as deg/s 57.3). The boundary is
+    their geometric mean, ``DEG_PER_RAD^±1/2`` = 7.57^±1, as far from both on a log scale, so a bias
+    of the model up to 7.6× either way (:data:`SCALE_LOWPASS_HZ`) cannot turn the right unit into the
+    wrong one; all of ``s ± SCALE_Z·se`` must lie beyond it, and above 0 (a rotation seen at all:
+    rates unrelated to the accelerometer, or a sensor that does not turn, fit ``s`` ≈ 0 ± se).
+    """
+    if fit is None:
+        return None
+    lo, hi = fit.scale - SCALE_Z * fit.se, fit.scale + SCALE_Z * fit.se
+    mid = float(np.sqrt(DEG_PER_RAD))
+    if lo > 0 and hi < 1 / mid:
+        return "deg/s"
+    if lo > mid:
+        return "rad/s"
+    return None
+
+
+def gyro_units_note(location: str, acc: np.ndarray, rates: np.ndarray, segments, fs: float, declared):
+    """The ``gyro_units`` note when the gyroscope's unit is clearly not the declared one, else None.
+
+    ``acc``, ``rates``, ``segments``, ``fs`` as :func:`gyro_scale`; ``declared`` the
+    ``(unit, where)`` of :attr:`GyroColumns.units`. Rule: :func:`unit_verdict`.
+    """
+    fit = gyro_scale(acc, rates, segments, fs)
+    actual = unit_verdict(fit)
+    if actual is None:
+        return None
+    unit, where = declared
+    off = 1.0 / fit.scale
+    how = {"gyro.units": f"set units = \"{actual}\" in [gyro] (it says {unit!r})",
+           "header": f"the column headers say {unit}: correct them to [{actual}]",
+           "default": f"set units = \"{actual}\" in [gyro] (rad/s is the default)"}[where]
+    return note("gyro_units", f"{location} gyroscope: its rates are {off:.3g} times the turning of the gravity "
+                f"direction its accelerometer sees (scale {fit.scale:.3g} ± {fit.se:.2g} over {fit.duration_s:.4g} s, "
+                f"1 expected, {1 / DEG_PER_RAD:.3g} for deg/s read as rad/s, {DEG_PER_RAD:.3g} for rad/s read as "
+                f"deg/s): the data look like {actual} read as {unit}; {how}",
+                scale=fit.scale, scale_se=fit.se, rates_over_turning=off, declared=unit, looks_like=actual)

@@ -1006,6 +1006,7 @@ def _loc_of(mapping: dict, column: str) -> str:
 def _verticals(mapping, locations, raw, segments, rate, sidecar, gyro):
     """One vertical per location (the column itself, or the triaxial projection), and the other
     axes of the multi-axis ones in their levelled frame: ``<loc>_x/_y`` [m/s²], ``<loc>_gyro_x/_y/_z``."""
+    from freqscoot.measured.gyro import gyro_units_note
     from freqscoot.measured.triaxial import level_axes
 
     orientation = sidecar.get("orientation", {})
@@ -1024,8 +1025,14 @@ def _verticals(mapping, locations, raw, segments, rate, sidecar, gyro):
                                                      orientation.get(loc))
         axes.update({f"{loc}_{k}": x for k, x in horizontal.items()})
         if gyro is not None and loc in gyro:
-            W = frame.rotate(np.stack([raw[k] for k in gyro[loc]]))
+            rates = np.stack([raw[k] for k in gyro[loc]])
+            W = frame.rotate(rates)
             axes.update({f"{loc}_gyro_{a}": W[i] for i, a in enumerate("xyz")})
+            if loc not in orientation and len(cols) == 3:
+                # The unit check needs gravity in the record (not a given orientation) and all three axes.
+                unit_note = gyro_units_note(loc, np.stack([raw[c] for c in cols]), rates, segments, rate,
+                                            gyro.units[loc])
+                n_ = n_ + ([unit_note] if unit_note is not None else [])
         notes += n_
     return out, axes, notes
 

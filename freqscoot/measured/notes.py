@@ -23,6 +23,8 @@ kind                 what was done or found
 ``resolution``       few Welch segments at the resolution asked
 ``quantised_clock``  stamps coarser than the interval (repeated stamps): instants rebuilt from the
                      steady-rate line per stretch (quantum [s], rate [Hz], stamp residual [intervals])
+``gyro_units``       a gyroscope whose rates disagree with the turning of its accelerometer's gravity
+                     direction by the deg/s-rad/s factor (scale [-] and its standard error)
 ===================  ==========================================================================
 """
 
@@ -33,7 +35,8 @@ from typing import Any
 __all__ = ["KINDS", "Note", "note", "kind_of", "as_records"]
 
 KINDS = ("resampled", "gap", "tilt", "orientation", "speed", "offset", "ignored", "band",
-         "units", "format", "rate", "clipping", "resolution", "quantised_clock", "clock_step")
+         "units", "format", "rate", "clipping", "resolution", "quantised_clock", "clock_step",
+         "gyro_units")
 
 
 class Note(str):
