@@ -214,9 +214,12 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
 #: sessions read raw): a low-pass at 0.5 / 1 / 2 Hz measured a median ``s`` of 0.29 / 0.38 / 0.97
 #: (5-95 %: 0.10-0.76 / 0.14-0.93 / 0.55-1.81); docs/measured-data.md.
 SCALE_LOWPASS_HZ = 2.0
-#: Lag window [s] of the Newey-West standard error: the period of the slowest steering or lean motion
-#: considered (0.1 Hz), over which the residuals of the low-passed regression stay correlated.
-SCALE_LAG_S = 10.0
+#: Lag window [s] of the Newey-West standard error: four periods of the low-pass's cut-off, about
+#: as long as the low-passed, differentiated residuals stay correlated. A longer window biases the
+#: standard error low on a ride of 30-60 s (the residuals sum to zero by construction): with 10 s,
+#: (s − 1)/se on the test fixture (tests/ride_fixtures.turning_imu, 30 s) scattered 1.6× wider than
+#: a standard normal, with 2 s 1.0×.
+SCALE_LAG_S = 2.0
 #: Standard errors on each side of the measured scale that must all lie past the decision boundary
 #: (3: a one-sided normal tail of 0.13 %).
 SCALE_Z = 3.0
