@@ -342,3 +342,44 @@ def pi_logger_session(directory: Path, surface: str = "street", *, clips: int = 
         out.append(name)
         t0 = t[-1] + 1 / fs + 0.02
     return out
+
+
+def _expm_so3(v) -> np.ndarray:
+    """Rotation matrix exp([v]×) of a rotation vector ``v`` (3,) [rad] (Rodrigues)."""
+    th = float(np.linalg.norm(v))
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    if th < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(th) / th * K + (1.0 - np.cos(th)) / th**2 * K @ K
+
+
+def turning_imu(rng, *, duration_s: float = 60.0, fs: float = 200.0, amp_deg: float = 4.0, freqs_hz=(0.3, 0.7),
+                tilt=(15, 3), bias_rad_s: float = 0.01, gyro_noise: float = 0.002):
+    """A triaxial accelerometer + gyroscope on one sensor that turns (steering, lean), gravity included.
+
+    The sensor's body rates are, on each axis, one sinusoid per frequency in ``freqs_hz`` of angle
+    amplitude ``amp_deg`` (rate amplitude 2πf·amp) and random phase; its attitude R(t) (sensor axes in
+    world axes, starting at ``rotation(*tilt)``) is their exact integral, R ← R·exp([ω̄]× dt) per
+    sample (ω̄ the mean of the step's end rates). The world specific force is gravity plus road
+    content (longitudinal 0.3 m/s² rms below 8 Hz, lateral 0.5 below 15 Hz, vertical 3 below 40 Hz),
+    seen through R(t), plus 0.02 m/s² white noise per axis. The gyroscope reads the body rates plus
+    ``bias_rad_s`` and white noise of ``gyro_noise`` [rad/s/√Hz] (a phone MEMS gyro: ~1e-4; larger here).
+    No lever arm and no lean compensation: ``dĝ/dt = −ω×ĝ`` holds up to the road content.
+
+    Returns ``t`` [s] (n,), ``acc`` [m/s²] (3, n), ``gyro`` [rad/s] (3, n).
+    """
+    n = int(duration_s * fs)
+    t = np.arange(n) / fs
+    w = np.zeros((3, n))
+    for j in range(3):
+        for f in freqs_hz:
+            w[j] += 2 * np.pi * f * np.radians(amp_deg) * np.cos(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+    R = np.empty((n, 3, 3))
+    R[0] = rotation(*tilt)
+    for k in range(n - 1):
+        R[k + 1] = R[k] @ _expm_so3(0.5 * (w[:, k] + w[:, k + 1]) / fs)
+    world = np.vstack([lowpass_noise(n, fs, 0.3, 8.0, rng), lowpass_noise(n, fs, 0.5, 15.0, rng),
+                       G + lowpass_noise(n, fs, 3.0, 40.0, rng)])
+    acc = np.einsum("nji,jn->in", R, world) + 0.02 * rng.standard_normal((3, n))
+    gyro = w + bias_rad_s + gyro_noise * np.sqrt(fs / 2) * rng.standard_normal((3, n))
+    return t, acc, gyro
