@@ -24,6 +24,11 @@ gaps (a step of more than ``GAP_INTERVALS`` median intervals) are missing (NaN),
 the run like any missing sample. Linear interpolation between two samples of a
 198 Hz record attenuates a rate at f by at most sinc²(f/fs): -0.06 dB at the detector's
 ~7 Hz upper edge (1.5 × the pitch mode), more above, where the rates are not used.
+
+The unit is checked against the accelerometer of the same sensor (:func:`gyro_scale`,
+:func:`unit_verdict`): the gravity direction turns in sensor axes at the gyroscope's rate,
+``dĝ/dt = −ω×ĝ``, so the fitted scale of that relation is ≈ 1 in the right unit and 57.3^∓1 in the
+wrong one; a ``gyro_units`` note (:func:`gyro_units_note`) names a unit the data clearly contradict.
 """
 
 from __future__ import annotations
@@ -210,9 +215,10 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
 #: lean the specific force stays in the scooter's plane, so the accelerometer misses the roll the
 #: gyroscope sees (``s`` < 1, most at the lowest frequencies); a sensor at a distance h from the
 #: rotation's axis feels h·α, a tilt h·(2πf)²/g times the rotation's own (``s`` > 1 above the axis,
-#: < 1 or negative below it). Chosen on the public pavement rides (handlebar phones, rad/s, 145
-#: sessions read raw): a low-pass at 0.5 / 1 / 2 Hz measured a median ``s`` of 0.29 / 0.38 / 0.97
-#: (5-95 %: 0.10-0.76 / 0.14-0.93 / 0.55-1.81); docs/measured-data.md.
+#: < 1 or negative below it). Chosen on the public pavement rides (handlebar phones, rad/s; every
+#: 4th session, 145, read raw, whole records): a low-pass at 0.5 / 1 / 2 Hz measured a median ``s`` of
+#: 0.29 / 0.38 / 0.97 (5-95 %: 0.10-0.76 / 0.14-0.93 / 0.55-1.81); docs/recording.md has the
+#: numbers through the reader.
 SCALE_LOWPASS_HZ = 2.0
 #: Lag window [s] of the Newey-West standard error: four periods of the low-pass's cut-off, about
 #: as long as the low-passed, differentiated residuals stay correlated. A longer window biases the
