@@ -1,0 +1,43 @@
+"""benchmarks/bench_gyro_units.py: skips without data, and runs on a session in the public pavement
+set's layout (tests/ride_fixtures.py; no recording is shipped)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+try:
+    import benchmark_scripts
+    import ride_fixtures as rf
+except ImportError:  # pragma: no cover
+    from tests import benchmark_scripts
+    from tests import ride_fixtures as rf
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return benchmark_scripts.load("bench_gyro_units")
+
+
+def test_skips_cleanly_without_data(bench, tmp_path, capsys):
+    assert bench.main(["--data", str(tmp_path / "absent")]) == 0
+    assert "skip:" in capsys.readouterr().out
+
+
+def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):
+    name = "20990101_000000"
+    session = tmp_path / "pavement_data" / name
+    session.mkdir(parents=True)
+    rf.pavement_session(session, name=name, duration_s=30.0)
+    (session / f"{name}.toml").unlink()          # the script writes its own sidecar
+    out_json = tmp_path / "res.json"
+    assert bench.main(["--data", str(session.parent), "--json", str(out_json)]) == 0
+    assert f"| {name} |" in capsys.readouterr().out
+    res = json.loads(out_json.read_text())
+    r = res["sessions"][name]
+    # The fixture's gyro rates are low-pass noise unrelated to its (static) accelerometer: the fit
+    # finds no turning (s = 0 within 4 standard errors) and no unit can be told, either way round.
+    assert abs(r["scale"]) < 4 * r["se"]
+    assert r["notes"] == [] and r["swapped_deg"] is None and r["swapped_rad"] is None
+    assert res["summary"]["fitted"] == 1 and res["summary"]["notes"] == 0
