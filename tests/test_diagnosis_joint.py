@@ -257,3 +257,18 @@ def test_joint_text_names_each_rides_parameter_where_they_differ():
     line = " ".join(text.split("Consistency of the rides' own fits:")[1].split())
     assert "rider.deck_damping_scale 3.597 -" in line and "tires.damping_rear_Ns_m 491.3 N·s/m" in line
     assert "not comparable" in line and "mixed =" not in line and "DISAGREE" not in line
+
+
+def test_a_rides_drop_within_rounding_is_no_drop():
+    # "A shared extension must lower the misfit of every ride": a drop of a few ulps of a ride's
+    # misfit (an extension that leaves that ride's model as it was) is not one (acceptance's
+    # HOLDOUT_ROUNDING, as the split-half check); a drop of one independent bin's worth is.
+    from types import SimpleNamespace
+
+    from freqscoot.diagnosis.joint import _score
+
+    ctx = SimpleNamespace(chi2=lambda s: s.chi, n_eff=200.0)
+    before = [SimpleNamespace(chi=1.0e3), SimpleNamespace(chi=1.0e3)]
+    after = [SimpleNamespace(chi=1.0e3 - 4.5e-13), SimpleNamespace(chi=1.0e3 - 1.0)]
+    sc = _score([ctx, ctx], before, (after, {}, 1, None), {1})
+    assert sc["delta_chi2_per_ride"] == [0.0, 1.0]

@@ -61,6 +61,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..errors import FreqscootError
+from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, calibrated_mode, scan_parameter
@@ -369,7 +370,10 @@ def shared_fit(cause: str, ctxs, states, starts):
 
 def _score(ctxs, states, fit, found):
     new, params, k, fr = fit
-    d = [c.chi2(s) - c.chi2(n) for c, s, n in zip(ctxs, states, new)]
+    before = [c.chi2(s) for c, s in zip(ctxs, states)]
+    d = [b - c.chi2(n) for c, b, n in zip(ctxs, before, new)]
+    # A ride's drop within float64 rounding of its misfit is no drop (acceptance.HOLDOUT_ROUNDING).
+    d = [0.0 if abs(x) <= HOLDOUT_ROUNDING * abs(b) else x for x, b in zip(d, before)]
     price = k * np.log(sum(c.n_eff for c in ctxs))
     held = [x for i, x in enumerate(d) if i not in found]
     return {"delta_chi2": float(sum(d)), "delta_chi2_per_ride": d, "bic_price": float(price),
