@@ -253,6 +253,7 @@ def findings_of(d: dict) -> list[dict]:
                     "model_value": e.get("parameters", {}).get("model_value"),
                     "statement": ev.get("statement"), "density_ug": ev.get("density_ug_per_rthz"),
                     "gain_criterion_met": ev.get("gain_criterion_met"), "model_mode_hz": ev.get("model_mode_hz"),
+                    "split_robust": ev.get("split_robust"),
                     "mode": ev.get("mode"), "model_cutoff_hz": ev.get("model_cutoff_hz"),
                     "equivalent": [e["parameter"] for e in ev.get("equivalent_parameters") or []],
                     "leak_bound": {c: v.get("term_over_gyro_bound") for c, v in (ev.get("gyro_leak_bound") or {}).items()},
@@ -273,7 +274,8 @@ def _finding_text(f: dict) -> str:
         crit += " [rider force needed: " + ", ".join(f"{n:.0f} N rms at the {at}" for n, at in f["rider_force"].values()) \
             + f", bound {f['rider_force_bound_N']:.0f} N]"
     eq = f" [equally explained by {', '.join(f['equivalent'])}]" if f.get("equivalent") else ""
-    return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){eq}{crit}"
+    marginal = " (marginal: not confirmed at the 40 %/60 % splits)" if f.get("split_robust") is False else ""
+    return f"{f['cause']}{at}{mode} ({_fmt_params(f['parameters'])}{iv}){eq}{crit}{marginal}"
 
 
 def _pitch_hz(case: str) -> float:
@@ -421,6 +423,16 @@ def consistency(res: dict) -> dict:
     print("Findings meeting the gain criterion (issue #8 item 5; accepted by the information criterion and the "
           "held-out half regardless): " + ", ".join(f"{c} {k}/{n_}" for c, (k, n_) in sorted(met.items())))
     out["gain_criterion_met"] = met
+    robust = {}
+    for r in ok.values():
+        for f in r["findings"]:
+            m = robust.setdefault(f["cause"], [0, 0])
+            m[0] += f.get("split_robust") is True
+            m[1] += 1
+    print("Findings confirmed at the 40 % and 60 % splits as well as at halves (split_robust; the others are "
+          "marginal): " + ", ".join(f"{c} {k}/{n_}" for c, (k, n_) in sorted(robust.items()))
+          + f"; all {sum(k for k, _ in robust.values())}/{sum(n_ for _, n_ in robust.values())}")
+    out["split_robust"] = robust
     never = [c for c in ("rider_input", "orientation_leak", "sensor_noise", "unmodelled_mode", "periodic_excitation")
              if c not in counts]
     if never:

@@ -84,3 +84,51 @@ def test_a_piece_too_short_for_a_window_does_not_move_the_split():
     b = halves(without, (1.0, 80.0), 0.5, {})
     for ha, hb in zip(a, b):
         np.testing.assert_array_equal(ha.spectra.psd, hb.spectra.psd)
+
+
+def test_split_robustness_repeats_the_check_at_the_other_splits(monkeypatch):
+    # Robust: the extension refitted on the first part lowers the rest's misfit at every other split.
+    monkeypatch.setitem(acceptance.CAUSES, "stub_cause", lambda ctx, st: (_ for _ in ()).throw(AssertionError))
+    drops = {"A1": 2.0, "A2": -0.5}
+
+    def refit(ctx, st):
+        return _cand(st.chi - drops[ctx.name])
+
+    state = SimpleNamespace(chi=10.0)
+    both = {0.4: (_Half("A1"), _Half("B1")), 0.6: (_Half("A1"), _Half("B2"))}
+    r = acceptance.split_robustness(_cand(1.0, refit), both, state)
+    assert r == {"holdout_delta_chi2_other_splits": {"0.4": 2.0, "0.6": 2.0}, "split_robust": True}
+    one_fails = {0.4: (_Half("A1"), _Half("B1")), 0.6: (_Half("A2"), _Half("B2"))}
+    r = acceptance.split_robustness(_cand(1.0, refit), one_fails, state)
+    assert r["split_robust"] is False and r["holdout_delta_chi2_other_splits"]["0.6"] == -0.5
+    # Where the cause finds nothing on the first part the check fails there; no split at all: None.
+    nothing = _cand(1.0, lambda c, s: None)
+    assert acceptance.split_robustness(nothing, both, state)["split_robust"] is False
+    assert acceptance.split_robustness(nothing, {0.4: None, 0.6: None}, state)["split_robust"] is None
+    assert acceptance.OTHER_SPLITS == (0.4, 0.6)
+
+
+def test_halves_at_a_fraction_split_the_used_data_there():
+    from freqscoot.diagnosis.acceptance import Record, _middle
+
+    assert _middle(((0, 1000),), 1000, 100) == 500
+    assert _middle(((0, 1000),), 1000, 100, 0.4) == 400
+    # A piece too short for a window is not counted: 40 % of the 1000 used samples after it.
+    assert _middle(((0, 50), (50, 1050)), 1050, 100, 0.4) == 450
+    fs, n = 200.0, 24000
+    x = np.random.default_rng(6).standard_normal(n)
+    a, b = acceptance.halves(Record({"deck": x}, fs), (1.0, 80.0), 0.5, {}, fraction=0.4)
+    assert (a.record.channels["deck"].size, b.record.channels["deck"].size) == (9600, 14400)
+
+
+def test_summary_says_a_finding_is_marginal_only_when_it_is():
+    from freqscoot.diagnosis.report import finding_summary
+
+    ex = {"parameters": {"waviness": 2.3}}
+
+    def fd(robust):
+        return {"cause": "road_waviness", "description": "d", "evidence": {
+            "split_robust": robust, "holdout_delta_chi2_other_splits": {"0.4": 3.0, "0.6": -1.0}}}
+
+    assert "marginal: not confirmed when the record is split at 40% or 60%" in finding_summary(fd(False), ex)
+    assert "marginal" not in finding_summary(fd(True), ex) and "marginal" not in finding_summary(fd(None), ex)

@@ -58,13 +58,14 @@ def _half_ratios(part, speed, ratios):
     return bin_ratios(part.speed_m_s, float(np.mean(speed)))
 
 
-def _middle(ranges, n: int, window: int) -> int:
-    """The sample that halves the data the spectra use: the samples of the gap-free pieces that
-    hold a Welch window of ``window`` samples (the pooled Welch skips shorter ones), so pieces too
-    short to be used do not move the split (``n // 2`` for one piece; all pieces if none is long
-    enough)."""
+def _middle(ranges, n: int, window: int, fraction: float = 0.5) -> int:
+    """The sample before which ``fraction`` of the data the spectra use lies: the samples of the
+    gap-free pieces that hold a Welch window of ``window`` samples (the pooled Welch skips shorter
+    ones), so pieces too short to be used do not move the split (``n // 2`` for one piece at 0.5;
+    all pieces if none is long enough)."""
     used = [(a, b) for a, b in ranges if b - a >= window] or list(ranges) or [(0, n)]
-    half, before = sum(b - a for a, b in used) // 2, 0
+    total, before = sum(b - a for a, b in used), 0
+    half = total // 2 if fraction == 0.5 else int(round(fraction * total))
     for a, b in used:
         if before + (b - a) >= half:
             return a + half - before
@@ -72,13 +73,20 @@ def _middle(ranges, n: int, window: int) -> int:
     return n // 2
 
 
-def halves(run, band, resolution_hz, cache, speed_bins=None):
-    """Contexts of the first and second half of the record, or None if a half is too short."""
+#: Where else the record is split to tell whether an accepted finding is robust to the split
+#: (:func:`split_robustness`): 40 % and 60 %, either side of the check's own 50 %.
+OTHER_SPLITS = (0.4, 0.6)
+
+
+def halves(run, band, resolution_hz, cache, speed_bins=None, fraction: float = 0.5):
+    """Contexts of the first and second half of the record, or None if a half is too short.
+
+    ``fraction`` [-]: the share of the used data in the first "half" (0.5: halves)."""
     n = len(next(iter(run.channels.values())))
     ranges = getattr(run, "segment_ranges", None) or ((0, n),)
     axes = getattr(run, "axes", None) or {}
     ratios = speed_ratios(run) if speed_bins is None else speed_bins
-    mid = _middle(ranges, n, segment_length(run.sample_rate_hz, resolution_hz))
+    mid = _middle(ranges, n, segment_length(run.sample_rate_hz, resolution_hz), fraction)
     # Each half keeps the gap-free segments (cut at the middle sample), for the pooled Welch.
     cuts = [(slice(0, mid), [(a, min(b, mid)) for a, b in ranges if a < mid]),
             (slice(mid, n), [(max(a, mid) - mid, b - mid) for a, b in ranges if b > mid])]
@@ -125,6 +133,23 @@ def holdout_gain(cand, halves, state: ModelState):
     before = B.chi2(B.fit_level(state))
     gain = before - B.chi2(B.fit_level(cand.state))
     return 0.0 if abs(gain) <= HOLDOUT_ROUNDING * abs(before) else gain
+
+
+def split_robustness(cand, other_halves, state: ModelState) -> dict:
+    """The split-half check of an accepted candidate repeated at the :data:`OTHER_SPLITS`:
+    ``{"holdout_delta_chi2_other_splits": {fraction: Δχ² or None}, "split_robust": bool or None}``.
+
+    ``other_halves`` {fraction: halves or None} (:func:`halves`). A finding is split-robust when
+    its extension, fitted on the first part, also lowers the misfit of the rest at every split
+    (Δχ² None where no split could be made, −∞ where the cause finds nothing on the first part;
+    ``split_robust`` None when no split could be made at all). On 22 real rides about a quarter of the findings came and
+    went as the one split moved between 40 and 60 % of the record (docs/real-rides.md): their
+    held-out gain is near zero, so whether they pass is the split's chance, not the data's verdict.
+    """
+    gains = {f"{fr:g}": holdout_gain(cand, h, state) for fr, h in other_halves.items()}
+    known = [g for g in gains.values() if g is not None]
+    return {"holdout_delta_chi2_other_splits": gains,
+            "split_robust": bool(all(g > 0 for g in known)) if known else None}
 
 
 def best_candidate(ctx: Context, state: ModelState, remaining, halves):

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import FreqscootError, check_range
 from ..measured.notes import as_records
-from .acceptance import Record, best_candidate, halves
+from .acceptance import OTHER_SPLITS, Record, best_candidate, halves, split_robustness
 from .causes import CAUSES, DESCRIPTIONS
 from .causes.calibration import CALIBRATION_CAUSES, refit_calibrations
 from .expected import ModelState
@@ -177,6 +177,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     ctx = Context(measured_spectra(rec.channels, rec.sample_rate_hz, band=band, resolution_hz=resolution_hz,
                                    segments=rec.segment_ranges), cache, rec, speed_ratios(source))
     split = halves(rec, band, resolution_hz, cache, speed_ratios(source)) if holdout else None
+    others = {fr: halves(rec, band, resolution_hz, cache, speed_ratios(source), fr) for fr in OTHER_SPLITS} \
+        if holdout else {}
     state0 = ctx.initial_state(cfg)
     state = state0
     err0 = ctx.error_db(state0)
@@ -204,7 +206,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         fb = finding_band_gain(ctx, state, cand.state, cand.channels)
         ev = dict(cand.evidence)
         ev.update({"delta_chi2": d, "bic_gain": score, "n_params": cand.n_params,
-                   "holdout_delta_chi2": ho, "gain_db_per_channel": gains, "gain_db_affected_band": local,
+                   "holdout_delta_chi2": ho, **split_robustness(cand, others, state),
+                   "gain_db_per_channel": gains, "gain_db_affected_band": local,
                    "gain_db_finding_band": fb["gain_db"], "finding_band_fraction": fb["fraction"],
                    "finding_band_error_before_db": fb["error_before_db"],
                    "finding_band_error_after_db": fb["error_after_db"],

@@ -83,8 +83,9 @@ def _value(v) -> str:
 def finding_summary(fd: dict, ex: dict, speed_kmh: float | None = None) -> str:
     """One finding in a sentence: what was fitted (the plain statement of a calibration, with its
     interval; a low-band term's corner interval and the rider force it needs; the rolling
-    diameter the lines give at ``speed_kmh``), and whether it meets the gain criterion (issue #8
-    item 5)."""
+    diameter the lines give at ``speed_kmh``), whether it meets the gain criterion (issue #8
+    item 5), and whether it is marginal (``split_robust`` False:
+    :func:`~freqscoot.diagnosis.acceptance.split_robustness`)."""
     ev = fd["evidence"]
     if ev.get("statement"):
         what = ev["statement"]
@@ -112,6 +113,9 @@ def finding_summary(fd: dict, ex: dict, speed_kmh: float | None = None) -> str:
     crit = ev.get("gain_criterion_met")
     judged = "" if crit is None else ("; meets the gain criterion" if crit else "; does not meet the gain criterion") + (
         "" if gain is None else f" ({gain:.2f} dB over its band)")
+    if ev.get("split_robust") is False:
+        splits = " or ".join(f"{float(k):.0%}" for k in ev.get("holdout_delta_chi2_other_splits", {}))
+        judged += f"; marginal: not confirmed when the record is split at {splits} instead of halves"
     return (what or fd["description"]) + judged
 
 
