@@ -237,3 +237,22 @@ def test_summary_page_and_stderr_say_the_operating_point_and_the_road_class(run_
     err = capsys.readouterr().err
     assert f"model: {at};" in err
     assert f"road class {res['road']['class']}; error" in err
+
+
+def test_findings_table_marks_a_marginal_finding(run_csv, tmp_path):
+    # The report's findings table gives each finding's split robustness (acceptance.split_robustness):
+    # "marginal" where the held-out check fails at a 40 % or 60 % split, "robust" where it holds.
+    from freqscoot.diagnosis.report import findings_text
+
+    csv, _ = run_csv
+    out = tmp_path / "d.json"
+    args = _parse([str(csv), "--config", "paper-2.5bar-23kmh", "--json", str(out)])
+    args.func(args)
+    res = json.loads(out.read_text())
+    assert res["findings"], "the fixture run has findings"
+    for f in res["findings"]:
+        assert set(f["evidence"]["holdout_delta_chi2_other_splits"]) == {"0.4", "0.6"}
+        assert isinstance(f["evidence"]["split_robust"], bool)
+    res["findings"][0]["evidence"]["split_robust"] = False
+    row = next(x for x in findings_text(res).splitlines() if x.startswith("1  "))
+    assert "marginal" in row and res["findings"][0]["cause"] in row

@@ -147,14 +147,17 @@ def findings_text(result: dict) -> str:
         out += textwrap.wrap(f"Data: {n}", 95, subsequent_indent="      ")
     out.append("")
     # The gain over the finding's band and the issue-#8 criterion (the full-band gain dilutes a narrow finding).
-    out.append(f"{'#':<3}{'cause':<22}{'frequency [Hz]':>15}  {'band gain [dB]':>14}  {'criterion':<9}  channels")
+    # "split": the held-out check repeated at 40 % and 60 % (acceptance.split_robustness): "marginal" fails there.
+    out.append(f"{'#':<3}{'cause':<22}{'frequency [Hz]':>15}  {'band gain [dB]':>14}  {'criterion':<9}  "
+               f"{'split':<8}  channels")
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
         fr = "–" if fd["frequency_hz"] is None else f"{fd['frequency_hz']:.2f}"
         ev = fd["evidence"]
         g = ev.get("gain_db_finding_band")
         crit = {True: "met", False: "not met", None: "–"}[ev.get("gain_criterion_met")]
+        split = {True: "robust", False: "marginal", None: "–"}[ev.get("split_robust")]
         out.append(f"{k:<3}{fd['cause']:<22}{fr:>15}  {'–' if g is None else f'{g:.2f}':>14}  {crit:<9}  "
-                   f"{', '.join(fd['channels'])}")
+                   f"{split:<8}  {', '.join(fd['channels'])}")
     if not result["findings"]:
         out.append("   no finding: the model explains the data within the Welch estimator's statistics")
     out.append("")
