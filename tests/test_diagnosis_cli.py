@@ -124,6 +124,11 @@ def test_data_notes_reach_the_json_and_stderr(run_csv, tmp_path, capsys):
     (["{csv}", "--json", "{tmp}/o.json", "--fs", "0.198"], "--fs"),
     (["{csv}", "--json", "{tmp}/o.json", "--fs", "5"], "--fs"),
     (["{csv}", "{csv2}", "--json", "{tmp}/o.json", "--fs", "5"], "--fs"),
+    # A band too narrow for the resolution was blamed on the run's rate, with a rate that would not
+    # have helped ("sample rate ... 1000 Hz is too low ... 2e+03 Hz or more gives them"; session 14).
+    (["{csv}", "--json", "{tmp}/o.json", "--resolution", "50"], "--resolution"),
+    (["{csv}", "--json", "{tmp}/o.json", "--fmin", "1", "--fmax", "2", "--resolution", "1"], "--resolution"),
+    (["{csv}", "--json", "{tmp}/o.json", "--fmin", "1", "--fmax", "2"], "--fmax"),
 ])
 def test_bad_input_one_line(run_csv, tmp_path, argv, field):
     csv, _ = run_csv
@@ -135,6 +140,9 @@ def test_bad_input_one_line(run_csv, tmp_path, argv, field):
     with pytest.raises(FreqscootError) as exc:
         args.func(args)
     assert exc.value.field == field and "\n" not in str(exc.value)
+    if "Welch bins" in str(exc.value) and field != "--fs":
+        # A band too narrow: the advice is a finer --resolution or a wider band, not a faster rate.
+        assert "is too low" not in str(exc.value) and "give --resolution" in str(exc.value)
 
 
 def test_low_rate_check_agrees_with_the_spectra():
@@ -237,3 +245,29 @@ def test_summary_page_and_stderr_say_the_operating_point_and_the_road_class(run_
     err = capsys.readouterr().err
     assert f"model: {at};" in err
     assert f"road class {res['road']['class']}; error" in err
+
+
+def test_fmin_alone_caps_the_default_top_at_0_4_fs(run_csv, tmp_path):
+    """``--fmin 5`` without --fmax on a 100 Hz run: the default top is capped at 0.4·fs = 40 Hz, as
+    without --fmin and as the --fmax help says (it was refused as the band (5, 100) never asked for)."""
+    csv, _ = run_csv
+    out = tmp_path / "o.json"
+    args = _parse([str(csv), "--json", str(out), "--fs", "100", "--fmin", "5"])
+    args.func(args)
+    assert json.loads(out.read_text())["band_hz"] == pytest.approx([5.0, 40.0])
+
+
+def test_fmin_alone_on_rides_of_different_rates_names_fmax(run_csv, tmp_path):
+    # Rides at 1000 Hz and 100 Hz: one band serves both, so the capped default top is refused, naming --fmax.
+    csv, _ = run_csv
+    lines = csv.read_text().splitlines()
+    slow = tmp_path / "slow.csv"                # every 10th sample: the error comes before any spectrum
+    slow.write_text("\n".join(lines[:1] + lines[1::10]) + "\n")
+    meta = tomllib.loads(csv.with_suffix(".toml").read_text())
+    meta.pop("sample_rate_hz", None)
+    import tomli_w
+    slow.with_suffix(".toml").write_text(tomli_w.dumps(meta))
+    args = _parse([str(csv), str(slow), "--json", str(tmp_path / "o.json"), "--fmin", "5"])
+    with pytest.raises(FreqscootError, match="rides of different rates.*40 Hz of slow.csv") as exc:
+        args.func(args)
+    assert exc.value.field == "--fmax" and not (tmp_path / "o.json").exists()

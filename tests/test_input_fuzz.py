@@ -107,7 +107,9 @@ def test_magnitude_bound_applies_after_the_unit(tmp_path):
 # --- command-line band options ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("opts, field", [(["--fmin", "nan"], "--fmin"), (["--fmax", "0.5"], "--fmax"),
-                                         (["--fmin", "50", "--fmax", "20"], "--fmax")])
+                                         (["--fmin", "50", "--fmax", "20"], "--fmax"),
+                                         # named "band = (1.0, 300.0)" / the band (session 14), as diagnose names them
+                                         (["--fmax", "300"], "--fmax"), (["--resolution", "50"], "--resolution")])
 def test_calibrate_run_band_options_name_the_option(tmp_path, capsys, opts, field):
     # calibrate --run passed a NaN/reversed band on to the fit; now it is refused before reading.
     from freqscoot.cli import main
@@ -116,6 +118,33 @@ def test_calibrate_run_band_options_name_the_option(tmp_path, capsys, opts, fiel
     rc = main(["calibrate", "--run", str(csv), "--free", "speed_kmh", "--out", str(tmp_path / "new.toml"), *opts])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and err[-1].startswith(f"freqscoot: error: {field} = ") and "Traceback" not in "".join(err)
+    assert not (tmp_path / "new.toml").exists()
+
+
+def test_calibrate_run_fmin_alone_caps_the_default_top(tmp_path, capsys):
+    # --fmin 5 on a 100 Hz run was refused as the band (5, 100) the user never asked for (session 14).
+    from freqscoot.cli import main
+
+    cols = simple_columns()
+    cols = {k: v[::4] for k, v in cols.items()}                 # 100 Hz, 40 s
+    csv = write(tmp_path, cols, OP)
+    rc = main(["calibrate", "--run", str(csv), "--free", "tires.damping_front_Ns_m", "--out", str(tmp_path / "new.toml"),
+               "--fmin", "5"])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "over 5" in err and "-39.8" in err
+
+
+def test_calibrate_run_band_above_the_road_cut_off_says_why(tmp_path, capsys):
+    # It read "band = 'up to 62.7 Hz': holds fewer than 8 Welch bins", without the cause or the fix.
+    from freqscoot.cli import main
+
+    csv = write(tmp_path, simple_columns(), OP)
+    rc = main(["calibrate", "--run", str(csv), "--free", "tires.damping_front_Ns_m", "--out", str(tmp_path / "new.toml"),
+               "--fmin", "70"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("freqscoot: error: band = ")
+    assert "road cut-off" in err[0] and "--fmin" in err[0]
     assert not (tmp_path / "new.toml").exists()
 
 

@@ -46,6 +46,7 @@ def cmd_diagnose(args) -> None:
     _progress(f"reading {run_path.name}")
     run = read_run(run_path, meta, speed=args.speed, fs=args.fs, resolution_hz=resolution)
     _check_rate(args, run.sample_rate_hz, band, resolution, f"sample rate of {run_path.name}")
+    band = run_band(args, band, run.sample_rate_hz)
     for note in getattr(run, "notes", ()):
         print(f"note: {note}", file=sys.stderr, flush=True)
     _progress(f"diagnosing {len(run.channels)} channel(s), {run.duration_s:.0f} s at {run.sample_rate_hz:.4g} Hz")
@@ -115,24 +116,53 @@ def _check_outputs(args, inputs):
 def _check_rate(args, fs: float, band, resolution: float, field: str = "--fs") -> None:
     """The sample rate ``fs`` [Hz] must carry the band: an --fmax the user gave above 0.4·fs is
     refused naming --fmax (the default top is capped at 0.4·fs instead, as
-    :func:`~freqscoot.diagnosis.spectra.measured_spectra` does), and a rate whose capped band
-    holds fewer than the diagnosis's 16 Welch bins is refused naming ``field`` (``--fs`` when the
-    user asked for the rate, else the run's own rate), before any fit."""
+    :func:`~freqscoot.diagnosis.spectra.measured_spectra` does), and a band that holds fewer than
+    the diagnosis's 16 Welch bins is refused before any fit: naming ``field`` (``--fs`` when the
+    user asked for the rate, else the run's own rate) when the rate is what cuts the band short,
+    else the option that made the band too narrow for the resolution (``--resolution``, ``--fmax``
+    or ``--fmin``; a 400 Hz run at ``--resolution 50`` was said to need a rate of 2 kHz, which
+    would not have helped: the band ends at 100 Hz whatever the rate)."""
     from ..spectra.welch import segment_length
     from .spectra import MIN_BAND_BINS, USABLE_FS_FRACTION
 
+    fmax = getattr(args, "fmax", None)
     top = USABLE_FS_FRACTION * float(fs)
-    if args.fmax is not None and args.fmax > top:
-        raise FreqscootError("--fmax", args.fmax, f"must be at most 0.4·fs = {top:.4g} Hz for this run (above it "
+    if fmax is not None and fmax > top:
+        raise FreqscootError("--fmax", fmax, f"must be at most 0.4·fs = {top:.4g} Hz for this run (above it "
                              "the anti-alias filter and the clock jitter shape the spectrum)")
     lo, hi = float(band[0]), min(float(band[1]), top)
     df = float(fs) / segment_length(fs, resolution) if resolution <= fs / 2 else np.inf
     n_bins = int(np.floor(hi / df) - np.ceil(lo / df) + 1) if hi > lo and np.isfinite(df) else 0
-    if n_bins < MIN_BAND_BINS:
+    if n_bins >= MIN_BAND_BINS:
+        return
+    if float(band[1]) > top and lo + MIN_BAND_BINS * resolution <= float(band[1]):
+        # The rate cuts the band short: a faster record would hold the bins.
         need = (lo + MIN_BAND_BINS * resolution) / USABLE_FS_FRACTION
         raise FreqscootError(field, f"{fs:g} Hz", f"is too low for the band from {lo:g} Hz: up to 0.4·fs = {top:.3g} Hz "
                              f"it holds {max(n_bins, 0)} of the {MIN_BAND_BINS} Welch bins the diagnosis needs ({need:.3g} Hz or "
                              "more gives them; or lower --fmin or --resolution)")
+    # The band itself is too narrow for the resolution, at any rate.
+    given = [(opt, getattr(args, attr, None)) for opt, attr in
+             (("--resolution", "resolution"), ("--fmax", "fmax"), ("--fmin", "fmin"))]
+    opt, value = next(((o, v) for o, v in given if v is not None), ("--resolution", resolution))
+    spacing = f"{df:.3g} Hz bins" if np.isfinite(df) else f"a bin spacing above fs/2 = {fs / 2:g} Hz"
+    raise FreqscootError(opt, value, f"the band {lo:g}-{hi:.4g} Hz holds {max(n_bins, 0)} of the {MIN_BAND_BINS} Welch "
+                         f"bins the diagnosis needs at this resolution ({spacing}): give --resolution "
+                         f"{(hi - lo) / MIN_BAND_BINS:.3g} or finer, or widen the band (--fmin, --fmax)")
+
+
+def run_band(args, band, fs: float) -> tuple[float, float]:
+    """The band [Hz] to diagnose a run at ``fs`` [Hz] over: ``band`` with the default top capped at
+    0.4·fs when --fmin was given without --fmax, as the --fmax help says (``--fmin 5`` on a 100 Hz
+    run was refused as a band to 100 Hz the user never asked for, while no --fmin was capped).
+    The default band itself is left as it is: :func:`~freqscoot.diagnosis.spectra.measured_spectra`
+    caps it."""
+    from .spectra import BAND_HZ, USABLE_FS_FRACTION
+
+    top = USABLE_FS_FRACTION * float(fs)
+    if getattr(args, "fmax", None) is None and tuple(band) != BAND_HZ and band[1] > top:
+        return float(band[0]), top
+    return tuple(band)
 
 
 def _wrote(args) -> str:
@@ -173,6 +203,14 @@ def cmd_diagnose_rides(args) -> None:
         _progress(f"reading ride {k} of {n}, {r.name}")
         rides.append(read_run(r, m, speed=s, fs=args.fs, resolution_hz=resolution))
         _check_rate(args, rides[-1].sample_rate_hz, band, resolution, f"sample rate of {r.name}")
+    capped = {run_band(args, band, ride.sample_rate_hz) for ride in rides}
+    if len(capped) > 1:
+        # One band serves every ride: the default top capped at 0.4·fs differs between their rates.
+        k = min(range(n), key=lambda i: rides[i].sample_rate_hz)
+        raise FreqscootError("--fmax", MISSING, f"is needed with --fmin for rides of different rates: the default top "
+                             f"{band[1]:g} Hz is above 0.4·fs = {0.4 * rides[k].sample_rate_hz:.4g} Hz of {runs[k].name}; give "
+                             "--fmax at most that, or leave --fmin out (the default band is capped per ride)")
+    band = capped.pop()
     _progress(f"diagnosing {n} rides alone, then jointly")
     j = diagnose_rides(rides, args.config, names=[str(r) for r in runs], band=band, resolution_hz=resolution,
                        wheel_tolerance=args.wheel_tolerance)

@@ -59,10 +59,13 @@ def cmd_calibrate_run(args) -> None:
         check_not_input("--json", args.json, inputs + [Path(args.out)])
     if args.config:
         load_config(args.config)                 # unknown case / bad file: one-line error before reading the run
-    from ..diagnosis.cli import band_options
+    from ..diagnosis.cli import _check_rate, band_options, run_band
     band = band_options(args, BAND_HZ)
     resolution = RESOLUTION_HZ if args.resolution is None else check_positive("--resolution", args.resolution)
     run = read_run(run_path, meta, speed=args.speed, resolution_hz=resolution)
+    # As diagnose: an --fmax above 0.4·fs, or a band too narrow, named by its option (it read "band = (1.0, 300.0)").
+    _check_rate(args, run.sample_rate_hz, band, resolution, f"sample rate of {run_path.name}")
+    band = run_band(args, band, run.sample_rate_hz)
     res = identify(run, args.config, list(args.free), nuisance=list(args.nuisance), band=band,
                    resolution_hz=resolution, discrepancy=args.discrepancy)
     write_text(args.out, res.config.to_toml(), field="--out")

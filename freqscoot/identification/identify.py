@@ -230,6 +230,14 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
             raise FreqscootError("additive", additive.shape, f"must have the spectra's shape {data.psd.shape}")
     f_cap = road_band_limit(cfg, params, data.df_hz)
     if data.frequency_hz[-1] > f_cap:
+        kept = int(np.sum(data.frequency_hz <= f_cap))
+        if kept < 8:
+            # It read "band = 'up to 62.7 Hz': holds fewer than 8 Welch bins", with no why nor what to change.
+            raise FreqscootError("band", f"{data.frequency_hz[0]:.4g}-{data.frequency_hz[-1]:.4g} Hz",
+                                 f"holds {kept} Welch bin(s) at or below {f_cap:.4g} Hz, the model's lowest road "
+                                 f"cut-off v/lambda_min over the bounds less {EDGE_BINS} bins (the fit uses no bin above "
+                                 "it: the model has no road input there), of the 8 the fit needs; lower the band's "
+                                 "low edge (--fmin)")
         data = data.below(f_cap)
         additive = None if additive is None else additive[:, : data.frequency_hz.size]
         notes.append(f"band cut at {data.frequency_hz[-1]:.2f} Hz, {EDGE_BINS} bins below the model's lowest road "
