@@ -454,3 +454,22 @@ def test_a_text_cell_in_a_channel_is_noted_with_its_text(tmp_path):
     run = read_run(path)
     (n,) = [n for n in run.notes if "text 'abc'" in n]
     assert n.kind == "gap" and "line 102" in n and "'deck'" in n
+
+
+def test_fs_leaving_too_few_samples_is_refused_naming_fs(tmp_path, capsys):
+    # inspect --fs 0.001 on a 10 s run resampled to 0 samples: NumPy "Mean of empty slice" warnings,
+    # "removed DC offset of nan" and "0 samples = 0 s", exit 0 (session 14).
+    import warnings
+
+    from freqscoot.cli import main
+
+    csv = write(tmp_path, simple_columns(), OP)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(FreqscootError, match=r"leaves 0 sample\(s\).*at least ([\d.]+) Hz") as err:
+            read_run(csv, fs=0.001)
+    assert err.value.field == "--fs" and "\n" not in str(err.value)
+    least = float(str(err.value).rsplit("at least ", 1)[1].split()[0])
+    assert read_run(csv, fs=least).n_samples >= 4                  # the rate it names is enough
+    assert main(["inspect", str(csv), "--fs", "0.001"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("freqscoot: error: --fs = ")

@@ -55,6 +55,7 @@ other key of the sidecar (``case``, ``road_class``, ``seed``, ...) is kept in
 from __future__ import annotations
 
 import difflib
+import math
 import tomllib
 from collections import Counter
 from dataclasses import dataclass, field, replace
@@ -899,6 +900,16 @@ def read_run(
         out_t, res_ch, out_seg, m, n_resampled = resample_segments(
             time_s, {**verticals, **axes}, segments, target, rate_in, max_jitter=None if fs else max_jitter,
             keep_rate=KEEP_RATE if qclock is not None else None)
+        longest_out = max((b - a for a, b in out_seg), default=0)
+        if longest_out < 4:
+            # --fs 0.001 on a 30 s run left 0 samples, and went on to NumPy's "Mean of empty slice"
+            # warnings, an offset of nan and "0 samples = 0 s at 0.001 Hz".
+            stretch = max(float(time_s[b - 1] - time_s[a]) for a, b in segments)
+            raise FreqscootError("--fs" if fs is not None else "path", f"{target:g} Hz" if fs is not None else str(data_path),
+                                 f"leaves {out_t.size} sample(s), at most {longest_out} in a row, of a record whose "
+                                 f"longest gap-free stretch is {stretch:.4g} s; a run needs 4 or more consecutive "
+                                 f"samples: give a rate of at least {_round_up(3 / stretch):.3g} Hz" if stretch > 0 else
+                                 "leaves fewer than 4 consecutive samples")
         out_axes = {k: res_ch[k] - np.mean(res_ch[k]) for k in axes}
         rate = float(target)
         notes += axis_notes + channel_notes
@@ -984,6 +995,13 @@ def read_run(
     if resolution_hz is not None:
         run = _drop_short_segments(run, resolution_hz)
     return run
+
+
+def _round_up(x: float, digits: int = 3) -> float:
+    """``x`` > 0 rounded up to ``digits`` significant digits (a lower bound printed as it is met:
+    "at least 0.1 Hz" for 0.10001 Hz read as a rate that fails)."""
+    scale = 10.0 ** (digits - 1 - math.floor(math.log10(x)))
+    return math.ceil(x * scale) / scale
 
 
 def _slow_text(slow: np.ndarray, no_speed: np.ndarray, profile) -> str:
