@@ -183,6 +183,10 @@ def simulate(config, duration_s: float, fs: float, seed: int, *, road_class: str
         y, _ = _simulate_linear(Phi, G1, G2, model.C0, model.D0, w)
         loss = None
     keep = road.time_s >= -1e-12
+    if keep.sum() < 2:
+        # --duration 0.001 at 400 Hz wrote a header-only run, exit 0, that every reader then refuses.
+        raise FreqscootError("duration_s", duration_s, f"gives {int(keep.sum())} sample(s) at fs = {fs:g} Hz; a run "
+                             f"needs at least 2: duration_s >= {2 / fs:.4g} s")
     out = {name: y[i, keep] for i, name in enumerate(model.outputs)}
     # Kept samples start at t = 0; k/fs, not the warm-up-shifted axis, so times print exactly.
     road_kept = RoadInputs(np.arange(int(keep.sum())) / fs, road.u[:, keep], road.du[:, keep])

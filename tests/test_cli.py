@@ -162,12 +162,19 @@ def _sha(p):
       "--out", "r.txt"], "--out"),
     (["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "nope=3", "--free", "frame.cg_x_m",
       "--out", "c.toml"], "target"),
+    # A duration under two samples wrote a header-only run, exit 0 (session 14).
+    (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "0.001", "--fs", "400", "--seed", "1",
+      "--out", "r.csv"], "duration_s"),
+    # --chunk-size 0 was taken as "not given" (the default 4096), silently (session 14).
+    (["sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--chunk-size", "0",
+      "--no-progress", "--out", "s.csv"], "chunk_size"),
 ])
 def test_bad_input_one_line_no_traceback(tmp_path, args, field):
     r = run(*args, cwd=tmp_path)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
     assert r.stderr.startswith("freqscoot: error: ") and field in r.stderr
+    assert not [p.name for p in tmp_path.iterdir()], "a refused command wrote nothing"
 
 
 def test_bad_toml_and_protected_input(tmp_path):

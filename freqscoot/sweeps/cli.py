@@ -48,8 +48,10 @@ def cmd_sweep(args) -> None:
     out = check_output(args.out, psd=args.psd)
     cfg_file = config_input(args.config)
     check_not_input("--out", out, [cfg_file])
+    # --chunk-size 0 is checked (and refused) by sweep_spec, not taken for "not given".
+    chunk = DEFAULT_CHUNK_SIZE if args.chunk_size is None else args.chunk_size
     spec = sweep_spec(args.config, args.grid, ranges=args.range, lhs=args.lhs, sobol=args.sobol, seed=args.seed,
-                      psd=args.psd, riding_time_h=args.riding_time, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                      psd=args.psd, riding_time_h=args.riding_time, chunk_size=chunk,
                       names=CLI_NAMES)
     if spec.method == "sobol":
         check_not_input("--out (Sobol' indices)", _sobol_path(out), [cfg_file])
