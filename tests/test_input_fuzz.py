@@ -473,3 +473,23 @@ def test_fs_leaving_too_few_samples_is_refused_naming_fs(tmp_path, capsys):
     assert read_run(csv, fs=least).n_samples >= 4                  # the rate it names is enough
     assert main(["inspect", str(csv), "--fs", "0.001"]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("freqscoot: error: --fs = ")
+
+
+def test_time_unit_from_the_sidecar_and_the_hint_when_none_is_stated(tmp_path):
+    # A clock in ms under a plain "time" header was read in seconds (0.4 Hz for a 400 Hz record): the
+    # error read "resolution_hz = 0.5: must be <= fs/2 = 0.2 Hz", and [units] time = "ms" was ignored.
+    cols = simple_columns()
+    cols = {"time": cols.pop("time_s") * 1000.0, **cols}
+    csv = write(tmp_path, cols, OP)
+    with pytest.raises(FreqscootError, match=r"states no unit and was read in seconds.*\[units\] time = \"ms\"") as err:
+        read_run(csv, resolution_hz=0.5)
+    assert err.value.field == f"sample rate of {csv.name}" and "\n" not in str(err.value)
+    run = read_run(write(tmp_path, cols, {**OP, "units": {"time": "ms"}}), resolution_hz=0.5)
+    assert run.sample_rate_hz == pytest.approx(FS) and run.duration_s == pytest.approx(N / FS)
+    with pytest.raises(FreqscootError, match="must be one of 's', 'ms'") as err:
+        read_run(write(tmp_path, cols, {**OP, "units": {"time": "g"}}))
+    assert err.value.field == "units.time"
+    cols = {"time [ms]": cols.pop("time"), **cols}
+    with pytest.raises(FreqscootError, match="contradicts the header of the time column") as err:
+        read_run(write(tmp_path, cols, {**OP, "units": {"time": "s"}}))
+    assert read_run(write(tmp_path, cols, OP)).sample_rate_hz == pytest.approx(FS)

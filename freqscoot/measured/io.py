@@ -590,12 +590,38 @@ def _speed_factor(sidecar: dict, column: str) -> float:
     return factor
 
 
-def _seconds(column: np.ndarray, name: str, table_increment: bool = False) -> tuple[np.ndarray, float, str]:
-    """Time [s] of a time column by its header unit, the origin subtracted [s], and the unit."""
+def _time_unit(sidecar: dict, name: str) -> float | None:
+    """Factor to seconds [s/unit] that the sidecar's ``[units]`` table gives the time column ``name``,
+    or None when it gives none (``[units] time = "ms"`` was accepted and ignored: the clock was read
+    in seconds, 1000× slow). A unit that is no time unit, or one the header contradicts, is refused."""
+    from freqscoot.measured.formats import TIME_UNITS, base_name, header_unit, time_factor
+
+    spec = sidecar.get("units")
+    if not isinstance(spec, dict):
+        return None
+    key = next((k for k in (name, base_name(name)) if k in spec), None)
+    if key is None:
+        return None
+    value = spec[key]
+    factor = TIME_UNITS.get(value.strip().lower()) if isinstance(value, str) else None
+    if factor is None:
+        raise FreqscootError(f"units.{key}", value, f"is the unit of the time column {name!r}: must be one of "
+                             "'s', 'ms', 'us' or 'ns'")
+    stated = time_factor(name)
+    if stated is not None and stated != factor:
+        raise FreqscootError(f"units.{key}", value, f"contradicts the header of the time column {name!r} "
+                             f"({header_unit(name)}); remove it from the sidecar or fix the header")
+    return factor
+
+
+def _seconds(column: np.ndarray, name: str, table_increment: bool = False,
+             factor: float | None = None) -> tuple[np.ndarray, float, str]:
+    """Time [s] of a time column by its header unit (or ``factor`` [s/unit], the sidecar's), the
+    origin subtracted [s], and the unit."""
     from freqscoot.measured.formats import header_unit, time_factor
 
-    factor = time_factor(name) or 1.0
-    unit = header_unit(name) if time_factor(name) else "s"
+    unit = header_unit(name) if time_factor(name) else "s" if factor is None else "sidecar"
+    factor = factor or time_factor(name) or 1.0
     if column.dtype.kind == "i":
         # Integer clocks (ns since boot or epoch): subtract the first in integers, exactly.
         origin = int(column[0])
@@ -733,7 +759,7 @@ def read_run(
 
     origin_s = 0.0
     if time_name is not None:
-        time_s, origin_s, _ = _seconds(columns[time_name], time_name)
+        time_s, origin_s, _ = _seconds(columns[time_name], time_name, factor=_time_unit(sidecar, time_name))
         time_label = time_name
     else:
         stated = {table.increments[c] for c in used if c in table.increments}
@@ -993,6 +1019,16 @@ def read_run(
         **operating_point,
     )
     if resolution_hz is not None:
+        if resolution_hz > rate / 2:
+            # It read "resolution_hz = 0.5: must be <= fs/2 = 0.2 Hz" for a clock in ms read as seconds.
+            from freqscoot.measured.formats import time_factor
+            assumed = time_name is not None and time_factor(time_name) is None and _time_unit(sidecar, time_name) is None
+            hint = (f"; the time column {time_name!r} states no unit and was read in seconds: if it is in ms, us or "
+                    f"ns, say so in the sidecar ([units] {time_name} = \"ms\") or its header ('{time_name} [ms]')"
+                    if assumed else "")
+            raise FreqscootError(f"sample rate of {data_path.name}", f"{rate:.6g} Hz",
+                                 f"is too low for Welch bins of {resolution_hz:g} Hz (resolution_hz, --resolution: at "
+                                 f"most fs/2 = {rate / 2:.4g} Hz){hint}")
         run = _drop_short_segments(run, resolution_hz)
     return run
 
