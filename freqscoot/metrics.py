@@ -453,7 +453,13 @@ def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = No
     if speed_profile is not None:
         from .spectra.speed_mixture import check_speed_bins, mix_metrics
         v, w = check_speed_bins(*speed_profile)
-        r = mix_metrics(evaluate(config, {"speed_kmh": v * 3.6}, riding_time_h=riding_time_h), w, riding_time_h)
+        per_bin = evaluate(config, {"speed_kmh": v * 3.6}, riding_time_h=riding_time_h)
+        bad = np.flatnonzero(~np.asarray(per_bin["valid"], dtype=bool))
+        if bad.size:
+            # A bin outside the model went on into the mixture as NaN and failed as "a_w = nan".
+            raise FreqscootError("speed_profile", f"{v[bad[0]] * 3.6:g} km/h", "is a speed at which the model is "
+                                 f"invalid: {per_bin['invalid_reason'][bad[0]]} ({bad.size} of {v.size} speed bins)")
+        r = mix_metrics(per_bin, w, riding_time_h)
     else:
         r = evaluate(config, riding_time_h=riding_time_h) if result is None else result
     if not r["valid"][0]:

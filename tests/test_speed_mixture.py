@@ -128,6 +128,27 @@ def test_speed_profile_errors_name_the_option(tmp_path, capsys):
     assert err.startswith("freqscoot: error: --speed-profile = ") and "\n" not in err
 
 
+@pytest.mark.parametrize("cmd", [["metrics", "--config", CASE], ["psd", "--config", CASE, "--csv", "{tmp}/p.csv"]])
+def test_a_speed_trace_above_the_models_range_is_refused_where_it_is(tmp_path, capsys, cmd):
+    # 500 km/h fixes (a GNSS glitch) failed as "a_w = nan" in metrics and as "speed_kmh = 211.9" (a bin's
+    # speed the user never wrote) in psd and diagnose (session 14).
+    from freqscoot.cli import main
+
+    trace = tmp_path / "speed.csv"
+    trace.write_text("time_s,speed_kmh\n" + "".join(f"{0.5 * i:g},{500 if i >= 30 else 20}\n" for i in range(60)))
+    assert main([c.format(tmp=tmp_path) for c in cmd] + ["--speed-profile", str(trace)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("freqscoot: error: --speed-profile = '500 km/h at 15 s in speed.csv': speed must be at most "
+                   "200 km/h, the model's speed_kmh range (30 value(s) above: a GNSS glitch or a wrong unit in the "
+                   "header; write bad fixes as empty fields)")
+    assert not (tmp_path / "p.csv").exists()
+
+
+def test_metrics_of_speed_bins_outside_the_model_name_the_speed():
+    with pytest.raises(FreqscootError, match=r"^speed_profile = '288 km/h': is a speed at which the model is invalid"):
+        metrics_json(CASE, speed_profile=([5.0, 80.0], [0.5, 0.5]))
+
+
 def test_the_daily_exposure_example_in_comfort_road_holding_md_prints_what_it_says():
     """docs/comfort-road-holding.md's mixed-speed and mixed-road A(8) example: the snippet runs and its
     quoted numbers are what it gives (and the mixed-speed A(8) is ISO 2631-1's energy sum by hand)."""

@@ -85,6 +85,18 @@ def check_speed_trace(time_s, speed_m_s, source: str, field: str = "speed") -> S
         raise FreqscootError(field, f"{v[i]:g} m/s at {t[i]:.6g} s in {source}",
                              f"speed must be >= 0 ({int(neg.sum())} negative value(s); write missing fixes "
                              "as empty fields)")
+    from freqscoot.config import SCHEMA
+
+    top_kmh = SCHEMA["speed_kmh"].hi
+    fast = v * 3.6 > top_kmh
+    if fast.any():
+        # The model's speed range: a trace above it failed later as "speed_kmh = 263.7" (a mean the user
+        # never wrote) in diagnose and psd, and as "a_w = nan" in metrics --speed-profile.
+        i = int(np.argmax(fast))
+        raise FreqscootError(field, f"{v[i] * 3.6:g} km/h at {t[i]:.6g} s in {source}",
+                             f"speed must be at most {top_kmh:g} km/h, the model's speed_kmh range ({int(fast.sum())} "
+                             "value(s) above: a GNSS glitch or a wrong unit in the header; write bad fixes as empty "
+                             "fields)")
     back = np.diff(t) <= 0
     if back.any():
         i = int(np.argmax(back)) + 1
