@@ -436,6 +436,24 @@ def test_malformed_csv(tmp_path, text, match):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("extra, match", [
+    (",7,8", r"CSV row at line 252 has 4 values but the header names 2 columns"),
+    (",7", r"CSV data row 250 \(counted from 1, after the header, comments and blank lines\) has more values than the "
+           r"2 columns the header names"),
+])
+def test_a_long_row_past_the_sampled_head_names_its_line(tmp_path, extra, match):
+    # Past the 200 lines sniffed, it read "cannot be read (ParserError: Error tokenizing data. C error:
+    # Expected 3 fields in line 252, saw 4)" -- the parser's count, one more than the header's (session 14).
+    rows = [f"{k / 1000:g},{k % 7}" for k in range(300)]
+    rows[249] += extra
+    path = tmp_path / "RUN.csv"
+    path.write_text("# logger\ntime_s,deck\n" + "\n".join(rows) + "\n")
+    path.with_suffix(".toml").write_text(tomli_w.dumps(SIM_META))
+    with pytest.raises(FreqscootError, match=match) as err:
+        read_run(path)
+    assert "\n" not in str(err.value) and "fix or delete that row" in str(err.value)
+
+
 def test_comments_and_bom_are_tolerated(tmp_path):
     path = write_run(tmp_path, sim_columns())
     path.write_bytes(b"\xef\xbb\xbf# logger v2\n" + path.read_bytes())

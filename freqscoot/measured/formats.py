@@ -372,6 +372,7 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
         raise FreqscootError(field, str(path),
                              f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:max(header, 0)])
+    named = "the header names" if header >= 0 else f"the sidecar's {names_field} names"
     try:
         # The parser reads the bytes (decoding them itself) when they are UTF-8: a StringIO of
         # the decoded text would be encoded back first, a third of the read time.
@@ -382,11 +383,22 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
                             skipinitialspace=True, index_col=False, names=range(len(names) + 1),
                             low_memory=False)
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OverflowError) as exc:
+        # A row past the sampled head with too many fields read "cannot be read (ParserError: Error
+        # tokenizing data. C error: Expected 6 fields in line 5001, saw 7)": the parser's own count (one
+        # more than the header's) and words. Said as the row-width errors of the head are.
+        long_row = re.search(r"Expected \d+ fields in line (\d+), saw (\d+)", str(exc))
+        if long_row is not None:
+            raise FreqscootError(field, str(path), f"{what} row at line {long_row.group(1)} has {long_row.group(2)} "
+                                 f"values but {named} {len(names)} columns (rows joined, or a stray separator): fix "
+                                 "or delete that row") from None
         raise _malformed(path, exc, field) from None
     del text, raw, source
     extra = frame.iloc[:, len(names)]
     if extra.notna().any():
-        raise _malformed(path, ValueError(f"a row has more than the header's {len(names)} values"), field)
+        row = int(np.argmax(extra.notna().to_numpy()))
+        raise FreqscootError(field, str(path), f"{what} data row {row + 1} (counted from 1, after the header, "
+                             f"comments and blank lines) has more values than the {len(names)} columns {named}: "
+                             "fix or delete that row")
     if width < len(names) or frame.shape[0] == 0:
         if frame.shape[0] == 0:
             raise FreqscootError(field, str(path), f"{what} file has a header but no data rows")
