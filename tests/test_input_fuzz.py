@@ -190,6 +190,19 @@ def test_sidecar_with_utf8_bom_is_read(tmp_path):
     assert meta.read_bytes() == before
 
 
+def test_sidecar_in_utf16_is_read_and_a_binary_one_is_said_not_to_be_text(tmp_path):
+    # Notepad's "Unicode" (UTF-16 with a mark) read "invalid TOML ('utf-8' codec can't decode byte 0xff
+    # in position 0: invalid start byte)", though the data file beside it is read in UTF-16 (session 14).
+    path = write(tmp_path, simple_columns(), OP)
+    meta = path.with_suffix(".toml")
+    meta.write_text(meta.read_text(), encoding="utf-16")
+    assert read_run(path).speed_kmh == OP["speed_kmh"]
+    meta.write_bytes(b"\xd5\x01\x9c garbage")
+    with pytest.raises(FreqscootError, match="is not text: byte 0 is not UTF-8") as err:
+        read_run(path)
+    assert err.value.field == "meta" and "codec" not in one_line(err)
+
+
 @pytest.mark.parametrize("key, value, allowed", [
     ("sample_rate_hz", "400", "must be a number [Hz]"),            # a string was taken as 400 Hz
     ("start_time", "yesterday", "must be an ISO 8601 date-time"),   # only checked once a GPX came

@@ -242,12 +242,18 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
             "meta", str(path), f"{problem}; write RUN.toml next to the data file "
             "or name it (--meta on the command line, meta= in Python)"
         )
+    raw = path.read_bytes()
     try:
-        raw = path.read_bytes()
         # A UTF-8 byte-order mark (Windows Notepad writes one) is no TOML statement; the data
-        # files' reader skips it too.
-        return tomllib.loads(raw.decode("utf-8-sig"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        # files' reader skips it too, and reads UTF-16 with its mark (Notepad's "Unicode"), as here.
+        text = raw.decode("utf-16") if raw.startswith((b"\xff\xfe", b"\xfe\xff")) else raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        # It read "invalid TOML ('utf-8' codec can't decode byte 0xd5 in position 0: ...)".
+        raise FreqscootError("meta", str(path), f"is not text: byte {exc.start} is not UTF-8 (nor is the file "
+                             "UTF-16 with a byte-order mark); a sidecar is a TOML text file, saved as UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
 
 
