@@ -365,9 +365,14 @@ class Config(Mapping):
 
 
 def _read_toml(path: Path) -> dict:
+    from .files import decode_text
+
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
+        return tomllib.loads(decode_text(path.read_bytes()))
+    except UnicodeDecodeError as exc:
+        # A binary or UTF-16 file given as --config ended in a UnicodeDecodeError traceback.
+        raise FreqscootError("config", str(path), f"is not text: byte {exc.start} is not UTF-8 (nor is the file UTF-16 "
+                             "with a byte-order mark); a configuration is a TOML text file, saved as UTF-8") from None
     except FileNotFoundError:
         raise FreqscootError("config", str(path), f"file not found; or use a case name: {', '.join(SHIPPED)}") from None
     except IsADirectoryError:

@@ -88,6 +88,15 @@ def missing_input(path: "str | Path", what: str) -> "str | None":
     return f"is a folder, not a {what}" if path.is_dir() else f"{what} not found"
 
 
+def decode_text(raw: bytes) -> str:
+    """Text of a TOML input file (a sidecar, a configuration) as editors save it: UTF-8 with or without
+    a byte-order mark (Windows Notepad writes one), or UTF-16 with its mark (Notepad's "Unicode").
+    Raises ``UnicodeDecodeError`` for bytes that are none of these; the caller names the file."""
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return raw.decode("utf-16")
+    return raw.decode("utf-8-sig")
+
+
 def check_suffix(field: str, path: "str | Path", suffixes: Iterable[str], why: str = "") -> Path:
     """Return ``path`` as a Path, or raise unless its suffix is one of ``suffixes`` (any case).
 

@@ -208,6 +208,20 @@ def test_bad_toml_and_protected_input(tmp_path):
     assert _sha(tmp_path / "g.html") == before
 
 
+def test_config_file_as_editors_save_it_or_not_text(tmp_path):
+    # A binary file or a UTF-16 one given as --config ended in a UnicodeDecodeError traceback (session 14).
+    text = fs.load_config("paper-2.5bar-23kmh").to_toml()
+    want = run("modes", "--config", "paper-2.5bar-23kmh", "--json").stdout
+    for name, raw in (("bom.toml", b"\xef\xbb\xbf" + text.encode()), ("u16.toml", text.encode("utf-16"))):
+        (tmp_path / name).write_bytes(raw)
+        r = run("modes", "--config", str(tmp_path / name), "--json")
+        assert r.returncode == 0 and r.stdout == want, r.stderr
+    (tmp_path / "bin.toml").write_bytes(b"\x80\x81\xfe binary")
+    r = run("modes", "--config", str(tmp_path / "bin.toml"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+    assert r.stderr.startswith(f"freqscoot: error: config = '{tmp_path / 'bin.toml'}': is not text: byte 0 is not UTF-8")
+
+
 def test_metrics_json_keys():
     r = run("metrics", "--config", "paper-2.5bar-23kmh", "--json")
     j = json.loads(r.stdout)

@@ -66,7 +66,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from freqscoot.errors import MISSING, FreqscootError, check_positive, missing_extra
-from freqscoot.files import missing_input
+from freqscoot.files import decode_text, missing_input
 from freqscoot.measured.checks import (
     MAX_CLIPPED_FRACTION,
     MAX_TIMING_JITTER,
@@ -246,7 +246,7 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
     try:
         # A UTF-8 byte-order mark (Windows Notepad writes one) is no TOML statement; the data
         # files' reader skips it too, and reads UTF-16 with its mark (Notepad's "Unicode"), as here.
-        text = raw.decode("utf-16") if raw.startswith((b"\xff\xfe", b"\xfe\xff")) else raw.decode("utf-8-sig")
+        text = decode_text(raw)
     except UnicodeDecodeError as exc:
         # It read "invalid TOML ('utf-8' codec can't decode byte 0xd5 in position 0: ...)".
         raise FreqscootError("meta", str(path), f"is not text: byte {exc.start} is not UTF-8 (nor is the file "
