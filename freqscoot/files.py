@@ -59,7 +59,9 @@ def check_not_input(field: str, out: "str | Path", inputs: Iterable["str | Path 
         p = Path(inp)
         if p.exists() and out.exists() and os.path.samefile(p, out):
             raise FreqscootError(field, str(out), "would overwrite an input file; choose another output path")
-        if p.resolve() == out.resolve():
+        # realpath, not Path.resolve: a symbolic-link loop given as an input raised RuntimeError (a
+        # traceback); the reader then says what is wrong with it.
+        if os.path.realpath(p) == os.path.realpath(out):
             raise FreqscootError(field, str(out), "would overwrite an input file; choose another output path")
     return out
 
@@ -85,7 +87,12 @@ def missing_input(path: "str | Path", what: str) -> "str | None":
     path = Path(path)
     if path.is_file():
         return None
-    return f"is a folder, not a {what}" if path.is_dir() else f"{what} not found"
+    if path.is_dir():
+        return f"is a folder, not a {what}"
+    if path.is_symlink():
+        # A link to nothing (or to itself) read as "not found" while `ls` lists it.
+        return f"is a symbolic link to nothing ({os.readlink(path)!r}; broken, or a loop), not a {what}"
+    return f"{what} not found"
 
 
 def decode_text(raw: bytes) -> str:

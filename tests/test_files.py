@@ -84,3 +84,24 @@ def test_a_file_where_the_folder_should_be_is_named(tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert r.stderr.startswith("freqscoot: error: --csv = 'f/x.csv': its folder ") and "is a file, not a folder" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+@pytest.mark.parametrize("target", ["loop_b", "nowhere.toml"])
+def test_an_input_link_to_nothing_is_one_line_not_a_traceback(tmp_path, capsys, target):
+    # A symbolic-link loop given as --config, --meta, --speed or a run raised RuntimeError ("Symlink loop")
+    # in check_not_input, a traceback; a broken link read "not found" though `ls` lists it (session 14).
+    from freqscoot.cli import main
+    from freqscoot.files import check_not_input
+
+    link = tmp_path / "loop_a"
+    link.symlink_to(tmp_path / target)
+    if target == "loop_b":
+        (tmp_path / "loop_b").symlink_to(link)
+    assert check_not_input("--csv", tmp_path / "out.csv", [link]) == tmp_path / "out.csv"
+    (tmp_path / "run.csv").write_text("time_s,deck\n0,1\n0.001,2\n")
+    assert main(["psd", "--config", str(link), "--csv", str(tmp_path / "out.csv")]) == 2
+    assert main(["diagnose", str(tmp_path / "run.csv"), "--meta", str(link), "--json", str(tmp_path / "o.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "Traceback" not in "".join(err)
+    assert err[-1].startswith(f"freqscoot: error: meta = '{link}': is a symbolic link to nothing")
+    assert not (tmp_path / "out.csv").exists() and not (tmp_path / "o.json").exists()
