@@ -168,6 +168,9 @@ def _sha(p):
     # --chunk-size 0 was taken as "not given" (the default 4096), silently (session 14).
     (["sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--chunk-size", "0",
       "--no-progress", "--out", "s.csv"], "chunk_size"),
+    # Tracebacks (session 14): NumPy's "expected non-negative integer"; distributed's "missing port number".
+    (["sweep", "--config", "paper-2.5bar-23kmh", "--lhs", "3", "--range", "speed_kmh=10:20", "--seed", "-1",
+      "--no-progress", "--out", "s.csv"], "seed"),
 ])
 def test_bad_input_one_line_no_traceback(tmp_path, args, field):
     r = run(*args, cwd=tmp_path)
@@ -175,6 +178,17 @@ def test_bad_input_one_line_no_traceback(tmp_path, args, field):
     assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
     assert r.stderr.startswith("freqscoot: error: ") and field in r.stderr
     assert not [p.name for p in tmp_path.iterdir()], "a refused command wrote nothing"
+
+
+def test_a_scheduler_address_that_is_none_is_one_line(tmp_path):
+    # distributed's "ValueError: missing port number in address 'bogus'" was a traceback (session 14).
+    pytest.importorskip("distributed")
+    r = run("sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--scheduler", "bogus",
+            "--no-progress", "--out", "s.csv", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] == ("freqscoot: error: --scheduler = 'bogus': is not a scheduler address, e.g. "
+                                         "tcp://host:8786 (missing port number in address 'bogus')")
+    assert not list(tmp_path.iterdir())
 
 
 def test_bad_toml_and_protected_input(tmp_path):

@@ -60,6 +60,10 @@ def dask_client(scheduler: str | None = None, local: int | None = None, *, proce
         client = distributed.Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise FreqscootError("--scheduler", scheduler, f"cannot connect to the Dask scheduler ({exc})") from None
+    except ValueError as exc:
+        # An address distributed cannot parse ("bogus": "missing port number") was a traceback.
+        raise FreqscootError("--scheduler", scheduler, f"is not a scheduler address, e.g. tcp://host:8786 "
+                             f"({' '.join(str(exc).split())})") from None
     with client:
         yield client
 

@@ -468,6 +468,9 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
         _check_sobol_ranges(cfg, ritems, o)
     check_range("riding_time_h", riding_time_h, 0.0, 24.0, "h")
     chunk_size = _check_count("chunk_size", chunk_size)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        # --seed -1 with --lhs/--sobol ended in NumPy's "expected non-negative integer" traceback.
+        raise FreqscootError("seed", seed, "must be a non-negative integer")
     return SweepSpec(base=cfg.source, base_config=cfg.to_dict(), grid=gtuple, ranges=tuple(ritems), method=method,
                      n=n, seed=int(seed), psd=bool(psd), riding_time_h=float(riding_time_h), chunk_size=chunk_size)
 
