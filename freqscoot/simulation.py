@@ -165,6 +165,10 @@ def simulate(config, duration_s: float, fs: float, seed: int, *, road_class: str
     cfg = load_config(config)
     duration_s = check_positive("duration_s", duration_s)
     fs = check_positive("fs", fs)
+    if not (duration_s + warmup_s) * fs < 2.0 ** 62:
+        # --duration 1e308 overflowed int() (OverflowError, a traceback); fewer samples end in MemoryError.
+        raise FreqscootError("duration_s", duration_s, f"gives {(duration_s + warmup_s) * fs:.3g} samples at fs = "
+                             f"{fs:g} Hz, more than an array can index; ask for less")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise FreqscootError("seed", seed, "must be a non-negative integer")
     model = assemble(cfg.flat())

@@ -165,6 +165,9 @@ def _sha(p):
     # A duration under two samples wrote a header-only run, exit 0 (session 14).
     (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "0.001", "--fs", "400", "--seed", "1",
       "--out", "r.csv"], "duration_s"),
+    # OverflowError: cannot convert float infinity to integer, a traceback (session 14).
+    (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "1e308", "--fs", "400", "--seed", "1",
+      "--out", "r.csv"], "duration_s"),
     # --chunk-size 0 was taken as "not given" (the default 4096), silently (session 14).
     (["sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--chunk-size", "0",
       "--no-progress", "--out", "s.csv"], "chunk_size"),
