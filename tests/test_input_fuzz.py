@@ -144,7 +144,7 @@ def test_calibrate_run_band_above_the_road_cut_off_says_why(tmp_path, capsys):
                "--fmin", "70"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith("freqscoot: error: band = ")
-    assert "road cut-off" in err[0] and "--fmin" in err[0]
+    assert "road cut-off" in err[0] and "--fmin" in err[0] and "lowest speed_kmh" in err[0]
     assert not (tmp_path / "new.toml").exists()
 
 
@@ -496,7 +496,7 @@ def test_time_unit_from_the_sidecar_and_the_hint_when_none_is_stated(tmp_path):
     csv = write(tmp_path, cols, OP)
     with pytest.raises(FreqscootError, match=r"states no unit and was read in seconds.*\[units\] time = \"ms\"") as err:
         read_run(csv, resolution_hz=0.5)
-    assert err.value.field == f"sample rate of {csv.name}" and "\n" not in str(err.value)
+    assert err.value.field == "resolution_hz" and "0.4 Hz rate of RUN.csv" in one_line(err)
     run = read_run(write(tmp_path, cols, {**OP, "units": {"time": "ms"}}), resolution_hz=0.5)
     assert run.sample_rate_hz == pytest.approx(FS) and run.duration_s == pytest.approx(N / FS)
     with pytest.raises(FreqscootError, match="must be one of 's', 'ms'") as err:

@@ -237,7 +237,8 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
                                  f"holds {kept} Welch bin(s) at or below {f_cap:.4g} Hz, the model's lowest road "
                                  f"cut-off v/lambda_min over the bounds less {EDGE_BINS} bins (the fit uses no bin above "
                                  "it: the model has no road input there), of the 8 the fit needs; lower the band's "
-                                 "low edge (--fmin)")
+                                 "low edge (--fmin), or raise the lowest speed_kmh (lower the largest "
+                                 "lambda_min_m) the bounds allow")
         data = data.below(f_cap)
         additive = None if additive is None else additive[:, : data.frequency_hz.size]
         notes.append(f"band cut at {data.frequency_hz[-1]:.2f} Hz, {EDGE_BINS} bins below the model's lowest road "

@@ -1032,9 +1032,8 @@ def read_run(
             hint = (f"; the time column {time_name!r} states no unit and was read in seconds: if it is in ms, us or "
                     f"ns, say so in the sidecar ([units] {time_name} = \"ms\") or its header ('{time_name} [ms]')"
                     if assumed else "")
-            raise FreqscootError(f"sample rate of {data_path.name}", f"{rate:.6g} Hz",
-                                 f"is too low for Welch bins of {resolution_hz:g} Hz (resolution_hz, --resolution: at "
-                                 f"most fs/2 = {rate / 2:.4g} Hz){hint}")
+            raise FreqscootError("resolution_hz", resolution_hz, f"must be <= fs/2 = {rate / 2:.4g} Hz for the "
+                                 f"{rate:.6g} Hz rate of {data_path.name} (--resolution on the command line){hint}")
         run = _drop_short_segments(run, resolution_hz)
     return run
 
