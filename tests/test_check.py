@@ -233,6 +233,19 @@ def test_cli_at_errors_name_the_option_the_nearest_path_and_the_allowed_values(a
     assert len(err) == 1 and err[0].startswith("freqscoot: error: " + needle)
 
 
+@pytest.mark.parametrize("argv, needle", [
+    (["--expect", "pitch=1:10", "--expect", "pitch=2:3"],
+     "--expect = 'pitch=2:3': gives pitch a second band; give each name once"),
+    (["--expect", "pitch=1:10", "--at", "speed_kmh=10", "--at", "speed_kmh=20"],
+     "--at = 'speed_kmh=20': sets speed_kmh a second time; give each parameter once"),
+])
+def test_a_name_given_twice_is_refused_not_the_last_taken(argv, needle, capsys):
+    # The last band / value won silently (session 14).
+    assert main(["check", "--config", CASE, *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0] == "freqscoot: error: " + needle
+
+
 def test_cli_at_takes_the_configurations_text_keys(capsys):
     """--at accepts the non-numeric keys a configuration file accepts (it said "must be a number"):
     the road model switch gives the same numbers as a file with that setting."""

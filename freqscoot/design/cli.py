@@ -98,11 +98,19 @@ def cmd_check(args) -> None:
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
     if args.junit:
         check_not_input("--junit", args.junit, _input_files(args.config))
+    # A name given twice: the last won, silently (--expect pitch=1:10 --expect pitch=2:3 judged 2-3 only).
     expectations = {}
     for spec in args.expect:
         name, band = parse_expect_option(spec)
+        if name in expectations:
+            raise FreqscootError("--expect", spec, f"gives {name} a second band; give each name once")
         expectations[name] = band
-    at = dict(parse_at(s) for s in args.at)
+    at = {}
+    for spec in args.at:
+        name, value = parse_at(spec)
+        if name in at:
+            raise FreqscootError("--at", spec, f"sets {name} a second time; give each parameter once")
+        at[name] = value
     res = check_design(args.config, expectations, at=at, riding_time_h=args.riding_time)
     for o in res.outcomes:
         print(o.line())
