@@ -162,12 +162,36 @@ def _sha(p):
       "--out", "r.txt"], "--out"),
     (["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "nope=3", "--free", "frame.cg_x_m",
       "--out", "c.toml"], "target"),
+    # A duration under two samples wrote a header-only run, exit 0 (session 14).
+    (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "0.001", "--fs", "400", "--seed", "1",
+      "--out", "r.csv"], "duration_s"),
+    # OverflowError: cannot convert float infinity to integer, a traceback (session 14).
+    (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "1e308", "--fs", "400", "--seed", "1",
+      "--out", "r.csv"], "duration_s"),
+    # --chunk-size 0 was taken as "not given" (the default 4096), silently (session 14).
+    (["sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--chunk-size", "0",
+      "--no-progress", "--out", "s.csv"], "chunk_size"),
+    # Tracebacks (session 14): NumPy's "expected non-negative integer"; distributed's "missing port number".
+    (["sweep", "--config", "paper-2.5bar-23kmh", "--lhs", "3", "--range", "speed_kmh=10:20", "--seed", "-1",
+      "--no-progress", "--out", "s.csv"], "seed"),
 ])
 def test_bad_input_one_line_no_traceback(tmp_path, args, field):
     r = run(*args, cwd=tmp_path)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
     assert r.stderr.startswith("freqscoot: error: ") and field in r.stderr
+    assert not [p.name for p in tmp_path.iterdir()], "a refused command wrote nothing"
+
+
+def test_a_scheduler_address_that_is_none_is_one_line(tmp_path):
+    # distributed's "ValueError: missing port number in address 'bogus'" was a traceback (session 14).
+    pytest.importorskip("distributed")
+    r = run("sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--scheduler", "bogus",
+            "--no-progress", "--out", "s.csv", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] == ("freqscoot: error: --scheduler = 'bogus': is not a scheduler address, e.g. "
+                                         "tcp://host:8786 (missing port number in address 'bogus')")
+    assert not list(tmp_path.iterdir())
 
 
 def test_bad_toml_and_protected_input(tmp_path):
@@ -199,6 +223,20 @@ def test_bad_toml_and_protected_input(tmp_path):
         r = run(*args)
         assert r.returncode == 2 and "input file" in r.stderr, args
     assert _sha(tmp_path / "g.html") == before
+
+
+def test_config_file_as_editors_save_it_or_not_text(tmp_path):
+    # A binary file or a UTF-16 one given as --config ended in a UnicodeDecodeError traceback (session 14).
+    text = fs.load_config("paper-2.5bar-23kmh").to_toml()
+    want = run("modes", "--config", "paper-2.5bar-23kmh", "--json").stdout
+    for name, raw in (("bom.toml", b"\xef\xbb\xbf" + text.encode()), ("u16.toml", text.encode("utf-16"))):
+        (tmp_path / name).write_bytes(raw)
+        r = run("modes", "--config", str(tmp_path / name), "--json")
+        assert r.returncode == 0 and r.stdout == want, r.stderr
+    (tmp_path / "bin.toml").write_bytes(b"\x80\x81\xfe binary")
+    r = run("modes", "--config", str(tmp_path / "bin.toml"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+    assert r.stderr.startswith(f"freqscoot: error: config = '{tmp_path / 'bin.toml'}': is not text: byte 0 is not UTF-8")
 
 
 def test_metrics_json_keys():

@@ -107,7 +107,9 @@ def test_magnitude_bound_applies_after_the_unit(tmp_path):
 # --- command-line band options ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("opts, field", [(["--fmin", "nan"], "--fmin"), (["--fmax", "0.5"], "--fmax"),
-                                         (["--fmin", "50", "--fmax", "20"], "--fmax")])
+                                         (["--fmin", "50", "--fmax", "20"], "--fmax"),
+                                         # named "band = (1.0, 300.0)" / the band (session 14), as diagnose names them
+                                         (["--fmax", "300"], "--fmax"), (["--resolution", "50"], "--resolution")])
 def test_calibrate_run_band_options_name_the_option(tmp_path, capsys, opts, field):
     # calibrate --run passed a NaN/reversed band on to the fit; now it is refused before reading.
     from freqscoot.cli import main
@@ -116,6 +118,33 @@ def test_calibrate_run_band_options_name_the_option(tmp_path, capsys, opts, fiel
     rc = main(["calibrate", "--run", str(csv), "--free", "speed_kmh", "--out", str(tmp_path / "new.toml"), *opts])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and err[-1].startswith(f"freqscoot: error: {field} = ") and "Traceback" not in "".join(err)
+    assert not (tmp_path / "new.toml").exists()
+
+
+def test_calibrate_run_fmin_alone_caps_the_default_top(tmp_path, capsys):
+    # --fmin 5 on a 100 Hz run was refused as the band (5, 100) the user never asked for (session 14).
+    from freqscoot.cli import main
+
+    cols = simple_columns()
+    cols = {k: v[::4] for k, v in cols.items()}                 # 100 Hz, 40 s
+    csv = write(tmp_path, cols, OP)
+    rc = main(["calibrate", "--run", str(csv), "--free", "tires.damping_front_Ns_m", "--out", str(tmp_path / "new.toml"),
+               "--fmin", "5"])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "over 5" in err and "-39.8" in err
+
+
+def test_calibrate_run_band_above_the_road_cut_off_says_why(tmp_path, capsys):
+    # It read "band = 'up to 62.7 Hz': holds fewer than 8 Welch bins", without the cause or the fix.
+    from freqscoot.cli import main
+
+    csv = write(tmp_path, simple_columns(), OP)
+    rc = main(["calibrate", "--run", str(csv), "--free", "tires.damping_front_Ns_m", "--out", str(tmp_path / "new.toml"),
+               "--fmin", "70"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("freqscoot: error: band = ")
+    assert "road cut-off" in err[0] and "--fmin" in err[0] and "lowest speed_kmh" in err[0]
     assert not (tmp_path / "new.toml").exists()
 
 
@@ -159,6 +188,19 @@ def test_sidecar_with_utf8_bom_is_read(tmp_path):
     before = meta.read_bytes()
     assert read_run(path).speed_kmh == OP["speed_kmh"]
     assert meta.read_bytes() == before
+
+
+def test_sidecar_in_utf16_is_read_and_a_binary_one_is_said_not_to_be_text(tmp_path):
+    # Notepad's "Unicode" (UTF-16 with a mark) read "invalid TOML ('utf-8' codec can't decode byte 0xff
+    # in position 0: invalid start byte)", though the data file beside it is read in UTF-16 (session 14).
+    path = write(tmp_path, simple_columns(), OP)
+    meta = path.with_suffix(".toml")
+    meta.write_text(meta.read_text(), encoding="utf-16")
+    assert read_run(path).speed_kmh == OP["speed_kmh"]
+    meta.write_bytes(b"\xd5\x01\x9c garbage")
+    with pytest.raises(FreqscootError, match="is not text: byte 0 is not UTF-8") as err:
+        read_run(path)
+    assert err.value.field == "meta" and "codec" not in one_line(err)
 
 
 @pytest.mark.parametrize("key, value, allowed", [
@@ -425,3 +467,42 @@ def test_a_text_cell_in_a_channel_is_noted_with_its_text(tmp_path):
     run = read_run(path)
     (n,) = [n for n in run.notes if "text 'abc'" in n]
     assert n.kind == "gap" and "line 102" in n and "'deck'" in n
+
+
+def test_fs_leaving_too_few_samples_is_refused_naming_fs(tmp_path, capsys):
+    # inspect --fs 0.001 on a 10 s run resampled to 0 samples: NumPy "Mean of empty slice" warnings,
+    # "removed DC offset of nan" and "0 samples = 0 s", exit 0 (session 14).
+    import warnings
+
+    from freqscoot.cli import main
+
+    csv = write(tmp_path, simple_columns(), OP)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(FreqscootError, match=r"leaves 0 sample\(s\).*at least ([\d.]+) Hz") as err:
+            read_run(csv, fs=0.001)
+    assert err.value.field == "--fs" and "\n" not in str(err.value)
+    least = float(str(err.value).rsplit("at least ", 1)[1].split()[0])
+    assert read_run(csv, fs=least).n_samples >= 4                  # the rate it names is enough
+    assert main(["inspect", str(csv), "--fs", "0.001"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("freqscoot: error: --fs = ")
+
+
+def test_time_unit_from_the_sidecar_and_the_hint_when_none_is_stated(tmp_path):
+    # A clock in ms under a plain "time" header was read in seconds (0.4 Hz for a 400 Hz record): the
+    # error read "resolution_hz = 0.5: must be <= fs/2 = 0.2 Hz", and [units] time = "ms" was ignored.
+    cols = simple_columns()
+    cols = {"time": cols.pop("time_s") * 1000.0, **cols}
+    csv = write(tmp_path, cols, OP)
+    with pytest.raises(FreqscootError, match=r"states no unit and was read in seconds.*\[units\] time = \"ms\"") as err:
+        read_run(csv, resolution_hz=0.5)
+    assert err.value.field == "resolution_hz" and "0.4 Hz rate of RUN.csv" in one_line(err)
+    run = read_run(write(tmp_path, cols, {**OP, "units": {"time": "ms"}}), resolution_hz=0.5)
+    assert run.sample_rate_hz == pytest.approx(FS) and run.duration_s == pytest.approx(N / FS)
+    with pytest.raises(FreqscootError, match="must be one of 's', 'ms'") as err:
+        read_run(write(tmp_path, cols, {**OP, "units": {"time": "g"}}))
+    assert err.value.field == "units.time"
+    cols = {"time [ms]": cols.pop("time"), **cols}
+    with pytest.raises(FreqscootError, match="contradicts the header of the time column") as err:
+        read_run(write(tmp_path, cols, {**OP, "units": {"time": "s"}}))
+    assert read_run(write(tmp_path, cols, OP)).sample_rate_hz == pytest.approx(FS)

@@ -55,6 +55,7 @@ other key of the sidecar (``case``, ``road_class``, ``seed``, ...) is kept in
 from __future__ import annotations
 
 import difflib
+import math
 import tomllib
 from collections import Counter
 from dataclasses import dataclass, field, replace
@@ -65,7 +66,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from freqscoot.errors import MISSING, FreqscootError, check_positive, missing_extra
-from freqscoot.files import missing_input
+from freqscoot.files import decode_text, missing_input
 from freqscoot.measured.checks import (
     MAX_CLIPPED_FRACTION,
     MAX_TIMING_JITTER,
@@ -241,12 +242,18 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
             "meta", str(path), f"{problem}; write RUN.toml next to the data file "
             "or name it (--meta on the command line, meta= in Python)"
         )
+    raw = path.read_bytes()
     try:
-        raw = path.read_bytes()
         # A UTF-8 byte-order mark (Windows Notepad writes one) is no TOML statement; the data
-        # files' reader skips it too.
-        return tomllib.loads(raw.decode("utf-8-sig"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        # files' reader skips it too, and reads UTF-16 with its mark (Notepad's "Unicode"), as here.
+        text = decode_text(raw)
+    except UnicodeDecodeError as exc:
+        # It read "invalid TOML ('utf-8' codec can't decode byte 0xd5 in position 0: ...)".
+        raise FreqscootError("meta", str(path), f"is not text: byte {exc.start} is not UTF-8 (nor is the file "
+                             "UTF-16 with a byte-order mark); a sidecar is a TOML text file, saved as UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
 
 
@@ -589,12 +596,38 @@ def _speed_factor(sidecar: dict, column: str) -> float:
     return factor
 
 
-def _seconds(column: np.ndarray, name: str, table_increment: bool = False) -> tuple[np.ndarray, float, str]:
-    """Time [s] of a time column by its header unit, the origin subtracted [s], and the unit."""
+def _time_unit(sidecar: dict, name: str) -> float | None:
+    """Factor to seconds [s/unit] that the sidecar's ``[units]`` table gives the time column ``name``,
+    or None when it gives none (``[units] time = "ms"`` was accepted and ignored: the clock was read
+    in seconds, 1000× slow). A unit that is no time unit, or one the header contradicts, is refused."""
+    from freqscoot.measured.formats import TIME_UNITS, base_name, header_unit, time_factor
+
+    spec = sidecar.get("units")
+    if not isinstance(spec, dict):
+        return None
+    key = next((k for k in (name, base_name(name)) if k in spec), None)
+    if key is None:
+        return None
+    value = spec[key]
+    factor = TIME_UNITS.get(value.strip().lower()) if isinstance(value, str) else None
+    if factor is None:
+        raise FreqscootError(f"units.{key}", value, f"is the unit of the time column {name!r}: must be one of "
+                             "'s', 'ms', 'us' or 'ns'")
+    stated = time_factor(name)
+    if stated is not None and stated != factor:
+        raise FreqscootError(f"units.{key}", value, f"contradicts the header of the time column {name!r} "
+                             f"({header_unit(name)}); remove it from the sidecar or fix the header")
+    return factor
+
+
+def _seconds(column: np.ndarray, name: str, table_increment: bool = False,
+             factor: float | None = None) -> tuple[np.ndarray, float, str]:
+    """Time [s] of a time column by its header unit (or ``factor`` [s/unit], the sidecar's), the
+    origin subtracted [s], and the unit."""
     from freqscoot.measured.formats import header_unit, time_factor
 
-    factor = time_factor(name) or 1.0
-    unit = header_unit(name) if time_factor(name) else "s"
+    unit = header_unit(name) if time_factor(name) else "s" if factor is None else "sidecar"
+    factor = factor or time_factor(name) or 1.0
     if column.dtype.kind == "i":
         # Integer clocks (ns since boot or epoch): subtract the first in integers, exactly.
         origin = int(column[0])
@@ -732,7 +765,7 @@ def read_run(
 
     origin_s = 0.0
     if time_name is not None:
-        time_s, origin_s, _ = _seconds(columns[time_name], time_name)
+        time_s, origin_s, _ = _seconds(columns[time_name], time_name, factor=_time_unit(sidecar, time_name))
         time_label = time_name
     else:
         stated = {table.increments[c] for c in used if c in table.increments}
@@ -899,6 +932,16 @@ def read_run(
         out_t, res_ch, out_seg, m, n_resampled = resample_segments(
             time_s, {**verticals, **axes}, segments, target, rate_in, max_jitter=None if fs else max_jitter,
             keep_rate=KEEP_RATE if qclock is not None else None)
+        longest_out = max((b - a for a, b in out_seg), default=0)
+        if longest_out < 4:
+            # --fs 0.001 on a 30 s run left 0 samples, and went on to NumPy's "Mean of empty slice"
+            # warnings, an offset of nan and "0 samples = 0 s at 0.001 Hz".
+            stretch = max(float(time_s[b - 1] - time_s[a]) for a, b in segments)
+            raise FreqscootError("--fs" if fs is not None else "path", f"{target:g} Hz" if fs is not None else str(data_path),
+                                 f"leaves {out_t.size} sample(s), at most {longest_out} in a row, of a record whose "
+                                 f"longest gap-free stretch is {stretch:.4g} s; a run needs 4 or more consecutive "
+                                 f"samples: give a rate of at least {_round_up(3 / stretch):.3g} Hz" if stretch > 0 else
+                                 "leaves fewer than 4 consecutive samples")
         out_axes = {k: res_ch[k] - np.mean(res_ch[k]) for k in axes}
         rate = float(target)
         notes += axis_notes + channel_notes
@@ -982,8 +1025,24 @@ def read_run(
         **operating_point,
     )
     if resolution_hz is not None:
+        if resolution_hz > rate / 2:
+            # It read "resolution_hz = 0.5: must be <= fs/2 = 0.2 Hz" for a clock in ms read as seconds.
+            from freqscoot.measured.formats import time_factor
+            assumed = time_name is not None and time_factor(time_name) is None and _time_unit(sidecar, time_name) is None
+            hint = (f"; the time column {time_name!r} states no unit and was read in seconds: if it is in ms, us or "
+                    f"ns, say so in the sidecar ([units] {time_name} = \"ms\") or its header ('{time_name} [ms]')"
+                    if assumed else "")
+            raise FreqscootError("resolution_hz", resolution_hz, f"must be <= fs/2 = {rate / 2:.4g} Hz for the "
+                                 f"{rate:.6g} Hz rate of {data_path.name} (--resolution on the command line){hint}")
         run = _drop_short_segments(run, resolution_hz)
     return run
+
+
+def _round_up(x: float, digits: int = 3) -> float:
+    """``x`` > 0 rounded up to ``digits`` significant digits (a lower bound printed as it is met:
+    "at least 0.1 Hz" for 0.10001 Hz read as a rate that fails)."""
+    scale = 10.0 ** (digits - 1 - math.floor(math.log10(x)))
+    return math.ceil(x * scale) / scale
 
 
 def _slow_text(slow: np.ndarray, no_speed: np.ndarray, profile) -> str:
