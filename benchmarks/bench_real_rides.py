@@ -414,21 +414,21 @@ def consistency(res: dict) -> dict:
     print("Causes named (rides naming it / rides): " + ", ".join(f"{c} {k}/{n}" for c, k in
                                                                  sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))))
     out["causes"] = counts
-    met = {}
-    for r in ok.values():
-        for f in r["findings"]:
-            m = met.setdefault(f["cause"], [0, 0])
-            m[0] += f.get("gain_criterion_met") is True
-            m[1] += 1
+    def tally(key):
+        """``{cause: [findings whose key is True, findings]}`` over the rides."""
+        out_ = {}
+        for r in ok.values():
+            for f in r["findings"]:
+                m = out_.setdefault(f["cause"], [0, 0])
+                m[0] += f.get(key) is True
+                m[1] += 1
+        return out_
+
+    met = tally("gain_criterion_met")
     print("Findings meeting the gain criterion (issue #8 item 5; accepted by the information criterion and the "
           "held-out half regardless): " + ", ".join(f"{c} {k}/{n_}" for c, (k, n_) in sorted(met.items())))
     out["gain_criterion_met"] = met
-    robust = {}
-    for r in ok.values():
-        for f in r["findings"]:
-            m = robust.setdefault(f["cause"], [0, 0])
-            m[0] += f.get("split_robust") is True
-            m[1] += 1
+    robust = tally("split_robust")
     print("Findings confirmed at the 40 % and 60 % splits as well as at halves (split_robust; the others are "
           "marginal): " + ", ".join(f"{c} {k}/{n_}" for c, (k, n_) in sorted(robust.items()))
           + f"; all {sum(k for k, _ in robust.values())}/{sum(n_ for _, n_ in robust.values())}")

@@ -14,3 +14,17 @@ def load(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def pavement_data(tmp_path: Path, duration_s: float, name: str = "20990101_000000") -> Path:
+    """A ``pavement_data`` folder with one session in the public pavement set's layout
+    (:func:`ride_fixtures.pavement_session`) and no sidecar: the scripts write their own."""
+    try:
+        import ride_fixtures as rf
+    except ImportError:  # pragma: no cover
+        from tests import ride_fixtures as rf
+    session = tmp_path / "pavement_data" / name
+    session.mkdir(parents=True)
+    rf.pavement_session(session, name=name, duration_s=duration_s)
+    (session / f"{name}.toml").unlink()
+    return session.parent

@@ -9,10 +9,8 @@ import pytest
 
 try:
     import benchmark_scripts
-    import ride_fixtures as rf
 except ImportError:  # pragma: no cover
     from tests import benchmark_scripts
-    from tests import ride_fixtures as rf
 
 
 @pytest.fixture(scope="module")
@@ -27,12 +25,9 @@ def test_skips_cleanly_without_data(bench, tmp_path, capsys):
 
 def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):
     name = "20990101_000000"
-    session = tmp_path / "pavement_data" / name
-    session.mkdir(parents=True)
-    rf.pavement_session(session, name=name, duration_s=30.0)
-    (session / f"{name}.toml").unlink()          # the script writes its own sidecar
+    data = benchmark_scripts.pavement_data(tmp_path, 30.0, name)
     out_json = tmp_path / "res.json"
-    assert bench.main(["--data", str(session.parent), "--json", str(out_json)]) == 0
+    assert bench.main(["--data", str(data), "--json", str(out_json)]) == 0
     assert f"| {name} |" in capsys.readouterr().out
     res = json.loads(out_json.read_text())
     r = res["sessions"][name]

@@ -26,12 +26,9 @@ def test_skips_cleanly_without_data(bench, tmp_path, capsys):
 
 def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):
     name = "20990101_000000"
-    session = tmp_path / "pavement_data" / name
-    session.mkdir(parents=True)
-    rf.pavement_session(session, name=name, duration_s=40.0)
-    (session / f"{name}.toml").unlink()          # the script writes its own sidecar
+    data = benchmark_scripts.pavement_data(tmp_path, 40.0, name)
     out_json = tmp_path / "res.json"
-    assert bench.main(["--data", str(session.parent), "--sensitivity", "0", "--json", str(out_json)]) == 0
+    assert bench.main(["--data", str(data), "--sensitivity", "0", "--json", str(out_json)]) == 0
     out = capsys.readouterr().out
     row = next(line for line in out.splitlines() if line.startswith(f"| {name} |"))
     assert "FAILED" not in row, row

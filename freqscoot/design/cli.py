@@ -89,6 +89,18 @@ def _input_files(*values) -> list:
     return [config_input(v) for v in values]
 
 
+
+def _once(option: str, specs, parse, twice: str) -> dict:
+    """``{name: value}`` of the ``option`` specs, each parsed to ``(name, value)``; a name given twice is
+    refused with ``twice`` (a format string taking the name)."""
+    out = {}
+    for spec in specs:
+        name, value = parse(spec)
+        if name in out:
+            raise FreqscootError(option, spec, twice.format(name))
+        out[name] = value
+    return out
+
 def cmd_check(args) -> None:
     from ..errors import check_range
     from ..files import check_not_input, write_text
@@ -99,18 +111,8 @@ def cmd_check(args) -> None:
     if args.junit:
         check_not_input("--junit", args.junit, _input_files(args.config))
     # A name given twice: the last won, silently (--expect pitch=1:10 --expect pitch=2:3 judged 2-3 only).
-    expectations = {}
-    for spec in args.expect:
-        name, band = parse_expect_option(spec)
-        if name in expectations:
-            raise FreqscootError("--expect", spec, f"gives {name} a second band; give each name once")
-        expectations[name] = band
-    at = {}
-    for spec in args.at:
-        name, value = parse_at(spec)
-        if name in at:
-            raise FreqscootError("--at", spec, f"sets {name} a second time; give each parameter once")
-        at[name] = value
+    expectations = _once("--expect", args.expect, parse_expect_option, "gives {} a second band; give each name once")
+    at = _once("--at", args.at, parse_at, "sets {} a second time; give each parameter once")
     res = check_design(args.config, expectations, at=at, riding_time_h=args.riding_time)
     for o in res.outcomes:
         print(o.line())
