@@ -7,6 +7,7 @@ allowed``, and exit status 2; nothing prints a traceback for bad input.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import io
 import json
@@ -328,6 +329,10 @@ def _warning_printer():
     return show
 
 
+#: OSError numbers that say the path given cannot name a file.
+_BAD_PATH_ERRNOS = (errno.ENAMETOOLONG, errno.ENOTDIR)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -345,7 +350,9 @@ def main(argv=None) -> int:
         return 1
     except OSError as exc:
         print(f"freqscoot: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return 1
+        # A path that cannot name a file (too long, or through a file as if a folder) is bad input
+        # (exit 2, as a FreqscootError); anything else the system refused is not the user's input.
+        return 2 if exc.errno in _BAD_PATH_ERRNOS else 1
     except MemoryError as exc:
         print(f"freqscoot: error: out of memory ({exc or 'allocation failed'}); ask for less "
               "(a shorter --duration, a lower --fs, a smaller sweep or chunk)", file=sys.stderr)

@@ -297,3 +297,17 @@ def test_closed_pipe_is_quiet():
     err = p.stderr.read().decode()
     p.wait(timeout=60)
     assert "Traceback" not in err and "Error" not in err
+
+
+def test_a_path_that_cannot_name_a_file_is_bad_input(tmp_path, capsys):
+    # A file name longer than the system allows, or a path through a file: one line, exit 2 (bad
+    # input, as every FreqscootError), not 1 (the system refusing something that is not the input).
+    long_name = tmp_path / ("a" * 300 + ".csv")
+    assert main(["psd", "--config", "paper-2.5bar-23kmh", "--csv", str(long_name)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "too long" in err[0].lower()
+    a_file = tmp_path / "f.txt"
+    a_file.write_text("x")
+    assert main(["psd", "--config", str(a_file / "case.toml"), "--csv", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a directory" in err[0].lower()
