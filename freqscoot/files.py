@@ -7,6 +7,7 @@ a half-written file, and a reader never sees one.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import tempfile
@@ -31,17 +32,20 @@ def _not_writable(field: str, given: "str | Path", parent: Path, exc: OSError) -
 
 
 def check_writable(field: str, out: "str | Path") -> Path:
-    """Raise now, before any work, if ``out`` could not be written later: its folder is created
-    (as writing would create it) and a temporary file is made in it and removed at once, so a
-    read-only or virtual file system, a missing permission or a file in the way fails here.
+    """Raise now, before any work, if ``out`` could not be written later: a temporary file is made
+    in the nearest folder of its path that exists, and removed at once, so a read-only or virtual
+    file system, a missing permission or a file in the way fails here. Folders still missing are
+    not made here but by the write (:func:`atomic_open`): a run refused later leaves none behind.
     ``out`` itself is not touched."""
     out = Path(out)
     if out.is_dir():
         raise FreqscootError(field, str(out), "is a directory; give a file name")
     parent = Path(os.path.realpath(out)).parent
+    probe = next((p for p in (parent, *parent.parents) if p.exists() or p.is_symlink()), parent)
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".check", dir=parent)
+        if not probe.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(probe))
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".check", dir=probe)
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:

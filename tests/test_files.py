@@ -58,8 +58,8 @@ def test_unwritable_targets_name_the_field(tmp_path):
 def test_outputs_are_checked_before_any_work(tmp_path):
     # check_not_input, which every command runs on its outputs before reading anything, also refuses an
     # output that could not be written at the end (a newcomer's --json under a missing system folder was
-    # refused only after a 6 s diagnosis). A missing folder below a writable one is created (as writing
-    # would create it); no file is left behind.
+    # refused only after a 6 s diagnosis). A missing folder below a writable one passes the check but is
+    # made only by the write, so a run refused after the check leaves no empty folder; no file is left behind.
     from freqscoot.files import check_not_input
 
     blocker = tmp_path / "file"
@@ -69,7 +69,10 @@ def test_outputs_are_checked_before_any_work(tmp_path):
     with pytest.raises(FreqscootError, match="--json = .*is a directory"):
         check_not_input("--json", tmp_path, [])
     assert check_not_input("--json", tmp_path / "new" / "dir" / "o.json", []) == tmp_path / "new" / "dir" / "o.json"
-    assert (tmp_path / "new" / "dir").is_dir() and list((tmp_path / "new" / "dir").iterdir()) == []
+    assert not (tmp_path / "new").exists() and sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+    with atomic_open(tmp_path / "new" / "dir" / "o.json", field="--json") as fh:
+        fh.write("{}")
+    assert (tmp_path / "new" / "dir" / "o.json").read_text() == "{}"
     with pytest.raises(FreqscootError, match="--json = '/proc/nope/o.json': cannot be written"):
         check_not_input("--json", "/proc/nope/o.json", [])          # a virtual file system (the newcomer's case)
 
@@ -105,3 +108,16 @@ def test_an_input_link_to_nothing_is_one_line_not_a_traceback(tmp_path, capsys, 
     assert "Traceback" not in "".join(err)
     assert err[-1].startswith(f"freqscoot: error: meta = '{link}': is a symbolic link to nothing")
     assert not (tmp_path / "out.csv").exists() and not (tmp_path / "o.json").exists()
+
+
+def test_a_refused_run_leaves_no_output_folder(tmp_path, capsys):
+    # The outputs' check ran first and made their folder; the run was then refused (a file with a
+    # header and no rows), and the empty folder stayed behind.
+    from freqscoot.cli import main
+
+    run = tmp_path / "run.csv"
+    run.write_text("time,deck\n")
+    run.with_suffix(".toml").write_text("speed_kmh = 20.0\ntire_pressure_bar = 2.5\nrider_mass_kg = 75.0\n")
+    assert main(["diagnose", str(run), "--json", str(tmp_path / "new" / "d.json")]) == 2
+    assert "error" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()
