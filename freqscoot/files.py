@@ -87,7 +87,8 @@ def config_input(config) -> "Path | None":
 
 def missing_input(path: "str | Path", what: str) -> "str | None":
     """Why ``path`` cannot be read as ``what`` (e.g. "data file"), or None when it is a file: a
-    folder is said to be one (it read as "not found"), anything else missing is "not found"."""
+    folder, a broken link and a device or pipe are said to be one (they read as "not found"),
+    anything else missing is "not found"."""
     path = Path(path)
     if path.is_file():
         return None
@@ -96,6 +97,9 @@ def missing_input(path: "str | Path", what: str) -> "str | None":
     if path.is_symlink():
         # A link to nothing (or to itself) read as "not found" while `ls` lists it.
         return f"is a symbolic link to nothing ({os.readlink(path)!r}; broken, or a loop), not a {what}"
+    if path.exists():
+        # A device, pipe or socket (/dev/null read as "not found").
+        return f"is not a regular file (a device, pipe or socket), not a {what}"
     return f"{what} not found"
 
 

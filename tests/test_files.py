@@ -121,3 +121,12 @@ def test_a_refused_run_leaves_no_output_folder(tmp_path, capsys):
     assert main(["diagnose", str(run), "--json", str(tmp_path / "new" / "d.json")]) == 2
     assert "error" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_a_device_as_an_input_is_named_as_one(tmp_path):
+    # /dev/null as --meta read "sidecar TOML not found", though it exists.
+    from freqscoot.files import missing_input
+
+    assert missing_input("/dev/null", "sidecar TOML") == \
+        "is not a regular file (a device, pipe or socket), not a sidecar TOML"
+    assert missing_input(tmp_path / "absent.toml", "sidecar TOML") == "sidecar TOML not found"
