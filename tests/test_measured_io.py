@@ -495,3 +495,14 @@ def test_real_simulate_output_reads_cleanly(tmp_path):
     assert run.locations == LOCATIONS and run.sample_rate_hz == 500.0 and run.n_samples == 10_000
     assert run.notes == ()
     assert run.metadata["seed"] == 1 and run.speed_kmh == 23.0
+
+
+def test_a_column_empty_in_every_row_is_named(tmp_path):
+    # "0," in every row reads as one value and a trailing separator: the message said only that the
+    # rows have 1 value for 2 columns; it now asks whether the last column is empty.
+    from freqscoot.measured.formats import read_text_table
+
+    p = tmp_path / "speed.csv"
+    p.write_text("time_s,speed_kmh\n" + "".join(f"{k},\n" for k in range(20)))
+    with pytest.raises(FreqscootError, match="is the column 'speed_kmh' empty in every row"):
+        read_text_table(p, what="speed", field="--speed")

@@ -402,8 +402,10 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
     if width < len(names) or frame.shape[0] == 0:
         if frame.shape[0] == 0:
             raise FreqscootError(field, str(path), f"{what} file has a header but no data rows")
+        # A last column empty in every row ("0,") reads as a trailing separator: say that it may be.
+        empty = f"; is the column {names[width]!r} empty in every row?" if width == len(names) - 1 else ""
         raise FreqscootError(field, str(path),
-                             f"{what} rows have {width} values but the header names {len(names)} columns")
+                             f"{what} rows have {width} values but the header names {len(names)} columns{empty}")
     columns, text_cells = {}, {}
     for j, name in enumerate(names):
         col = frame.iloc[:, j]
