@@ -8,7 +8,8 @@
    own hidden-effect run (an unmodelled mode); :data:`TIMED_RUNS`.
 2. The detection table on the test bench: per named effect N seeds, plus M seeds with no
    named effect (60 s at 1 kHz): hit rate, runs with a false narrow finding, median
-   frequency error, median gain (on the band the issue judges), gain criterion, median time.
+   frequency error, median gain (on the band the issue judges), gain criterion, median time;
+   and how many of the findings are split-robust (the named effects' own, and the others).
 3. The same table on the project's own model (:mod:`freqscoot.diagnosis.generator`).
 4. ``--sizes``: detection and gain against effect size on the bench (size scale s = 0.1…1).
 """
@@ -71,14 +72,26 @@ def timing():
     print()
 
 
-def bench_table(seeds, clean_seeds):
+def _tally_split(robust: dict, res: dict, named: str | None) -> None:
+    """Add ``res``'s findings to ``robust`` {kind: [split-robust, all]}: the named effect's own finding,
+    or any other finding (``acceptance.split_robustness``)."""
+    for f in res["findings"]:
+        m = robust.setdefault("named effect" if f["cause"] == named else "other findings", [0, 0])
+        m[0] += f["evidence"].get("split_robust") is True
+        m[1] += 1
+
+
+def bench_table(seeds, clean_seeds, robust: dict | None = None):
     """One row per bench effect (under its riding condition, ``scoring.BENCH_CONDITIONS``),
-    and the runs without one under each condition used."""
+    and the runs without one under each condition used. ``robust`` (a dict) collects how many
+    findings are split-robust (:func:`_tally_split`)."""
+    robust = {} if robust is None else robust
     table = []
     for cause in BENCH_EFFECTS:
         graded, times = [], []
         for s in seeds:
-            g, _, t = run_bench(s, (cause,), **BENCH_CONDITIONS.get(cause, {}))
+            g, res, t = run_bench(s, (cause,), **BENCH_CONDITIONS.get(cause, {}))
+            _tally_split(robust, res, cause)
             graded.append(g)
             times.append(t)
         row = summary_rows(cause, graded, times)
@@ -88,7 +101,8 @@ def bench_table(seeds, clean_seeds):
     for label, cond in (("none", {}), ("none (quiet run)", QUIET)):
         graded, times = [], []
         for s in clean_seeds:
-            g, _, t = run_bench(s, (), **cond)
+            g, res, t = run_bench(s, (), **cond)
+            _tally_split(robust, res, None)
             graded.append(g)
             times.append(t)
         row = summary_rows("none", graded, times)
@@ -135,8 +149,11 @@ def main():
         if not args.skip_bench:
             t = time.perf_counter()
             print("Test bench (60 s, 1 kHz):\n")
-            print(markdown_summary(bench_table(range(args.seeds), range(100, 100 + args.clean_seeds))))
+            robust = {}
+            print(markdown_summary(bench_table(range(args.seeds), range(100, 100 + args.clean_seeds), robust)))
             print(f"\n({args.seeds} seeds per effect, {args.clean_seeds} without; {time.perf_counter() - t:.0f} s)\n")
+            print("Split-robust findings (their held-out check also passes at a 40 % and a 60 % split): "
+                  + ", ".join(f"{k} {a}/{n}" for k, (a, n) in sorted(robust.items())) + "\n")
         if not args.skip_own:
             t = time.perf_counter()
             print("Own model (hidden-effect generator, 60 s, 1 kHz):\n")
