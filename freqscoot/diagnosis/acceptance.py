@@ -4,7 +4,9 @@ Each candidate is scored by the drop in misfit it buys, in independent-bin chi-s
 units, less the Bayesian information criterion's price ``k·ln(n_eff)`` of its k
 parameters (``n_eff`` = independent bins). The best candidate with a positive score
 is then refitted on the first half of the record and must also lower the misfit on
-the second half (split-half check); else the next best is tried.
+the second half (split-half check); else the next best is tried. An accepted finding whose
+check fails when the record is split at 40 % or 60 % instead is marked marginal
+(:func:`split_robustness`).
 
 Estimation noise alone lowers the chi-square of a k-parameter fit by about k, far less
 than ``k·ln(n_eff)`` (≈ 7k for 4 channels × 200 bins), so runs the model explains get
@@ -142,9 +144,11 @@ def split_robustness(cand, other_halves, state: ModelState) -> dict:
     ``other_halves`` {fraction: halves or None} (:func:`halves`). A finding is split-robust when
     its extension, fitted on the first part, also lowers the misfit of the rest at every split
     (Δχ² None where no split could be made, −∞ where the cause finds nothing on the first part;
-    ``split_robust`` None when no split could be made at all). On 22 real rides about a quarter of the findings came and
-    went as the one split moved between 40 and 60 % of the record (docs/real-rides.md): their
-    held-out gain is near zero, so whether they pass is the split's chance, not the data's verdict.
+    ``split_robust`` None when no split could be made at all). On 22 real rides about a quarter
+    of the findings came and went as the one split moved between 40 and 60 % of the record
+    (docs/diagnosis.md, "Marginal findings"): their held-out gain is near zero, so whether they
+    pass is the split's chance, not the data's verdict. A finding that is not split-robust is
+    reported as *marginal*; it stays accepted.
     """
     gains = {f"{fr:g}": holdout_gain(cand, h, state) for fr, h in other_halves.items()}
     known = [g for g in gains.values() if g is not None]
