@@ -504,21 +504,32 @@ def consistency(res: dict) -> dict:
             if f.get("parameter"):
                 est = f["parameters"].get(f["parameter"])
                 by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"],
-                                                                 f.get("model_value")))
+                                                                 f.get("model_value"), f.get("split_robust")))
     for p, rows in sorted(by_param.items()):
         txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [no interval]") for _, e, iv, *_ in rows)
         good, pairs, common = _consistent_pairs([(e, iv) for _, e, iv, *_ in rows])
         ivs = [iv for _, _, iv, *_ in rows if iv]
         outside = [name for name, e, iv, *_ in rows if iv and not iv[0] <= e <= iv[1]]
         model = rows[0][4]
-        covers_model = sum(1 for *_, iv, _, m in rows if iv and m is not None and iv[0] <= m <= iv[1])
+        covers_model = sum(1 for _, _, iv, _, m, _ in rows if iv and m is not None and iv[0] <= m <= iv[1])
         ests = np.array([e for _, e, *_ in rows], dtype=float)
         print(f"  {p} ({rows[0][3]}, {len(rows)} rides; model {model if model is None else f'{model:.4g}'}): {txt}; "
               f"median {np.median(ests):.4g}; intervals containing the model's value {covers_model}/{len(ivs)}; "
               f"consistent pairs {good}/{pairs}; "
               f"one value inside all intervals: {'yes' if common else 'no'}"
               + (f"; estimate outside its own interval: {', '.join(outside)}" if outside else ""))
+        # The same over the split-robust findings only (the marginal ones are the data's coin flips).
+        robust = [(e, iv) for _, e, iv, _, _, r in rows if r is True]
+        if len(robust) < len(rows):
+            g_r, p_r, c_r = _consistent_pairs(robust)
+            est_r = [e for e, _ in robust]
+            print(f"    split-robust only ({len(robust)} rides"
+                  + (f", {min(est_r):.4g}-{max(est_r):.4g}" if est_r else "") + f"): consistent pairs {g_r}/{p_r}; "
+                  f"one value inside all intervals: {'yes' if c_r else 'no'}")
+        else:
+            g_r, p_r = good, pairs
         out["calibration"][p] = {"rows": rows, "consistent_pairs": [good, pairs], "common_value": common,
+                                 "consistent_pairs_split_robust": [g_r, p_r],
                                  "outside_own_interval": outside, "model_value": model,
                                  "intervals_containing_model": [covers_model, len(ivs)], "median": float(np.median(ests))}
     # Noise floors.

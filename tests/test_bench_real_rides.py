@@ -102,3 +102,22 @@ def test_mode_trend_needs_more_than_one_speed(bench):
         {"cause": "frame_mismatch", "mode": "rear_wheel", "frequency_hz": 40.0 + np.sin(k)}]}
         for d in (1, 2) for k in range(4)}
     assert bench.mode_speed_trend(ok) == {}
+
+
+def test_calibration_consistency_is_also_given_over_the_split_robust_findings(bench, capsys):
+    # Three rides' front-tire damping: two split-robust estimates that agree, one marginal outlier
+    # whose interval excludes them; over all rides 1 of 3 pairs agree, over the robust ones 1 of 1.
+    def ride(est, iv, robust):
+        finding = {"cause": "damping_mismatch", "frequency_hz": 23.0, "channels": ["handlebar"],
+                   "parameter": "tires.damping_front_Ns_m",
+                   "parameters": {"tires.damping_front_Ns_m": est, "model_value": 100.0}, "interval_95": iv,
+                   "model_value": 100.0, "split_robust": robust, "mode": "front_wheel", "model_mode_hz": 20.9,
+                   "gain_criterion_met": False}
+        return {"part": "bmi160", "speed": {"mean_kmh": 20.0}, "road": {"class": "A"},
+                "error_db": {"before": 4.0, "after": 2.0}, "seconds": 3.0, "findings": [finding]}
+
+    res = {"sessions": {"a": ride(150.0, [100.0, 220.0], True), "b": ride(170.0, [120.0, 240.0], True),
+                        "c": ride(430.0, [300.0, 800.0], False)}}
+    out = bench.consistency(res)["calibration"]["tires.damping_front_Ns_m"]
+    assert out["consistent_pairs"] == [1, 3] and out["consistent_pairs_split_robust"] == [1, 1]
+    assert "split-robust only (2 rides, 150-170): consistent pairs 1/1" in capsys.readouterr().out
