@@ -177,8 +177,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     ctx = Context(measured_spectra(rec.channels, rec.sample_rate_hz, band=band, resolution_hz=resolution_hz,
                                    segments=rec.segment_ranges), cache, rec, speed_ratios(source))
     split = halves(rec, band, resolution_hz, cache, speed_ratios(source)) if holdout else None
-    others = {fr: halves(rec, band, resolution_hz, cache, speed_ratios(source), fr) for fr in OTHER_SPLITS} \
-        if holdout else {}
+    others = None                   # the other splits' halves, made at the first acceptance (split_robustness)
     state0 = ctx.initial_state(cfg)
     state = state0
     err0 = ctx.error_db(state0)
@@ -200,6 +199,9 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         if accepted is None:
             break
         score, d, cand, ho = accepted
+        if others is None:
+            others = {fr: halves(rec, band, resolution_hz, cache, speed_ratios(source), fr)
+                      for fr in OTHER_SPLITS} if holdout else {}
         new_err = ctx.error_db(cand.state)
         gains = {c: err[c] - new_err[c] for c in ctx.channels}
         local = affected_band_gain_db(ctx, state, cand.state, cand.channels)
