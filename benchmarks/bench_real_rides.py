@@ -265,7 +265,8 @@ def findings_of(d: dict) -> list[dict]:
 
 def _finding_text(f: dict) -> str:
     at = f" @ {f['frequency_hz']:.2f} Hz" if f["frequency_hz"] else ""
-    iv = f" 95% [{f['interval_95'][0]:.4g}, {f['interval_95'][1]:.4g}]" if f.get("interval_95") else ""
+    iv = (f" 95% [{f['interval_95'][0]:.4g}, {f['interval_95'][1]:.4g}]" if f.get("interval_95")
+          else " unidentified: no estimate" if f.get("parameter") else "")
     mode = f" [{f['mode']} mode, model {f['model_mode_hz']:.1f} Hz]" if f.get("model_mode_hz") else ""
     crit = "" if f.get("gain_criterion_met") is not False else " (gain criterion not met)"
     if f.get("leak_bound"):
@@ -506,15 +507,19 @@ def consistency(res: dict) -> dict:
                 by_param.setdefault(f["parameter"], []).append((name, est, f.get("interval_95"), f["cause"],
                                                                  f.get("model_value"), f.get("split_robust")))
     for p, rows in sorted(by_param.items()):
-        txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [no interval]") for _, e, iv, *_ in rows)
+        # A calibration without an interval is one the final model does not identify: its value is
+        # no estimate, so it is listed as such and kept out of the median (the pairs need intervals).
+        txt = ", ".join(f"{e:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else " [unidentified]") for _, e, iv, *_ in rows)
         good, pairs, common = _consistent_pairs([(e, iv) for _, e, iv, *_ in rows])
         ivs = [iv for _, _, iv, *_ in rows if iv]
         outside = [name for name, e, iv, *_ in rows if iv and not iv[0] <= e <= iv[1]]
         model = rows[0][4]
         covers_model = sum(1 for _, _, iv, _, m, _ in rows if iv and m is not None and iv[0] <= m <= iv[1])
-        ests = np.array([e for _, e, *_ in rows], dtype=float)
+        ests = np.array([e for _, e, iv, *_ in rows if iv], dtype=float)
+        med = float(np.median(ests)) if ests.size else None
         print(f"  {p} ({rows[0][3]}, {len(rows)} rides; model {model if model is None else f'{model:.4g}'}): {txt}; "
-              f"median {np.median(ests):.4g}; intervals containing the model's value {covers_model}/{len(ivs)}; "
+              + (f"median of the {ests.size} identified {med:.4g}" if ests.size else "no ride identifies it")
+              + f"; intervals containing the model's value {covers_model}/{len(ivs)}; "
               f"consistent pairs {good}/{pairs}; "
               f"one value inside all intervals: {'yes' if common else 'no'}"
               + (f"; estimate outside its own interval: {', '.join(outside)}" if outside else ""))
@@ -531,7 +536,8 @@ def consistency(res: dict) -> dict:
         out["calibration"][p] = {"rows": rows, "consistent_pairs": [good, pairs], "common_value": common,
                                  "consistent_pairs_split_robust": [g_r, p_r],
                                  "outside_own_interval": outside, "model_value": model,
-                                 "intervals_containing_model": [covers_model, len(ivs)], "median": float(np.median(ests))}
+                                 "intervals_containing_model": [covers_model, len(ivs)], "median": med,
+                                 "unidentified": len(rows) - len(ivs)}
     # Noise floors.
     part = next(iter(ok.values()))["part"]
     dens, src = DATASHEET_NOISE.get(part, DATASHEET_NOISE[DEFAULT_PART])

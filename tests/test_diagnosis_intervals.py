@@ -105,3 +105,28 @@ def test_estimate_follows_a_later_extension(runs):
         assert ev[{"stiffness_mismatch": "stiffness_ratio", "damping_mismatch": "damping_ratio",
                    "frame_mismatch": "frame_ratio"}[f["cause"]]] == pytest.approx(
             e["parameters"][ev["parameter"]] / e["parameters"]["model_value"])
+
+
+def test_a_calibration_the_final_model_does_not_identify_gets_no_number():
+    """Issue #8 item 4: a parameter the data cannot identify is said to be so, not given a number.
+    A calibration accepted earlier (information criterion, held-out half) can lose its
+    identifiability in the final model, where other calibrations of the same mode trade against
+    it (a parked second scooter's clips got "378.3 fits the data" beside "its 95 % profile interval
+    covers the plausible range"). Test-bench seed 102 (30 s, no named effect): the ankle damping."""
+    from freqscoot.diagnosis.report import finding_summary
+    from freqscoot.diagnosis.scoring import run_bench
+
+    _, res, _ = run_bench(102, (), duration_s=30.0)
+    cal = [(f, e) for f, e in zip(res["findings"], res["extensions"]) if f["cause"] in CALIBRATION_CAUSES]
+    assert any(f["evidence"]["identifiable"] is False for f, _ in cal)     # the run tests what it is meant to
+    assert any(f["evidence"]["identifiable"] is True for f, _ in cal)
+    for f, e in cal:
+        ev = f["evidence"]
+        path, value = ev["parameter"], e["parameters"][ev["parameter"]]
+        text = finding_summary(f, e)
+        if ev["identifiable"]:
+            assert ev["estimate"] == value and f"{value:.4g} fits the data" in text
+        else:
+            assert ev["estimate"] is None and ev["interval_95"] is None
+            assert "no estimate" in text and "fits the data" not in text and f"{value:.4g}" not in text, text
+            assert path in text and ev["interval_note"] in text

@@ -170,13 +170,28 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
 _QUANTITY = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping", "frame_mismatch": "frame"}
 
 
-def _estimate_entries(cause: str, path: str, label, share0: float, v0: float, val: float) -> dict:
-    """The evidence entries that state a calibration's value ``val`` against the model's ``v0``."""
+def _estimate_entries(cause: str, path: str, label, share0: float, v0: float, val: float,
+                      identifiable: bool = True) -> dict:
+    """The evidence entries that state a calibration's value ``val`` against the model's ``v0``.
+
+    ``identifiable`` False (the final model's profile does not fix the value,
+    :func:`refit_calibration`): the statement gives no number for it (issue #8 item 4: a
+    parameter the data cannot identify is said to be so, not given a number) and ``estimate``
+    is None; ``model_error_pct`` and the ratio then describe the value the final model holds,
+    not an estimate."""
     pct = 100.0 * (v0 / val - 1.0)
-    statement = (f"the model's {path} ({label.replace('_', ' ') if label else '?'} mode, {share0:.0%} of its "
-                 f"{'kinetic' if cause == 'frame_mismatch' else 'strain'} energy) is {abs(pct):.0f} % "
-                 f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
-    return {"model_error_pct": pct, "statement": statement, _QUANTITY[cause] + "_ratio": val / v0}
+    mode = f"{label.replace('_', ' ') if label else '?'} mode"
+    energy = f"{share0:.0%} of its {'kinetic' if cause == 'frame_mismatch' else 'strain'} energy"
+    if identifiable:
+        statement = (f"the model's {path} ({mode}, {energy}) is {abs(pct):.0f} % "
+                     f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
+    else:
+        # The extension earned its place (information criterion, held-out half, the backward step),
+        # so the mode differs; which value of this parameter makes it, the data do not say.
+        statement = (f"the {mode} does not match the data and calibrating {path} ({energy}; {v0:.4g} in the "
+                     f"model) lowers the misfit, but the final model does not identify its value: no estimate")
+    return {"model_error_pct": pct, "statement": statement, _QUANTITY[cause] + "_ratio": val / v0,
+            "estimate": float(val) if identifiable else None}
 
 
 def fit_stiffness_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
@@ -481,7 +496,7 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
         x_hat = x0
         if not interior:
             note.append(f"in the final model the misfit falls toward the plausible range's "
-                        f"{'lower' if i == 0 else 'upper'} end; the value accepted is kept")
+                        f"{'lower' if i == 0 else 'upper'} end; the value accepted stays in the final model")
     new = state if x_hat == x0 else ctx.fit_level(
         state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     if iv.covers_box:
@@ -512,7 +527,8 @@ def refit_calibrations(ctx: Context, state: ModelState, findings, extensions, in
         v0 = e["parameters"]["model_value"]
         ev["estimate_at_acceptance"] = e["parameters"][path]
         e["parameters"] = {**e["parameters"], path: val}
-        ev.update(_estimate_entries(f["cause"], path, ev["mode"], ev["energy_share"], v0, val))
+        ev.update(_estimate_entries(f["cause"], path, ev["mode"], ev["energy_share"], v0, val,
+                                    identifiable=not intervals or entries["identifiable"]))
         if intervals:
             ev.update(entries)
     return state
