@@ -31,7 +31,12 @@ SEEDS = range(10)
 #: ripple removed with two harmonics instead of four (own model 9/10, false modes in 3 of
 #: 10 bench speed runs).
 SHORTFALL = {
-    ("frequency", "unmodelled_mode"): "8/10 within 5 % (seed 1 at 56.7 Hz against 37.3 Hz; seed 6 missed)",
+    ("named", "unmodelled_mode"): "8/10: seeds 1 and 6 missed. Seed 1's 37.3 Hz handlebar mode (participation "
+                                  "0.91, ζ 0.037) is broad in the log residual (+10 dB at 30 Hz, +23 dB at 37, +7 at "
+                                  "45): its matched-filter z is about 1 against the local continuum and the tire "
+                                  "derivatives. Until 2026-12-24 a 56.7 Hz mode fitted from a 62.4 Hz peak onto its "
+                                  "frequency bound counted as a hit (frequency error 52 %)",
+    ("frequency", "unmodelled_mode"): "8/10 within 5 % (seeds 1 and 6 missed)",
     ("criterion", "unmodelled_mode"): "8/10 (seeds 1, 6)",
 }
 
@@ -56,6 +61,15 @@ def results():
 def test_cause_named(results, cause):
     hits = sum(r["hit"] for r in results[cause])
     assert hits >= 9, f"{cause}: named in {hits}/10"
+
+
+def test_a_named_mode_is_where_the_mode_is(results):
+    """An added mode named is the hidden one, not a resonance placed elsewhere: within the ±10 % a
+    mode fit may move from its peak (a mode named at the wrong place is a finding that is not there
+    beside a miss: seed 1 got one at 56.7 Hz against the true 37.3 Hz until the fit's frequency bound
+    was made a refusal, causes/modes.py)."""
+    errs = [r["frequency_error"] for r in results["unmodelled_mode"] if r["hit"]]
+    assert errs and all(e <= 0.10 for e in errs), errs
 
 
 @pytest.mark.parametrize("cause", _known("frequency", [c for c in EFFECTS

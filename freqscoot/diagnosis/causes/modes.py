@@ -189,7 +189,7 @@ def mode_fit_problem(ctx: Context, state: ModelState, f0: float, chans) -> tuple
     chans = tuple(chans)
 
     def unpack(x):
-        return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
+        return _unpack(x, chans)
 
     def resids(X):
         sts = ctx.fit_levels([state.with_(modes=state.modes + (unpack(x),)) for x in X], iterations=2)
@@ -238,20 +238,13 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
     for f0, z_t, chans, zc, thr in peaks:
         i0 = int(np.argmin(np.abs(ctx.f - f0)))
         h = np.exp(np.clip(r0[[ctx.channels.index(c) for c in chans], i0], 0, None))
-        unpack, resids, lo, hi = mode_fit_problem(ctx, state, f0, chans)
         # Two starts in ζ (light / moderate damping): from one start the trust region can
         # stall in the valley where a wider, detuned mode trades f_n against ζ.
-        sol = None
-        for z0 in (0.02, 0.05):
-            p_start = np.clip(2 * z0 * np.sqrt(h), 0.05, 1.5)
-            x0 = np.r_[np.log(f0), np.log(z0), p_start]
-            # The Jacobian's columns (f₀, ζ, participations) evaluated as one batch.
-            fun, jac = batched_jacobian(lambda x, resids=resids: resids(x[None])[0], resids, lo, hi)
-            s = least_squares(fun, np.clip(x0, lo + 1e-9, hi - 1e-9), jac=jac, bounds=(lo, hi), x_scale="jac",
-                              max_nfev=60)
-            if sol is None or s.cost < sol.cost:
-                sol = s
-        mode = unpack(sol.x)
+        starts = [np.r_[np.log(f0), np.log(z0), np.clip(2 * z0 * np.sqrt(h), 0.05, 1.5)] for z0 in (0.02, 0.05)]
+        sol = _fit_mode(ctx, state, f0, chans, starts)
+        if sol is None:
+            continue
+        mode = _unpack(sol.x, chans)
         if sol.active_mask[1] > 0 and wider_than_plausible(ctx, state, f0, chans, sol.x):
             continue                  # a broad misfit there, not a structural mode (item 7)
         if any(abs(mode.frequency_hz / fm - 1) <= SAME_MODE for fm, _ in own):
@@ -265,10 +258,53 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
     if best is None:
         return None
     _, new, mode, chans, f0, zc, thr = best
-    return Candidate("unmodelled_mode", "added_mode", new,
+
+    def refit(other: Context, st: ModelState) -> Candidate | None:
+        # The split-half check asks whether the mode found on the record predicts half B: the same
+        # mode (its channels, started at its fit) fitted on half A within ±10 % of its frequency,
+        # without the peak test, which a half's fewer degrees of freedom would fail for a real but
+        # weak peak (acceptance.holdout_gain). A fit on A that runs to its frequency bound has not
+        # found this mode there.
+        x0 = np.r_[np.log(mode.frequency_hz), np.log(mode.damping_ratio), [mode.participation[c] for c in chans]]
+        s = _fit_mode(other, st, mode.frequency_hz, chans, [x0])
+        if s is None:
+            return None
+        m = _unpack(s.x, chans)
+        return _candidate(other.fit_level(st.with_(modes=st.modes + (m,))), m, chans, {})
+
+    return _candidate(new, mode, chans,
+                      {"residual_peak_hz": f0, "peak_residual_db": float(_DB * np.max(r0[:, int(np.argmin(np.abs(ctx.f - f0)))])),
+                       "peak_test": "resonance matched filter against a local quadratic continuum",
+                       "peak_statistic": zc, "peak_threshold": thr}, refit)
+
+
+def _unpack(x, chans) -> AddedMode:
+    """The :class:`AddedMode` of a parameter vector x = (ln f_n, ln ζ, one participation per channel)."""
+    return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
+
+
+def _fit_mode(ctx: Context, state: ModelState, f0: float, chans, starts):
+    """The bounded least-squares fit of an added mode at ``f0`` [Hz] on ``chans``
+    (:func:`mode_fit_problem`) from each start (the lowest cost kept), or None where it ends on
+    its frequency bound: the resonance fitted is then not the one at ``f0`` but one placed to
+    lean its flank on a misfit elsewhere (own-model seed 1: a 1.8 dB peak at 62.4 Hz fitted at
+    56.7 Hz, ζ on its bound, lifting a +23 dB excess at 37 Hz and opening a −18 dB hole where it
+    sat). As a scan whose best is on its range's edge (``calibration.scan_parameter``), that is no
+    estimate of a mode at ``f0``."""
+    _, resids, lo, hi = mode_fit_problem(ctx, state, f0, chans)
+    # The Jacobian's columns (f₀, ζ, participations) evaluated as one batch.
+    fun, jac = batched_jacobian(lambda x: resids(x[None])[0], resids, lo, hi)
+    sol = None
+    for x0 in starts:
+        s = least_squares(fun, np.clip(x0, lo + 1e-9, hi - 1e-9), jac=jac, bounds=(lo, hi), x_scale="jac",
+                          max_nfev=60)
+        if sol is None or s.cost < sol.cost:
+            sol = s
+    return None if sol.active_mask[0] != 0 else sol
+
+
+def _candidate(state: ModelState, mode: AddedMode, chans, evidence: dict, refit=None) -> Candidate:
+    return Candidate("unmodelled_mode", "added_mode", state,
                      {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio,
                       "participation": dict(mode.participation)},
-                     chans, mode.frequency_hz, 2 + len(chans),
-                     {"residual_peak_hz": f0, "peak_residual_db": float(_DB * np.max(r0[:, int(np.argmin(np.abs(ctx.f - f0)))])),
-                      "peak_test": "resonance matched filter against a local quadratic continuum",
-                      "peak_statistic": zc, "peak_threshold": thr})
+                     chans, mode.frequency_hz, 2 + len(chans), evidence, refit)
