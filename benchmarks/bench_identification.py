@@ -16,6 +16,13 @@
    effect, ``--bench-duration`` s at ``--bench-fs``) for the parameters both models share
    (front and rear tire damping, rider mass, speed), with the nuisance parameters profiled
    out; also how many seeds were identifiable and the median interval widths.
+4. ``--diagnosed MODE`` (with ``--bench`` or ``--coverage``): identify against the model
+   ``freqscoot.diagnosis.diagnose`` ends with on the same run (:func:`diagnosed_model`):
+   ``road`` its accepted road and sensor extensions (road exponent, λ_min, roll-off,
+   long-wave break, Gaussian contact patch, added modes as the ``multiplier``; lines, floors,
+   low-frequency terms as the ``additive``), ``config`` its calibrated configuration as the
+   starting model, ``both`` the two, ``both-profiled`` the two with the calibrated
+   parameters also profiled out as nuisance (diagnosis ranges); the free parameters stay free.
 Printed as Markdown.
 """
 
@@ -37,6 +44,81 @@ TRUTH = {"tires.damping_front_Ns_m": 80.0, "speed_kmh": 21.0, "rider_mass_kg": 7
 FREE_SETS = {2: ["tires.damping_front_Ns_m", "speed_kmh"],
              3: ["tires.damping_front_Ns_m", "speed_kmh", "rider_mass_kg"],
              4: ["tires.damping_front_Ns_m", "tires.damping_rear_Ns_m", "speed_kmh", "rider_mass_kg"]}
+
+
+#: ``--diagnosed`` modes: (road and sensor extensions, calibrated configuration, calibrations profiled).
+DIAGNOSED = {"road": (True, False, False), "config": (False, True, False), "both": (True, True, False),
+             "both-profiled": (True, True, True)}
+#: Configuration paths a diagnosis calibration may move (causes/calibration.py's PARAMETERS, speed aside).
+_CALIBRATED = ("tires.", "rider.", "frame.", "hand_arm.", "wheelbase_m")
+
+
+def diagnosed_model(run, config, mode, free, nuisance):
+    """``(data, config, multiplier, additive, nuisance)`` for ``identify_spectra``: the run's
+    spectra and the final model of ``diagnose(run, config)`` as ``mode`` (:data:`DIAGNOSED`) takes it.
+
+    The road shape goes in as the configuration's ``road_waviness`` [-] and ``lambda_min_m``
+    [m] (a finite roll-off: λ_min put beyond the band, the roll-off in the multiplier) and the
+    multiplier [-] at the diagnosed speed (held there when the speed is free: identify_spectra's
+    ``multiplier``); lines, floors and low-frequency terms as the additive [(m/s²)²/Hz] on the
+    same Welch bins. The physical contact patch (``short_wavelength = "enveloping"``) is not
+    modelled by the identification and is refused.
+    """
+    from freqscoot.diagnosis import diagnose
+    from freqscoot.diagnosis.expected import envelope_factor, longwave_factor, mode_factor, rolloff_factor
+    from freqscoot.diagnosis.road_level import operating_config
+
+    road_ext, calibrated, profiled = DIAGNOSED[mode]
+    d = diagnose(run, config)
+    st, ctx = d.state_after, d.context
+    cfg0 = operating_config(config, run)
+    if st.config.flat().get("short_wavelength") == "enveloping":
+        raise SystemExit("the diagnosis accepted the physical contact patch, which the identification does not model")
+    data = run_spectra(run)
+    if not np.array_equal(data.frequency_hz, ctx.f):
+        raise SystemExit("the diagnosis's Welch bins differ from the identification's")
+    cfg = st.config if calibrated else cfg0
+    nuis = list(nuisance)
+    if profiled:
+        nuis += [k for k, v in cfg.flat().items() if k.startswith(_CALIBRATED) and k not in free and k not in nuis
+                 and cfg0.flat().get(k) != v]
+    if not road_ext:
+        return data, cfg.replace(road_waviness=cfg0["road_waviness"], lambda_min_m=cfg0["lambda_min_m"]), None, None, nuis
+    v, chans = st.speed_m_s, list(ctx.channels)
+    hard = not np.isfinite(st.cutoff_slope)
+
+    def multiplier(f):
+        f = np.asarray(f, dtype=float)
+        n = f / v
+        m = np.ones_like(f)
+        if not hard:
+            m = m * rolloff_factor(n, st.lambda_min_m, st.cutoff_slope)
+        if st.has_longwave_break:
+            m = m * longwave_factor(n, st.longwave_break_n, st.longwave_slope)
+        if st.envelope_m > 0:
+            m = m * envelope_factor(n, st.envelope_m)
+        M = np.repeat(m[None, :], len(chans), axis=0)
+        for md in st.modes:
+            p = np.array([md.participation.get(c, 0.0) for c in chans])[:, None]
+            M = M * mode_factor(f[None, :], md.frequency_hz, md.damping_ratio, p)
+        return M
+
+    A = ctx.additive(st)
+    lam = st.lambda_min_m if hard else min(st.lambda_min_m, v / (2.0 * float(ctx.f[-1])))
+    cfg = cfg.replace(road_waviness=float(st.waviness), lambda_min_m=float(lam))
+    return data, cfg, multiplier, (A if np.any(A) else None), nuis
+
+
+def identify_as(run, config, free, nuisance=(), diagnosed=None, discrepancy=False):
+    """``identify``, or with ``diagnosed`` (a :data:`DIAGNOSED` mode) against the diagnosis's final model."""
+    if diagnosed is None:
+        return identify(run, config, free, nuisance=nuisance, discrepancy=discrepancy)
+    from freqscoot.diagnosis.road_level import speed_ratios
+    from freqscoot.identification.identify import identify_spectra
+
+    data, cfg, mult, A, nuis = diagnosed_model(run, config, diagnosed, free, nuisance)
+    return identify_spectra(data, cfg, free, nuisance=nuis, additive=A, multiplier=mult, discrepancy=discrepancy,
+                            speed_bins=speed_ratios(run))
 
 
 def raw_correlation_length(res, run):
@@ -71,7 +153,7 @@ def timing(repeats):
           f"1-min load average {load:.1f} on {os.cpu_count()} cores: on a loaded machine wall time exceeds CPU time)\n")
 
 
-def coverage(n, duration):
+def coverage(n, duration, diagnosed=None):
     print(f"| road | seeds | {' | '.join(TRUTH)} | median c_e (raw) | time per seed [s] |\n"
           f"|---|---|{'---|' * len(TRUTH)}---|---|")
     for gaussian in (True, False):
@@ -80,16 +162,18 @@ def coverage(n, duration):
         t = time.perf_counter()
         for seed in range(n):
             run = synthetic.reference_run(CASE, TRUTH, seed, duration, 2000.0, gaussian=gaussian)
-            res = identify(run, CASE, list(TRUTH))
+            res = identify_as(run, CASE, list(TRUTH), diagnosed=diagnosed)
             for k, v in TRUTH.items():
                 p = res.parameters[k]
                 inside[k] += bool(p.identifiable and p.interval_95[0] <= v <= p.interval_95[1])
-            ce.append(raw_correlation_length(res, run))
+            # (raw_correlation_length rebuilds the plain model: not the diagnosed one's residual)
+            ce.append(np.nan if diagnosed else raw_correlation_length(res, run))
         dt = (time.perf_counter() - t) / n
         cells = " | ".join(f"{100 * inside[k] / n:.1f} %" for k in TRUTH)
         print(f"| {'Gaussian (Rayleigh amplitudes)' if gaussian else 'reference (fixed amplitudes)'} | {n} | {cells} | "
-              f"{np.median(ce):.2f} | {dt:.2f} |")
-    print(f"\n({duration:g} s records at 2 kHz; c = 1.94 for a right model)\n")
+              f"{'–' if diagnosed else f'{np.median(ce):.2f}'} | {dt:.2f} |")
+    print(f"\n({duration:g} s records at 2 kHz; c = 1.94 for a right model; against the diagnosed model: "
+          f"{diagnosed or 'no'})\n")
 
 
 def bench_truth(b) -> dict:
@@ -100,7 +184,7 @@ def bench_truth(b) -> dict:
     return truth
 
 
-def bench(seeds, nuisance, discrepancy, duration, fs):
+def bench(seeds, nuisance, discrepancy, duration, fs, diagnosed=None):
     from freqscoot.testbench import bench_run
 
     keys = FREE_SETS[4]
@@ -112,7 +196,7 @@ def bench(seeds, nuisance, discrepancy, duration, fs):
         b = bench_run(seed, (), duration_s=duration, fs=fs)
         truth = bench_truth(b)
         t = time.perf_counter()
-        res = identify(b.run, b.config, keys, nuisance=nuisance, discrepancy=discrepancy)
+        res = identify_as(b.run, b.config, keys, nuisance, diagnosed, discrepancy)
         dt = time.perf_counter() - t
         cells = []
         for k in keys:
@@ -133,7 +217,8 @@ def bench(seeds, nuisance, discrepancy, duration, fs):
     print(f"| identifiable | {' | '.join(f'{ident[k]}/{n}' for k in keys)} | | | |")
     print(f"| median width | {' | '.join(f'{np.median(widths[k]):.4g}' if widths[k] else '–' for k in keys)} | | | |\n")
     print(f"(test-bench runs, {duration:g} s at {fs:g} Hz, no named effect; truth: the bench's own values; "
-          f"nuisance: {', '.join(nuisance) or 'none'}; discrepancy term: {'on' if discrepancy else 'off'})\n")
+          f"nuisance: {', '.join(nuisance) or 'none'}; discrepancy term: {'on' if discrepancy else 'off'}; "
+          f"against the diagnosed model: {diagnosed or 'no'}; the fit time includes the diagnosis)\n")
 
 
 def varying(seeds) -> None:
@@ -187,6 +272,8 @@ def main():
     ap.add_argument("--nuisance", default="", help="comma-separated nuisance parameters for --bench "
                     "(e.g. wheelbase_m, or structural)")
     ap.add_argument("--discrepancy", action="store_true", help="the model-discrepancy term in the intervals (--bench)")
+    ap.add_argument("--diagnosed", choices=sorted(DIAGNOSED), default=None,
+                    help="identify against the model the diagnosis ends with on the run (--bench, --coverage)")
     ap.add_argument("--skip-timing", action="store_true")
     ap.add_argument("--varying", type=int, default=0, metavar="N",
                     help="N fixture rides at varying speed: mean-speed model against the speed mixture")
@@ -194,12 +281,12 @@ def main():
     if not args.skip_timing:
         timing(args.repeats)
     if args.coverage:
-        coverage(args.coverage, args.duration)
+        coverage(args.coverage, args.duration, args.diagnosed)
     if args.varying:
         varying(range(5, 5 + args.varying))
     if args.bench:
         bench(range(args.first_seed, args.first_seed + args.bench), [s for s in args.nuisance.split(",") if s],
-              args.discrepancy, args.bench_duration, args.bench_fs)
+              args.discrepancy, args.bench_duration, args.bench_fs, args.diagnosed)
 
 
 if __name__ == "__main__":
