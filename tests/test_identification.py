@@ -410,6 +410,33 @@ def test_default_factor_is_identified():
     assert p.interval_95[0] <= 1.6 <= p.interval_95[1] and p.interval_95[1] - p.interval_95[0] < 0.2, p
 
 
+def test_enveloping_case_is_modelled_with_its_contact_patches():
+    # Under short_wavelength = "enveloping" each tire feels the road averaged over its own
+    # contact patch (freqscoot.enveloping). The identification modelled the road cut at λ_min
+    # instead: on this case's own run the front damping went to its 20 N·s/m bound (truth 80),
+    # 2.8 dB before the fit. Its model is now the diagnosis's, steady and over speed bins.
+    from freqscoot.diagnosis.expected import ModelState
+    from freqscoot.diagnosis.road_level import Context
+    from freqscoot.diagnosis.spectra import measured_spectra
+    from freqscoot.identification import run_spectra
+    from freqscoot.identification.likelihood import SpectralModel
+
+    case = "design-suspension-isolation"
+    cfg = fs.load_config(case)
+    assert cfg.flat()["short_wavelength"] == "enveloping"
+    run = synthetic.reference_run(case, {"tires.damping_front_Ns_m": 80.0}, 0, 40.0, FS_HZ)
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=(1.0, 100.0), resolution_hz=0.5))
+    diag = ctx.broadband_unit(ModelState(cfg, 0.0, float(cfg["road_waviness"]), float(cfg["lambda_min_m"])))
+    data = run_spectra(run)
+    for bins in (None, (np.ones(1), np.ones(1))):
+        B, _ = SpectralModel(data, cfg, [], speed_bins=bins).unit_psd(np.zeros((1, 0)))
+        assert B[0] == pytest.approx(diag, rel=1e-9)
+    res = identify(run, case, ["tires.damping_front_Ns_m"])
+    p = res.parameters["tires.damping_front_Ns_m"]
+    assert p.identifiable and p.interval_95[0] <= 80.0 <= p.interval_95[1], p
+    assert res.error_db_before < 1.0
+
+
 def test_a_fit_that_worsens_the_error_figure_says_so():
     # The fit maximises the likelihood, not the mean |dB| error: where the two disagree the
     # user is told, with both numbers (a fit of three free parameters on a test-bench run went

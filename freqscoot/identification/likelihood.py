@@ -214,6 +214,24 @@ class SpectralModel:
         S = np.asarray(g)[..., None, None] * B
         return S if self.additive is None else S + self.additive
 
+    def _patch_gains(self, par, speeds_m_s):
+        """Per-wheel contact-patch gains (front, rear), each (…, n_fine) [-], at ``speeds_m_s``
+        (n,) or (K, n) [m/s], or None under ``short_wavelength = "cutoff"``.
+
+        Under ``"enveloping"`` each tire feels the road averaged over its own contact patch
+        (:func:`freqscoot.enveloping.wheel_gains`, lengths from each member's static deflection),
+        as in :func:`freqscoot.psd` and the diagnosis (``Context.transfer_speeds``); λ_min is then
+        a numerical limit only. Without these gains a run of an enveloping case was fitted as if
+        its road were cut at λ_min: on the ``design-suspension-isolation`` case's own runs the front
+        tire damping went to its 20 N·s/m bound (truth 80) and the rider mass to 47-48 kg (truth 70).
+        """
+        from ..enveloping import model_of, wheel_gains
+
+        if model_of(par) != "enveloping":
+            return None
+        with np.errstate(all="ignore"):
+            return wheel_gains(par, static_state(par, check=False), self.f_fine, speeds_m_s)
+
     def unit_psd(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Expected Welch estimates ``B`` at unit road level for each row of ``X`` (see :meth:`_unit_psd`).
 
@@ -254,15 +272,17 @@ class SpectralModel:
         mf = modal_form(model)
         valid &= np.all(mf.eigenvalues.real < 0, axis=-1)
         idx = [model.outputs.index(c) for c in self.data.channels]
+        v = np.broadcast_to(np.asarray(par["speed_kmh"], dtype=float), (n,))
         if self.speed_bins is None:
-            P = road_power(mf, self.f_fine, model.delay_s, idx, np.float64)      # (n, nc, n_fine)
+            gains = self._patch_gains(par, v / 3.6)
+            P = road_power(mf, self.f_fine, model.delay_s, idx, np.float64, gains)   # (n, nc, n_fine)
             P *= self.road(par)[:, None, :]
         else:
             ratios, weights = self.speed_bins
             # Bins × members in one call: the delay p/v_k per bin, the road at v_k.
             tau = np.broadcast_to(model.delay_s, (n,))[None, :] / ratios[:, None]
-            Pk = road_power(mf, self.f_fine, tau, idx, np.float64)              # (K, n, nc, n_fine)
-            v = np.broadcast_to(np.asarray(par["speed_kmh"], dtype=float), (n,))
+            gains = self._patch_gains(par, ratios[:, None] * v[None, :] / 3.6)
+            Pk = road_power(mf, self.f_fine, tau, idx, np.float64, gains)       # (K, n, nc, n_fine)
             roads = np.stack([self.road({**par, "speed_kmh": v * r}) for r in ratios])   # (K, n, n_fine)
             P = np.einsum("k,kncf,knf->ncf", weights, Pk, roads)
         if self.multiplier is not None:
