@@ -51,6 +51,8 @@ DIAGNOSED = {"road": (True, False, False), "config": (False, True, False), "both
              "both-profiled": (True, True, True)}
 #: Configuration paths a diagnosis calibration may move (causes/calibration.py's PARAMETERS, speed aside).
 _CALIBRATED = ("tires.", "rider.", "frame.", "hand_arm.", "wheelbase_m")
+#: Configuration keys of the physical contact patch (the diagnosis's ``contact_patch`` extension).
+_PATCH = ("short_wavelength", "enveloping_scale", "enveloping_length_m", "enveloping_pressure")
 
 
 def diagnosed_model(run, config, mode, free, nuisance):
@@ -60,9 +62,9 @@ def diagnosed_model(run, config, mode, free, nuisance):
     The road shape goes in as the configuration's ``road_waviness`` [-] and ``lambda_min_m``
     [m] (a finite roll-off: λ_min put beyond the band, the roll-off in the multiplier) and the
     multiplier [-] at the diagnosed speed (held there when the speed is free: identify_spectra's
-    ``multiplier``); lines, floors and low-frequency terms as the additive [(m/s²)²/Hz] on the
-    same Welch bins. The physical contact patch (``short_wavelength = "enveloping"``) is not
-    modelled by the identification and is refused.
+    ``multiplier``); the physical contact patch (``short_wavelength = "enveloping"``, slow runs)
+    as the configuration's patch keys; lines, floors and low-frequency terms as the additive
+    [(m/s²)²/Hz] on the same Welch bins.
     """
     from freqscoot.diagnosis import diagnose
     from freqscoot.diagnosis.expected import envelope_factor, longwave_factor, mode_factor, rolloff_factor
@@ -72,8 +74,6 @@ def diagnosed_model(run, config, mode, free, nuisance):
     d = diagnose(run, config)
     st, ctx = d.state_after, d.context
     cfg0 = operating_config(config, run)
-    if st.config.flat().get("short_wavelength") == "enveloping":
-        raise SystemExit("the diagnosis accepted the physical contact patch, which the identification does not model")
     data = run_spectra(run)
     if not np.array_equal(data.frequency_hz, ctx.f):
         raise SystemExit("the diagnosis's Welch bins differ from the identification's")
@@ -105,7 +105,8 @@ def diagnosed_model(run, config, mode, free, nuisance):
 
     A = ctx.additive(st)
     lam = st.lambda_min_m if hard else min(st.lambda_min_m, v / (2.0 * float(ctx.f[-1])))
-    cfg = cfg.replace(road_waviness=float(st.waviness), lambda_min_m=float(lam))
+    patch = {k: v for k, v in st.config.flat().items() if k in _PATCH and cfg0.flat().get(k) != v}
+    cfg = cfg.replace(road_waviness=float(st.waviness), lambda_min_m=float(lam), **patch)
     return data, cfg, multiplier, (A if np.any(A) else None), nuis
 
 
