@@ -491,11 +491,17 @@ def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = No
 
 
 def time_domain_comfort(sim) -> dict:
-    """VDV [m/s^1.75], crest factor [-] and weighted RMS [m/s²] of a simulated (or measured) run.
+    """VDV [m/s^1.75], crest factor [-] and weighted RMS [m/s²] of a simulated run.
 
-    Weights ``feet`` with ``Wk`` and ``grip`` with ``Wh`` (digital filters from the analog
-    definitions, :func:`freqscoot.comfort.weight_signal`); ISO 2631-1 clause 6.3 (VDV) and
-    6.2.1 (crest factor).
+    Weights ``feet`` with ``Wk`` and ``grip`` with ``Wh`` (:func:`freqscoot.comfort.weight_signal`:
+    the digital filter above twice the weighting's band-limiting corner, 200 Hz for Wk and
+    2517.85 Hz for Wh, the analog weighting applied in the frequency domain at or below it, e.g.
+    Wh at the usual 2 kHz); ISO 2631-1 clause 6.3 (VDV) and 6.2.1 (crest factor). ``sim`` is a
+    :class:`~freqscoot.simulation.SimulationResult` (``outputs["feet"]``, ``outputs["grip"]``,
+    ``sample_rate_hz`` [Hz]).
+
+    The figures cover the weighting's band up to the run's Nyquist frequency fs/2 only (at
+    2 kHz, Wh's band above 1 kHz is not in the run); see :func:`~freqscoot.comfort.weight_signal`.
     """
     from .comfort import crest_factor, vdv, weight_signal
 

@@ -21,6 +21,8 @@ from .metrics import crest_factor, vdv, weight_signal, weighted_rms
 from .weighting import (
     WEIGHTING_PARAMETERS,
     WeightingParameters,
+    min_filter_rate_hz,
+    settling_time_constant_s,
     weighting,
     weighting_filter,
     weighting_tf,
@@ -32,6 +34,8 @@ __all__ = [
     "weighting",
     "weighting_tf",
     "weighting_filter",
+    "min_filter_rate_hz",
+    "settling_time_constant_s",
     "weighted_rms",
     "weight_signal",
     "vdv",

@@ -52,6 +52,8 @@ __all__ = [
     "weighting",
     "weighting_tf",
     "weighting_filter",
+    "min_filter_rate_hz",
+    "settling_time_constant_s",
 ]
 
 
@@ -201,6 +203,20 @@ def weighting_tf(name: str):
     return control.tf(num, den, name=name)
 
 
+def min_filter_rate_hz(name: str) -> float:
+    """Lowest sampling rate [Hz] (exclusive) of :func:`weighting_filter`: ``2 f2``, twice the
+    band-limiting low-pass corner (module docstring: 200 Hz for Wk/Wd, 2517.85 Hz for Wh)."""
+    return 2.0 * _parameters(name).f2
+
+
+def settling_time_constant_s(name: str) -> float:
+    """Time constant [s] of the weighting's slowest analog pole, ``1 / min |Re p|``: its
+    impulse response decays as ``exp(-t / τ)`` or faster. 0.563 s for Wk/Wd (the 0.4 Hz
+    Butterworth high-pass, ``τ = √2 / ω1``), 0.0357 s for Wh (the 6.31 Hz one)."""
+    rates = [-np.roots(den).real for _, den, _ in _stages(_parameters(name))]
+    return float(1.0 / np.min(np.concatenate(rates)))
+
+
 def weighting_filter(name: str, fs: float) -> np.ndarray:
     """Digital weighting filter at sampling rate ``fs``, as second-order sections.
 
@@ -220,10 +236,15 @@ def weighting_filter(name: str, fs: float) -> np.ndarray:
     Wh         8–1000    10 / 20 / 50 kHz   2.2 % / 0.55 % / 0.09 %
     =========  ========  =================  ===========================
 
+    Just above ``2 f2`` the compression is large: 26 % (Wk) and 27 % (Wd) in band at
+    250 Hz, 46 % (Wh) at 2.6 kHz (``benchmarks/bench_weighting_low_rate.py``).
+
     The band-limiting low-pass must lie below Nyquist, hence ``fs > 2 f2``
-    (200 Hz for Wk/Wd, 2518 Hz for Wh). The digital filter is causal and starts
-    from rest: discard the first few seconds of output (the 0.4 Hz high-pass of
-    Wk/Wd settles within ~5 s) before computing statistics.
+    (200 Hz for Wk/Wd, 2518 Hz for Wh; :func:`min_filter_rate_hz`); slower records
+    are weighted in the frequency domain by :func:`freqscoot.comfort.weight_signal`.
+    The digital filter is causal and starts from rest: discard the first few seconds
+    of output (the 0.4 Hz high-pass of Wk/Wd settles within ~5 s) before computing
+    statistics.
 
     Parameters
     ----------
@@ -243,9 +264,10 @@ def weighting_filter(name: str, fs: float) -> np.ndarray:
     """
     p = _parameters(name)
     fs = check_positive("fs", fs)
-    if fs <= 2.0 * p.f2:
-        raise FreqscootError("fs", fs, f"must be > 2·f2 = {2.0 * p.f2:.6g} Hz for {name!r} "
-                             "(its band-limiting low-pass must lie below Nyquist)")
+    if fs <= min_filter_rate_hz(name):
+        raise FreqscootError("fs", fs, f"must be > 2·f2 = {min_filter_rate_hz(name):.6g} Hz for {name!r} "
+                             "(its band-limiting low-pass must lie below Nyquist; weight_signal weights "
+                             "slower records in the frequency domain)")
     zs, ps, gain = [], [], 1.0
     for num, den, w0 in _stages(p):
         z, pl, k = signal.tf2zpk(num, den)
