@@ -189,10 +189,71 @@ def test_weight_signal_batch_and_validation():
     np.testing.assert_allclose(y[1], weight_signal(x[1], 1000.0, "Wk"))
     with pytest.raises(FreqscootError, match="^x = "):
         weight_signal([1.0, np.nan], 1000.0, "Wk")
-    with pytest.raises(FreqscootError, match="^fs = "):
-        weight_signal(x, 100.0, "Wk")
+    for bad in (0.0, -100.0, np.nan):
+        with pytest.raises(FreqscootError, match="^fs = "):
+            weight_signal(x, bad, "Wk")
     with pytest.raises(FreqscootError, match="^name = "):
         weight_signal(x, 1000.0, "Wx")
+
+
+# Below 2·f2 (Wk/Wd: 200 Hz, Wh: 2517.85 Hz) weight_signal applies the analog weighting in the
+# frequency domain. Bounds: the in-band errors benchmarks/bench_weighting_low_rate.py measures
+# (documented in weight_signal: ≤ 8e-7 in magnitude, phase alike, at these rates and 60 s), with
+# a factor ~10 of margin. The old path refused these rates; the bilinear filter just
+# above 2·f2 is off by 26-46 % in band, so the bound separates the methods by 10⁴.
+@pytest.mark.parametrize("name, fs", [("Wk", 100.0), ("Wk", 197.8), ("Wk", 200.0), ("Wd", 197.8),
+                                      ("Wh", 197.8), ("Wh", 2000.0), ("Wh", 2517.0)])
+def test_weight_signal_at_or_below_twice_f2_follows_the_analog_weighting(name, fs):
+    from benchmark_scripts import load
+
+    a = load("bench_weighting_low_rate").accuracy(name, fs, duration_s=60.0)
+    assert a["method"] == "frequency domain"
+    assert a["band_mag"] < 1e-5 and a["band_phase"] < 1e-5, a
+    # Up to 0.999·fs/2 the jump of the analog phase at Nyquist rings through the record:
+    # documented ≤ 6.1e-3 (Wk at 100 Hz, 60 s).
+    assert a["all_mag"] < 0.01 and a["all_phase"] < 0.01, a
+
+
+def test_weight_signal_below_twice_f2_keeps_the_low_pass_shaping_below_nyquist():
+    # Wh at 2 kHz: a 990 Hz tone keeps |Wh(990 Hz)|, which includes the band-limiting
+    # low-pass at 1258.9 Hz (|H_l(990 Hz)| = 0.853, −1.38 dB): a method that dropped the stage
+    # (its corner is above Nyquist) would be 17 % high, one that kept the bilinear compression
+    # far lower still.
+    fs, f0 = 2000.0, 990.0
+    t = np.arange(int(20 * fs)) / fs
+    y = weight_signal(np.sin(2 * np.pi * f0 * t), fs, "Wh")[int(5 * fs):int(15 * fs)]
+    amp = math.sqrt(2.0 * np.mean(y ** 2))
+    assert amp == pytest.approx(abs(weighting("Wh", f0)), rel=1e-4)
+
+
+@pytest.mark.parametrize("name, fs", [("Wk", 200.0001), ("Wk", 1000.0), ("Wd", 250.0), ("Wh", 2600.0),
+                                      ("Wh", 5000.0)])
+def test_weight_signal_above_twice_f2_is_the_digital_filter_bit_for_bit(name, fs):
+    x = np.random.default_rng(5).standard_normal((2, 3000))
+    given = x.copy()
+    y = weight_signal(x, fs, name)
+    np.testing.assert_array_equal(y, signal.sosfilt(weighting_filter(name, fs), x, axis=-1))
+    np.testing.assert_array_equal(x, given)
+
+
+def test_weight_signal_frequency_domain_batch_start_from_rest_and_input_kept():
+    rng = np.random.default_rng(7)
+    x = rng.standard_normal((3, 5000))
+    given = x.copy()
+    y = weight_signal(x, 197.8, "Wk")
+    np.testing.assert_array_equal(x, given)
+    assert y.shape == x.shape and y.dtype == np.float64
+    np.testing.assert_allclose(y[2], weight_signal(x[2], 197.8, "Wk"), rtol=1e-12, atol=1e-15)
+    # Starts from rest like the causal filter: a signal that begins at sample 1000 gives no
+    # output before it beyond the tiny non-causal ripple of the Nyquist jump.
+    z = np.zeros(5000)
+    z[1000:] = x[0, :4000]
+    w = weight_signal(z, 197.8, "Wk")
+    assert np.max(np.abs(w[:900])) < 1e-3 * np.max(np.abs(w[1000:]))
+    # Time-invariant: the delayed signal's output is the delayed output, up to the same ripple
+    # (white noise reaches Nyquist, where |Wk| ≈ 0.1 and the analog phase jumps).
+    d = w[1000:4000] - weight_signal(x[0, :4000], 197.8, "Wk")[:3000]
+    assert np.max(np.abs(d)) < 1e-4 * np.max(np.abs(w))
 
 
 # --------------------------------------------------------------------------------------

@@ -201,6 +201,18 @@ def test_digital_filter_rejects_too_low_sampling_rate(name, fs):
         weighting_filter(name, fs)
 
 
+def test_filter_rate_limit_and_settling_time_constant():
+    # 2·f2 from the parameter table; the slowest pole is the 2-pole Butterworth high-pass
+    # at f1, real part −ω1/√2 (Q1 = 1/√2).
+    assert comfort.min_filter_rate_hz("Wk") == comfort.min_filter_rate_hz("Wd") == 200.0
+    assert comfort.min_filter_rate_hz("Wh") == pytest.approx(2 * 10 ** 3.1)
+    for name in ("Wk", "Wd", "Wh"):
+        f1 = WEIGHTING_PARAMETERS[name].f1
+        assert comfort.settling_time_constant_s(name) == pytest.approx(math.sqrt(2) / (2 * math.pi * f1), rel=1e-9)
+    with pytest.raises(FreqscootError, match="^name = "):
+        comfort.min_filter_rate_hz("Wz")
+
+
 @pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, "fast"])
 def test_digital_filter_rejects_bad_fs(bad):
     with pytest.raises(FreqscootError) as e:
@@ -209,7 +221,8 @@ def test_digital_filter_rejects_bad_fs(bad):
 
 
 def test_public_names_exported():
-    for name in ("weighting", "weighting_tf", "weighting_filter", "weighted_rms",
+    for name in ("weighting", "weighting_tf", "weighting_filter", "min_filter_rate_hz",
+                 "settling_time_constant_s", "weighted_rms",
                  "weight_signal", "vdv", "crest_factor", "comfort_reaction",
                  "daily_exposure_a8", "exposure_assessment"):
         assert callable(getattr(comfort, name)) and name in comfort.__all__

@@ -88,8 +88,12 @@ def test_gaussian_contact_loss_matches_linear_time_domain_and_bounds_nonlinear()
     assert contact_loss_probability(0.0) == 0.0 and contact_loss_probability(1e9) == pytest.approx(0.5)
 
 
-def test_psd_weighted_rms_agrees_with_time_domain_filtering():
-    sim = simulate(CASE, 40.0, 5000.0, seed=11)      # Wh's 1.26 kHz low-pass needs fs > 2.5 kHz
+@pytest.mark.parametrize("rate", [2000.0, 5000.0])
+def test_psd_weighted_rms_agrees_with_time_domain_filtering(rate):
+    # At 5 kHz both weightings are digital filters; at the usual 2 kHz Wh (2·f2 = 2518 Hz) is
+    # applied in the frequency domain (its band above 1 kHz is not in the run; the model's
+    # grip PSD there is negligible: the road input stops at v/λ_min = 64 Hz).
+    sim = simulate(CASE, 40.0, rate, seed=11)
     td = time_domain_comfort(sim)
     r = evaluate(CASE)
     # RMS of 40 s of a band-limited random signal: relative sd ≈ 1/sqrt(2·B·T) ≈ 3 % for
