@@ -145,6 +145,11 @@ OPTIONAL_KEYS = ("enveloping_length_m", "enveloping_scale", "rider.height_m", "r
 
 #: Non-numeric top-level keys.
 TEXT_KEYS = ("case", "description", "road_class", "short_wavelength", "enveloping_pressure")
+#: The text keys that only name or describe a configuration: they set no condition of the model, so
+#: an override of the checked state (``freqscoot check --at``) refuses them.
+LABEL_KEYS = ("case", "description")
+#: The text keys that do set a condition (the road, the short-wavelength input): ``--at`` takes them.
+CONDITION_TEXT_KEYS = tuple(k for k in TEXT_KEYS if k not in LABEL_KEYS)
 
 #: The paper's two validation cases (Figures 4 and 5).
 CASES = ("paper-2.5bar-23kmh", "paper-1.5bar-17kmh")
@@ -171,9 +176,13 @@ def _unknown_path(name: str) -> str:
 def not_numeric_path(name: str, *, road_class: bool = True, text_keys: bool = False) -> str:
     """The "allowed" text of an error for ``name``, which is not a parameter path the caller takes:
     the numeric ones (which sweeps and :func:`freqscoot.metrics.evaluate` take arrays for), plus
-    ``road_class`` where ``road_class``, or every key of a configuration file where ``text_keys``
-    (``freqscoot check --at``). The nearest accepted path is suggested."""
-    text = TEXT_KEYS if text_keys else ("road_class",) if road_class else ()
+    ``road_class`` where ``road_class``, or every text key that sets a condition
+    (:data:`CONDITION_TEXT_KEYS`) where ``text_keys`` (``freqscoot check --at``). The nearest
+    accepted path is suggested."""
+    text = CONDITION_TEXT_KEYS if text_keys else ("road_class",) if road_class else ()
+    if text_keys and name in LABEL_KEYS:
+        return (f"is a label of the configuration, not a condition of it (it changes no result); give a "
+                f"numeric parameter or one of {', '.join(CONDITION_TEXT_KEYS)}, see `freqscoot config show CASE`")
     if name.startswith("tires.law."):           # a field of the table: its stiffness is swept by the scales
         return ("is a field of the [tires.law] table, which is set whole in the base configuration "
                 "(e.g. Config.replace(**{'tires.law': {'stiffness_N_m': 1e5}})); to vary the tire stiffness, "
@@ -183,7 +192,7 @@ def not_numeric_path(name: str, *, road_class: bool = True, text_keys: bool = Fa
                 "in the base configuration")
     close = difflib.get_close_matches(name, [k for k in SCHEMA if k not in TEXT_KEYS] + list(text), n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
-    what = (f"numeric parameters or the text keys {', '.join(TEXT_KEYS)}" if text_keys else
+    what = (f"numeric parameters or the text keys {', '.join(CONDITION_TEXT_KEYS)}" if text_keys else
             "numeric parameters only" + (" (and road_class)" if road_class else ""))
     return f"unknown parameter path{hint}; {what}, see `freqscoot config show CASE`"
 

@@ -11,7 +11,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from ..config import Config, load_config
+from ..config import LABEL_KEYS, Config, load_config, not_numeric_path
 from ..errors import MISSING, FreqscootError
 from .expect import EXPECT_KEY, Band, parse_band
 
@@ -134,6 +134,7 @@ def check_design(config, expectations=None, *, at: Mapping | None = None, riding
     at : mapping, optional
         Dotted-path overrides of the checked state (``{"rider_mass_kg": 110, "speed_kmh": 15}``);
         modes are matched by shape from the reference to this state, metrics evaluated here.
+        The labels ``case`` and ``description`` are refused: they set no condition.
     riding_time_h : float
         Daily riding time for A(8) [h].
     use_file_expectations : bool
@@ -161,6 +162,9 @@ def check_design(config, expectations=None, *, at: Mapping | None = None, riding
         raise FreqscootError("expect", MISSING, "no expectation given: use --expect NAME=LO:HI or an [expect] table "
                                              "in the case file")
     at = dict(at or {})
+    for name in at:
+        if name in LABEL_KEYS:      # Config.replace takes them, and the check would say "with case = x"
+            raise FreqscootError("at", name, not_numeric_path(name, text_keys=True))
     state = reference.replace(**at) if at else reference
     ref_modes = modes(reference)
     ref_by_label = {m.label: m for m in ref_modes}

@@ -10,8 +10,8 @@ _CASE_HELP = "case name (paper-2.5bar-23kmh, paper-1.5bar-17kmh, design-suspensi
 
 
 def _text_checks() -> dict:
-    """The configuration's own checks of its non-numeric keys with a fixed set of values (the
-    checks a config file's value passes), by key; other text keys (case, description) take any text."""
+    """The configuration's own checks of its non-numeric keys that set a condition (the checks a
+    config file's value passes), by key."""
     from ..enveloping import model_of, pressure_of
     from ..road import class_gd_n0
 
@@ -21,20 +21,21 @@ def _text_checks() -> dict:
 
 
 def parse_at(spec: str) -> tuple[str, object]:
-    """``NAME=VALUE`` of ``--at`` -> (dotted path, float), or the text of a non-numeric key
-    (``road_class``, ``short_wavelength``, ``enveloping_pressure``, ``case``, ``description``),
-    checked as a configuration file's value is; an unknown name gets the nearest path."""
-    from ..config import SCHEMA, TEXT_KEYS, not_numeric_path
+    """``NAME=VALUE`` of ``--at`` -> (dotted path, float), or the text of a non-numeric key that sets
+    a condition (``road_class``, ``short_wavelength``, ``enveloping_pressure``), checked as a
+    configuration file's value is. The labels ``case`` and ``description`` are refused (they change
+    nothing the check judges); an unknown name gets the nearest path."""
+    from ..config import CONDITION_TEXT_KEYS, SCHEMA, not_numeric_path
 
     name, eq, value = spec.partition("=")
     name = name.strip()
     if not eq or not name:
         raise FreqscootError("--at", spec, "must read NAME=VALUE, e.g. rider_mass_kg=110, road_class=B or "
                              "short_wavelength=enveloping")
-    if name in TEXT_KEYS:
+    if name in CONDITION_TEXT_KEYS:
         text = value.strip()
         try:
-            _text_checks().get(name, str)(text)
+            _text_checks()[name](text)
         except FreqscootError as exc:
             raise FreqscootError(f"--at {name}", text, exc.allowed) from None
         return name, text
