@@ -268,3 +268,27 @@ def test_a_misspelt_text_key_in_at_gets_the_nearest_key():
         parse_at("short_wavelenght=enveloping")
     msg = str(e.value)
     assert e.value.field == "--at" and "did you mean 'short_wavelength'?" in msg and "text keys" in msg
+
+
+@pytest.mark.parametrize("key", ["case", "description"])
+def test_at_refuses_the_labels_of_a_configuration(key, capsys):
+    """`--at case=x` was accepted and printed "with case = x": a label changes nothing the check
+    judges, so it is refused, naming the key and what --at takes (session 15)."""
+    assert main(["check", "--config", CASE, "--at", f"{key}=x", "--expect", "pitch=3:6"]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert cap.out == "" and len(err) == 1 and "Traceback" not in cap.err
+    assert err[0].startswith(f"freqscoot: error: --at = '{key}': is a label of the configuration")
+    assert "road_class, short_wavelength, enveloping_pressure" in err[0]
+    # The Python API refuses it as well (Config.replace takes labels).
+    with pytest.raises(FreqscootError, match=f"^at = '{key}': is a label"):
+        check_design(CASE, {"pitch": "3:6"}, at={key: "x"})
+
+
+def test_an_unknown_at_key_no_longer_lists_the_labels():
+    from freqscoot.design.cli import parse_at
+
+    with pytest.raises(FreqscootError) as e:
+        parse_at("descriptio=x")
+    msg = str(e.value)
+    assert "unknown parameter path" in msg and "description" not in msg.split(":", 1)[1]
