@@ -23,7 +23,8 @@ def add_parser(sub) -> None:
                    "evaluations; writes OUT.sobol.nc/.csv with S1/ST and confidence")
     p.add_argument("--range", action="append", default=[], metavar="NAME=LO:HI", help="sampled parameter (repeatable)")
     p.add_argument("--seed", type=int, default=0, help="seed of the LHS / Sobol' design (default 0)")
-    p.add_argument("--psd", action="store_true", help="keep the four PSDs at 512 frequencies (.nc only; 16 kB/config)")
+    p.add_argument("--psd", action="store_true", help="keep the four PSDs at 512 frequencies (.nc only; 16.6 kB/config on disk, "
+                   "50 kB in memory while written)")
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h]")
     p.add_argument("--chunk-size", type=int, default=None, metavar="K",
                    help="configurations per chunk (unit of resume and of a Dask task; default 4096)")
@@ -42,7 +43,7 @@ def _sobol_path(out: Path) -> Path:
 
 def cmd_sweep(args) -> None:
     from ..files import check_not_input, config_input
-    from .run import check_output, invalid_summary, run_sweep
+    from .run import check_output, check_resources, invalid_summary, run_sweep
     from .space import CLI_NAMES, DEFAULT_CHUNK_SIZE, sobol_indices, sweep_spec
 
     out = check_output(args.out, psd=args.psd)
@@ -61,6 +62,7 @@ def cmd_sweep(args) -> None:
     progress = False if args.no_progress else None
     # Only a Sobol' analysis needs the result in memory; otherwise CSV output streams.
     load = spec.method == "sobol"
+    check_resources(spec, out, load=load)      # before a Dask cluster starts (run_sweep checks again)
     shape = " × ".join(str(s) for s in spec.shape)
     print(f"sweep: {spec.size} configurations ({shape}) in {spec.n_chunks} chunk(s)", file=sys.stderr)
     if args.scheduler is not None or args.dask_local is not None:

@@ -14,8 +14,10 @@ chunks are there they are combined into ``OUT`` (atomically) and the parts are r
 
 Memory: computing holds one chunk per worker. Combining into CSV streams chunk by chunk
 (bounded, any size). NetCDF3 (xarray's dependency-free scipy backend) writes whole
-variables, so combining into ``.nc`` holds the result in memory (~150 B per configuration
-without PSDs, 16 kB more with them): use ``.csv`` for sweeps of millions of configurations.
+variables, so combining into ``.nc`` holds the result in memory (574 B per configuration
+without PSDs, 50 kB with them, measured: :data:`RESULT_BYTES`): use ``.csv`` for sweeps of
+millions of configurations. A sweep whose memory or disk (:func:`resource_estimate`) exceeds
+what the machine has now is refused before any work (:func:`check_resources`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,27 @@ from ..errors import FreqscootError
 from ..files import atomic_open
 from ..metrics import DEFAULT_METRIC_FREQUENCIES, METRIC_DESCRIPTIONS, METRICS, evaluate
 from .space import SweepSpec
+
+# -- what a configuration costs (measured: python benchmarks/bench_sweep_cost.py) ------------------
+#
+# Peak resident memory (ru_maxrss) and file sizes on the paper case, Linux x86-64, each measurement a
+# fresh process: speed_kmh × frame.mass_kg grids whose mass axis is half invalid (frame.mass_kg=-12:12:16,
+# reasons of 32 characters; an all-valid grid costs ~13 % less memory), chunks of 1024; memory as the
+# slope between two sizes, so that the fixed cost of the imports is not in it.
+
+#: Memory of the whole result while it is combined and written (``.nc``, a Sobol' analysis, or
+#: ``run_sweep(load=True)``), by ``psd`` [B per configuration]: 574 B without PSDs, 49.9 kB with
+#: (slope between 4096 and 65536 / 32768 configurations: the Dataset's arrays and their copies while
+#: NetCDF3 is written; the file itself holds 16.6 kB).
+RESULT_BYTES = {False: 574, True: 49_900}
+#: Working memory of evaluating one chunk, its output included, by ``psd`` [B per configuration of the
+#: chunk]: 264 B and 33.6 kB (slope of the peak between chunks of 1024 and 8192).
+CHUNK_BYTES = {False: 264, True: 33_600}
+#: Disk of the finished chunks in ``OUT.parts/`` (``.npz``), by ``psd`` [B per configuration]: 391 B and 16.8 kB.
+PARTS_BYTES = {False: 391, True: 16_776}
+#: Disk of the combined output, by (suffix, ``psd``) [B per configuration]: NetCDF 233 B and 16.6 kB, CSV
+#: (one row per configuration and metric) 2145 B (2120 B in a second run; the larger kept).
+OUTPUT_BYTES = {(".nc", False): 233, (".nc", True): 16_618, (".csv", False): 2_145}
 
 #: Points of the PSD output, in :func:`freqscoot.metrics.evaluate` order.
 PSD_POINTS = ("front_hub", "rear_hub", "deck", "handlebar")
@@ -346,6 +369,68 @@ def check_output(out: "str | Path", *, psd: bool = False) -> Path:
     return out
 
 
+def resource_estimate(spec: SweepSpec, out: "str | Path | None" = None, *, load: bool = True) -> dict:
+    """What running ``spec`` will take [bytes]: ``{"memory", "disk", "holds_result"}``.
+
+    Memory: one chunk's working memory (``CHUNK_BYTES``), plus the whole result (``RESULT_BYTES``) when
+    it is held: without ``out``, for a ``.nc`` output (NetCDF3 writes whole variables), or with
+    ``load``. A ``.csv`` output without ``load`` streams chunk by chunk. Disk (with ``out``): the chunks
+    still to compute in ``OUT.parts/`` (``PARTS_BYTES``) plus the combined file (``OUTPUT_BYTES``), both
+    present at the end. The per-configuration costs are measured (module constants).
+    """
+    out = None if out is None else Path(out)
+    holds = out is None or load or out.suffix.lower() == ".nc"
+    memory = min(spec.chunk_size, spec.size) * CHUNK_BYTES[spec.psd] + (spec.size * RESULT_BYTES[spec.psd] if holds else 0)
+    disk = 0
+    if out is not None:
+        parts = parts_dir(out)
+        done = len(list(parts.glob("chunk-*.npz"))) if parts.is_dir() else 0
+        remaining = max(spec.size - done * spec.chunk_size, 0)
+        disk = remaining * PARTS_BYTES[spec.psd] + spec.size * OUTPUT_BYTES[(out.suffix.lower(), spec.psd)]
+    return {"memory": memory, "disk": disk, "holds_result": holds}
+
+
+def check_resources(spec: SweepSpec, out: "str | Path | None" = None, *, load: bool = True) -> dict:
+    """Refuse, before any work, a sweep whose :func:`resource_estimate` exceeds the memory available
+    now or the free disk of the output's folder (:mod:`freqscoot.resources`; where the system tells
+    neither, that check is not made). Returns the estimate.
+
+    Raises
+    ------
+    FreqscootError
+        One line: the configuration count, the estimate against what is available, and what to change.
+    """
+    from ..resources import available_memory, format_bytes, free_disk
+
+    est = resource_estimate(spec, out, load=load)
+    shape = " × ".join(str(n) for n in spec.shape)
+    what = f"{spec.size} configurations ({shape})"
+    psd = "with --psd" if spec.psd else "without --psd"
+    have = available_memory()
+    if have is not None and est["memory"] > have[0]:
+        if est["holds_result"]:
+            held = ("a .nc result is held in memory while written" if out is not None and Path(out).suffix.lower() == ".nc"
+                    else "the result is held in memory")
+            need = (f"{held}: ~{format_bytes(est['memory'])} ({format_bytes(RESULT_BYTES[spec.psd])} per "
+                    f"configuration {psd}, measured)")
+            fix = "sweep fewer configurations" + ("" if spec.psd or spec.method == "sobol" else
+                                                  ", or write .csv (streamed chunk by chunk)")
+        else:
+            need = (f"a chunk of {spec.chunk_size} takes ~{format_bytes(est['memory'])} "
+                    f"({format_bytes(CHUNK_BYTES[spec.psd])} per configuration {psd}, measured)")
+            fix = "give a smaller --chunk-size"
+        raise FreqscootError("sweep", what, f"{need}, more than the {format_bytes(have[0])} available "
+                             f"({have[1]}); {fix}")
+    free = None if out is None else free_disk(out)
+    if free is not None and est["disk"] > free:
+        raise FreqscootError("sweep", what, f"needs ~{format_bytes(est['disk'])} of disk for {Path(out).name} and its "
+                             f"chunks in {parts_dir(out).name}/ ({format_bytes(PARTS_BYTES[spec.psd])} + "
+                             f"{format_bytes(OUTPUT_BYTES[(Path(out).suffix.lower(), spec.psd)])} per configuration "
+                             f"{psd}, measured), more than the {format_bytes(free)} free there; sweep fewer "
+                             "configurations or write elsewhere")
+    return est
+
+
 def save_sweep(ds, out: "str | Path") -> Path:
     """Write a sweep Dataset to ``.nc`` (NetCDF3, scipy backend) or ``.csv`` (long format), atomically."""
     out = check_output(out, psd="psd" in ds)
@@ -422,6 +507,7 @@ def run_sweep(spec: SweepSpec, out: "str | Path | None" = None, *, client=None, 
     import xarray as xr
 
     out = None if out is None else check_output(out, psd=spec.psd)
+    check_resources(spec, out, load=load)
     store = ChunkStore(spec, None if out is None else parts_dir(out))
     done = store.done()
     todo = [i for i in range(spec.n_chunks) if i not in done]

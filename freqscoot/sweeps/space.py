@@ -129,7 +129,25 @@ def parse_grid(text: str, field_: str = "--grid") -> tuple[str, np.ndarray]:
         raise FreqscootError(field_, text, "reversed range: START must be <= STOP")
     if start == stop and num > 1:
         raise FreqscootError(field_, text, "empty range: START == STOP with NUM > 1")
+    _check_grid_memory(field_, text, num)
     return name, np.linspace(start, stop, num)
+
+
+#: Memory of one grid value in a :class:`SweepSpec` [B]: the array, the tuple of floats and the JSON
+#: text its hash is made from; 89 B measured (85 MiB for a 10^6-value grid, Linux x86-64).
+GRID_VALUE_BYTES = 90
+
+
+def _check_grid_memory(field_: str, text: str, num: int) -> None:
+    """Refuse a NUM whose values alone would not fit in the memory available now (the sweep's own
+    size is checked later, :func:`freqscoot.sweeps.run.check_resources`, against its result)."""
+    from ..resources import available_memory, format_bytes
+
+    have = available_memory()
+    if have is not None and num * GRID_VALUE_BYTES > have[0]:
+        raise FreqscootError(field_, text, f"NUM = {num} values alone take ~{format_bytes(num * GRID_VALUE_BYTES)} "
+                             f"({GRID_VALUE_BYTES} B each, measured), more than the {format_bytes(have[0])} available "
+                             f"({have[1]}); give fewer")
 
 
 def parse_range(text: str, field_: str = "--range", grid: str = "--grid") -> tuple[str, float, float]:
@@ -323,7 +341,8 @@ class SweepSpec:
 
     @property
     def size(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
+        # math.prod: exact; np.prod in int64 wrapped round for more than 9.2e18 configurations.
+        return math.prod(self.shape)
 
     @property
     def n_chunks(self) -> int:
@@ -415,7 +434,8 @@ def sweep_spec(config, grid=None, *, ranges=None, lhs: int | None = None, sobol:
     riding_time_h : float
         Daily riding time for A(8) [h].
     chunk_size : int
-        Configurations per chunk (memory per worker ≈ chunk_size × 30 kB with PSDs).
+        Configurations per chunk (memory per worker ≈ chunk_size × 34 kB with PSDs, 0.3 kB without:
+        :data:`freqscoot.sweeps.run.CHUNK_BYTES`).
     names : InputNames
         How errors name the inputs: :data:`API_NAMES` (``grid``, ``ranges``, ...; default) or
         :data:`CLI_NAMES` (``--grid``, ``--range``, ...; ``freqscoot sweep``).
