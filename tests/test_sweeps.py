@@ -480,3 +480,106 @@ def test_each_metric_says_what_and_where_it_measures_and_the_psd_is_the_frame_po
     at_feet = np.sqrt(np.trapezoid(np.abs(weighting("Wk", f)) ** 2 * feet, f))
     assert float(ds["deck.wk_rms"][0]) == pytest.approx(at_feet, rel=1e-4)          # the plate...
     assert frame_deck > 2 * float(ds["deck.wk_rms"][0])                             # ...not the frame's deck
+
+
+# -- resources: a sweep that cannot fit is refused before any work (session 15) ---------------------
+
+def _no_work(monkeypatch):
+    """Make any evaluation fail the test: a refused sweep must not start."""
+    import freqscoot.sweeps.run as run
+
+    def boom(*a, **k):
+        raise AssertionError("the sweep started")
+    monkeypatch.setattr(run, "evaluate_chunk", boom)
+
+
+def _limits(monkeypatch, memory=None, disk=None):
+    import freqscoot.resources as res
+    if memory is not None:
+        monkeypatch.setattr(res, "available_memory", lambda: (memory, "test"))
+    if disk is not None:
+        monkeypatch.setattr(res, "free_disk", lambda path: disk)
+
+
+def test_cli_refuses_a_sweep_larger_than_memory_before_any_work(tmp_path, capsys, monkeypatch):
+    """The brief's 10^10-point grid started and would hang or exhaust memory; it is refused up front
+    with the point count and the memory it would need (574 B each, measured) against what is available.
+    Nothing is allocated: the refusal comes from the grid sizes."""
+    _no_work(monkeypatch)
+    out = tmp_path / "x.nc"
+    assert main(["sweep", "--config", BASE, "--grid", "frame.mass_kg=5:20:100000", "--grid", "speed_kmh=10:25:100000",
+                 "--out", str(out)]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert cap.out == "" and len(err) == 1, cap.err
+    assert err[0].startswith("freqscoot: error: sweep = '10000000000 configurations (100000 × 100000)': a .nc result "
+                             "is held in memory while written: ~5.74 TB (574 B per configuration without --psd")
+    assert "available" in err[0] and "write .csv" in err[0]
+    assert not list(tmp_path.iterdir())          # no output, no parts folder
+
+
+def test_the_memory_bound_follows_the_machine_and_the_psd(tmp_path, monkeypatch):
+    """Derived from memory, not a cap: the same 1000-point grid fits in 10 MB without PSDs
+    (1000 × (574 + 264) B: result and chunk) and not with them (1000 × (49.9 + 33.6) kB); a
+    streamed .csv holds only a chunk."""
+    from freqscoot.sweeps.run import check_resources
+
+    _limits(monkeypatch, memory=10_000_000, disk=10 ** 15)
+    grid = ["speed_kmh=10:25:100", "frame.mass_kg=8:12:10"]
+    assert check_resources(sweep_spec(BASE, grid), tmp_path / "a.nc")["memory"] < 10_000_000
+    with pytest.raises(FreqscootError, match=r"^sweep = '1000 configurations \(100 × 10\)': a \.nc result .* "
+                                             r"~83\.5 MB .*with --psd.*10 MB available \(test\); sweep fewer"):
+        check_resources(sweep_spec(BASE, grid, psd=True), tmp_path / "a.nc")
+    big = sweep_spec(BASE, ["speed_kmh=10:25:1000", "frame.mass_kg=8:12:1000"], chunk_size=1024)
+    with pytest.raises(FreqscootError, match="held in memory"):
+        check_resources(big, tmp_path / "a.nc")
+    assert check_resources(big, tmp_path / "a.csv", load=False)["holds_result"] is False
+    with pytest.raises(FreqscootError, match="a chunk of 100000 .* give a smaller --chunk-size"):
+        check_resources(sweep_spec(BASE, ["speed_kmh=10:25:1000", "frame.mass_kg=8:12:1000"], chunk_size=100_000),
+                        tmp_path / "a.csv", load=False)
+    # The Python API is refused the same way (its result is in memory).
+    _no_work(monkeypatch)
+    with pytest.raises(FreqscootError, match="^sweep = '1000 configurations"):
+        sweep(BASE, grid, psd=True)
+
+
+def test_cli_refuses_a_sweep_larger_than_the_free_disk(tmp_path, capsys, monkeypatch):
+    _no_work(monkeypatch)
+    _limits(monkeypatch, memory=10 ** 12, disk=1_000_000)
+    # 1000 configurations to CSV: 1000 × (391 + 2145) B = 2.54 MB on disk (chunks, then the file).
+    assert main(["sweep", "--config", BASE, "--grid", "speed_kmh=10:25:100", "--grid", "frame.mass_kg=8:12:10",
+                 "--no-progress", "--out", str(tmp_path / "x.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("freqscoot: error: sweep = '1000 configurations (100 × 10)': needs "
+                                               "~2.54 MB of disk for x.csv and its chunks in x.csv.parts/")
+    assert "1 MB free there" in err[0] and not list(tmp_path.iterdir())
+
+
+def test_a_grid_too_large_to_list_is_refused_at_parsing_and_sizes_are_exact(monkeypatch):
+    """NUM = 10^10 values would take 900 GB before any sweep exists (np.linspace, the spec's
+    tuple); and the configuration count is an exact integer (np.prod in int64 wrapped round
+    past 9.2e18)."""
+    _limits(monkeypatch, memory=10 ** 9)
+    with pytest.raises(FreqscootError, match=r"^--grid = 'frame.mass_kg=5:20:10000000000': NUM = 10000000000 values "
+                                             r"alone take ~900 GB"):
+        parse_grid("frame.mass_kg=5:20:10000000000")
+    spec = SweepSpec(base=BASE, base_config={}, grid=tuple((f"p{i}", (0.0,) * 1) for i in range(2)), method="lhs",
+                     ranges=(("speed_kmh", 1.0, 2.0),), n=10 ** 19)
+    assert spec.size == 10 ** 19 and spec.n_chunks == -(-10 ** 19 // spec.chunk_size)
+
+
+def test_machine_resources_are_read(tmp_path):
+    import shutil
+    import sys
+
+    from freqscoot.resources import available_memory, format_bytes, free_disk
+
+    have = available_memory()
+    if sys.platform.startswith("linux"):
+        with open("/proc/meminfo") as fh:
+            kb = next(int(line.split()[1]) for line in fh if line.startswith("MemAvailable:"))
+        assert have[1] == "MemAvailable" and abs(have[0] - kb * 1024) < 0.1 * kb * 1024 + 2 ** 27
+    free = free_disk(tmp_path / "not-yet" / "x.nc")           # the nearest existing folder's
+    assert abs(free - shutil.disk_usage(tmp_path).free) < 2 ** 30
+    assert [format_bytes(x) for x in (570, 999.4, 1000, 5.74e12, 1e21)] == \
+        ["570 B", "999 B", "1 kB", "5.74 TB", "1e+06 PB"]
