@@ -87,8 +87,9 @@ def cmd_modes(args) -> None:
 def cmd_psd(args) -> None:
     from . import psd
     from .analysis import POINTS, default_frequencies
-    from .files import check_not_input
+    from .files import check_not_input, check_suffix
 
+    check_suffix("--csv", args.csv, [".csv"])
     check_not_input("--csv", args.csv, [_config_path(args.config)])
     f = default_frequencies(args.fmin, args.fmax, args.df)
     if args.speed_profile:
@@ -104,12 +105,10 @@ def cmd_psd(args) -> None:
 
 def cmd_simulate(args) -> None:
     from .analysis import POINTS
-    from .files import check_not_input, write_text
+    from .files import check_not_input, check_suffix, write_text
     from .simulation import simulate
 
-    out = Path(args.out)
-    if out.suffix.lower() != ".csv":
-        raise FreqscootError("--out", str(out), "must end in .csv (a RUN.toml sidecar is written beside it)")
+    out = check_suffix("--out", args.out, [".csv"], "(a RUN.toml sidecar is written beside it)")
     sidecar = out.with_suffix(".toml")
     check_not_input("--out", out, [_config_path(args.config)])
     check_not_input("--out (sidecar)", sidecar, [_config_path(args.config)])
@@ -191,9 +190,12 @@ def _print_sensitivity(args) -> None:
 
 
 def cmd_calibrate(args) -> None:
-    from .files import check_not_input, write_text
+    from .files import check_not_input, check_suffix, write_text
     from .model.calibrate import calibrate, parse_free, parse_target
 
+    # Both forms write a configuration: the same suffix check, before any work (the mode-target
+    # form wrote TOML to any name, e.g. --out new.txt; --run checked it on its own).
+    check_suffix("--out", args.out, [".toml"])
     if args.run:
         from .identification.cli import cmd_calibrate_run
         return cmd_calibrate_run(args)

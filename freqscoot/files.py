@@ -116,9 +116,12 @@ def check_suffix(field: str, path: "str | Path", suffixes: Iterable[str], why: s
     """Return ``path`` as a Path, or raise unless its suffix is one of ``suffixes`` (any case).
 
     The output-name check of every command, made before any work so that a typo in a file
-    name fails at once rather than after a long run. ``why`` is appended to the message.
+    name fails at once rather than after a long run. ``why`` is appended to the message. A
+    folder is said to be one (as :func:`check_writable` says), whatever its name.
     """
     p = Path(path)
+    if p.is_dir():
+        raise FreqscootError(field, str(path), "is a directory; give a file name")
     suffixes = tuple(suffixes)
     if p.suffix.lower() not in suffixes:
         raise FreqscootError(field, str(path), f"must end in {' or '.join(suffixes)}" + (f" {why}" if why else ""))
