@@ -208,7 +208,9 @@ def test_bad_toml_and_protected_input(tmp_path):
                  ["simulate", "--config", str(good), "--duration", "1", "--fs", "1000", "--seed", "1",
                   "--out", str(tmp_path / "g.csv")]):
         r = run(*args)
-        assert r.returncode == 2 and "input file" in r.stderr
+        # psd's output must end in .csv, so its suffix check refuses a .toml input first (the
+        # input check of a .csv-named configuration is below).
+        assert r.returncode == 2 and ("must end in .csv" if args[0] == "psd" else "input file") in r.stderr
     assert _sha(good) == before
     assert not list(tmp_path.glob(".*.tmp"))
     # A configuration file is an input whatever its name (load_config reads any file as TOML).
@@ -311,3 +313,40 @@ def test_a_path_that_cannot_name_a_file_is_bad_input(tmp_path, capsys):
     assert main(["psd", "--config", str(a_file / "case.toml"), "--csv", str(tmp_path / "o.csv")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a directory" in err[0].lower()
+
+
+@pytest.mark.parametrize("args, line", [
+    # psd --csv and calibrate --out (the mode-target form) wrote any name (a CSV as out.txt, TOML as
+    # new.txt); every other command refuses a wrong suffix before any work (session 15).
+    (["psd", "--config", "paper-2.5bar-23kmh", "--csv", "out.txt"], "--csv = 'out.txt': must end in .csv"),
+    (["psd", "--config", "paper-2.5bar-23kmh", "--csv", "out"], "--csv = 'out': must end in .csv"),
+    (["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "pitch=4.5", "--free", "frame.cg_x_m",
+      "--out", "new.txt"], "--out = 'new.txt': must end in .toml"),
+    # The --run form said the same already; it now shares the one check.
+    (["calibrate", "--run", "r.csv", "--free", "frame.cg_x_m", "--out", "new.txt"],
+     "--out = 'new.txt': must end in .toml"),
+    (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "1", "--fs", "1000", "--seed", "1",
+      "--out", "r.txt"], "--out = 'r.txt': must end in .csv (a RUN.toml sidecar is written beside it)"),
+])
+def test_every_output_suffix_is_checked_before_any_work(tmp_path, monkeypatch, args, line):
+    import freqscoot.model.calibrate as cal
+
+    def boom(*a, **k):
+        raise AssertionError("work started")
+    monkeypatch.setattr(cal, "calibrate", boom)
+    monkeypatch.setattr(fs, "psd", boom)
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr == f"freqscoot: error: {line}\n" and r.stdout == ""
+    assert not list(tmp_path.iterdir())
+
+
+def test_psd_csv_suffix_any_case_and_a_folder_is_named_as_one(tmp_path):
+    r = run("psd", "--config", "paper-2.5bar-23kmh", "--fmax", "2", "--csv", "OUT.CSV", cwd=tmp_path)
+    assert r.returncode == 0 and (tmp_path / "OUT.CSV").is_file()
+    (tmp_path / "d.csv").mkdir()
+    for args in (["psd", "--config", "paper-2.5bar-23kmh", "--csv", "d.csv"],
+                 ["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "pitch=4.5", "--free", "frame.cg_x_m",
+                  "--out", "d.csv"]):
+        r = run(*args, cwd=tmp_path)
+        assert r.returncode == 2 and r.stderr == "freqscoot: error: --%s = 'd.csv': is a directory; give a file name\n" % (
+            "csv" if args[0] == "psd" else "out")
