@@ -490,25 +490,54 @@ def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = No
     return doc
 
 
-def time_domain_comfort(sim) -> dict:
-    """VDV [m/s^1.75], crest factor [-] and weighted RMS [m/s²] of a simulated run.
+#: Where :func:`time_domain_comfort` finds the rider's interfaces, and their weightings: in a
+#: simulated run the feet and grip outputs (an isolation plate / grip sleeve when fitted), in a
+#: measured run the deck and handlebar sensors (ISO 2631-1 Wk at the feet, ISO 5349-1 Wh at the hands).
+COMFORT_CHANNELS = (("deck", "feet", "Wk"), ("handlebar", "grip", "Wh"))
 
-    Weights ``feet`` with ``Wk`` and ``grip`` with ``Wh`` (:func:`freqscoot.comfort.weight_signal`:
+
+def time_domain_comfort(run) -> dict:
+    """VDV [m/s^1.75], crest factor [-] and weighted RMS [m/s²] of a simulated or measured run.
+
+    Weights the feet with ``Wk`` and the grip with ``Wh`` (:func:`freqscoot.comfort.weight_signal`:
     the digital filter above twice the weighting's band-limiting corner, 200 Hz for Wk and
     2517.85 Hz for Wh, the analog weighting applied in the frequency domain at or below it, e.g.
-    Wh at the usual 2 kHz); ISO 2631-1 clause 6.3 (VDV) and 6.2.1 (crest factor). ``sim`` is a
-    :class:`~freqscoot.simulation.SimulationResult` (``outputs["feet"]``, ``outputs["grip"]``,
-    ``sample_rate_hz`` [Hz]).
+    Wh at the usual 2 kHz or any weighting on a 200 Hz phone); ISO 2631-1 clause 6.3 (VDV) and
+    6.2.1 (crest factor).
+
+    ``run`` is a :class:`~freqscoot.simulation.SimulationResult` (``outputs["feet"]``,
+    ``outputs["grip"]``) or a :class:`~freqscoot.measured.MeasuredRun` (channels ``deck`` and
+    ``handlebar``, whichever it has; each gap-free segment is weighted on its own, since the samples
+    do not join across a gap). Over segments the mean square is pooled, ``VDV = (Σ VDV_i⁴)^¼``
+    (the fourth-power dose adds, ISO 2631-1 clause 6.3.2) and the crest factor is the largest peak
+    over the pooled RMS: the statistics of the weighted segments end to end. Each segment's weighting starts from rest, as :func:`weight_signal` says.
 
     The figures cover the weighting's band up to the run's Nyquist frequency fs/2 only (at
-    2 kHz, Wh's band above 1 kHz is not in the run); see :func:`~freqscoot.comfort.weight_signal`.
+    2 kHz, Wh's band above 1 kHz is not in the run; a 200 Hz phone holds Wh only to 100 Hz):
+    see :func:`~freqscoot.comfort.weight_signal`.
+
+    Returns
+    -------
+    dict
+        ``{"deck": {...}, "handlebar": {...}}`` (a measured run: the locations it has), each
+        ``{"weighted_rms", "vdv", "crest_factor"}``.
     """
     from .comfort import crest_factor, vdv, weight_signal
 
-    fs_ = sim.sample_rate_hz
+    fs_ = run.sample_rate_hz
+    simulated = hasattr(run, "outputs")
     out = {}
-    for point, name, key in (("feet", "Wk", "deck"), ("grip", "Wh", "handlebar")):
-        xw = weight_signal(sim.outputs[point], fs_, name)
+    for key, point, name in COMFORT_CHANNELS:
+        if simulated:
+            pieces = [run.outputs[point]]
+        elif key in run.channels:
+            x = run.channels[key]
+            pieces = [x[a:b] for a, b in run.segment_ranges]
+        else:
+            continue
+        # The weighted segments end to end: the sample sums of the mean square and of a⁴ (VDV)
+        # are then the pooled ones, and the peak the largest.
+        xw = np.concatenate([weight_signal(x, fs_, name) for x in pieces])
         out[key] = {"weighted_rms": float(np.sqrt(np.mean(xw ** 2))), "vdv": float(vdv(xw, fs_)),
                     "crest_factor": float(crest_factor(xw))}
     return out
