@@ -1,7 +1,10 @@
 """Comfort and road-holding metrics: batch = single, PSD vs time domain, invalid points."""
 
+import dataclasses
+
 import numpy as np
 import pytest
+from scipy import signal
 
 import freqscoot as fs
 from freqscoot.comfort import weighted_rms
@@ -104,6 +107,61 @@ def test_psd_weighted_rms_agrees_with_time_domain_filtering(rate):
     for k in ("deck", "handlebar"):
         assert 3.0 < td[k]["crest_factor"] < 6.5
         assert td[k]["vdv"] == pytest.approx((3 * 40.0) ** 0.25 * td[k]["weighted_rms"], rel=0.1)
+
+
+def _measured(sim, segments=()):
+    """The simulated run as a phone recording of the deck and handlebar (MeasuredRun)."""
+    from freqscoot.measured import MeasuredRun
+
+    return MeasuredRun(sim.time_s, sim.sample_rate_hz, {k: sim.outputs[k] for k in ("deck", "handlebar")}, 23.0,
+                       2.5, 75.0, {}, {}, segments=segments)
+
+
+def test_time_domain_comfort_of_a_phone_rate_measured_run():
+    """A measured run at the public pavement rides' 197.8 Hz (far below Wh's 2·f2 = 2518 Hz and
+    below Wk's 200 Hz): time_domain_comfort reads its deck and handlebar channels (it needed a
+    simulation's outputs, and refused the rate), agrees with the PSD metrics, and pools its gap-free
+    segments: mean squares average, VDV⁴ adds (ISO 2631-1 6.3.2), the crest factor is the largest
+    peak over the pooled RMS."""
+    # Simulated at 10 × 197.8 Hz and decimated (zero-phase FIR anti-alias filter), as a phone's
+    # sensor band-limits: the simulation's own discretisation at 197.8 Hz loses 19 % of the deck's
+    # raw RMS (first-order hold and road grid near Nyquist), which is not what is tested here.
+    fs_ = 197.8
+    fine = simulate(CASE, 40.0, 10 * fs_, seed=11)
+    n = fine.time_s.size // 10
+    sim = _cut(fine, 0, 10 * n)
+    sim = dataclasses.replace(sim, time_s=sim.time_s[::10], sample_rate_hz=fs_,
+                              outputs={k: signal.decimate(sim.outputs[k], 10, ftype="fir", zero_phase=True)
+                                       for k in ("deck", "handlebar", "feet", "grip")})
+    whole = time_domain_comfort(_measured(sim))
+    assert whole == time_domain_comfort(sim)          # the paper case's feet/grip are its deck/handlebar
+    r = evaluate(CASE)
+    # As the 2/5 kHz test: ≈ 3 sd of a 40 s RMS (3 %). The model's grip PSD above 98.9 Hz is small:
+    # the road input stops at v/λ_min = 64 Hz, so even Wh's band cut at Nyquist loses little here.
+    assert whole["deck"]["weighted_rms"] == pytest.approx(r["deck.wk_rms"][0], rel=0.1)
+    assert whole["handlebar"]["weighted_rms"] == pytest.approx(r["handlebar.wh_rms"][0], rel=0.1)
+    half = n // 2
+    split = time_domain_comfort(_measured(sim, ((0, half), (half, n))))
+    first = time_domain_comfort(_measured(_cut(sim, 0, half)))
+    second = time_domain_comfort(_measured(_cut(sim, half, n)))
+    for k in ("deck", "handlebar"):
+        a, b, ab = first[k], second[k], split[k]
+        pooled = np.sqrt((half * a["weighted_rms"] ** 2 + (n - half) * b["weighted_rms"] ** 2) / n)
+        assert ab["weighted_rms"] == pytest.approx(pooled, rel=1e-12)
+        assert ab["vdv"] ** 4 == pytest.approx(a["vdv"] ** 4 + b["vdv"] ** 4, rel=1e-12)
+        peak = max(a["crest_factor"] * a["weighted_rms"], b["crest_factor"] * b["weighted_rms"])
+        assert ab["crest_factor"] == pytest.approx(peak / pooled, rel=1e-12)
+        # Weighting across the gap would differ (the start-up transient of the second segment).
+        assert ab["vdv"] != whole[k]["vdv"]
+    # A run with the deck only gives the deck only.
+    from freqscoot.measured import MeasuredRun
+    deck_only = MeasuredRun(sim.time_s, fs_, {"deck": sim.outputs["deck"]}, 23.0, 2.5, 75.0, {}, {})
+    assert set(time_domain_comfort(deck_only)) == {"deck"}
+
+
+def _cut(sim, a, b):
+    """The simulated run's samples a..b-1 as a run of their own."""
+    return dataclasses.replace(sim, time_s=sim.time_s[a:b], outputs={k: v[a:b] for k, v in sim.outputs.items()})
 
 
 def test_metrics_json_contract():
