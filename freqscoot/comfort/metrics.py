@@ -156,10 +156,11 @@ def weight_signal(x, fs: float, name: str) -> np.ndarray:
       magnitude *and* phase) at every DFT frequency up to Nyquist, and transformed back.
       At the DFT frequencies the response is the analog one to rounding; for a sine
       between them, fitted over the record away from its ends (a record of 60 s,
-      sines 0.5/8 Hz to 0.999·fs/2; ``benchmarks/bench_weighting_low_rate.py``):
+      sines 0.5/8 Hz to 0.999·fs/2; ``benchmarks/bench_weighting_low_rate.py``), the
+      largest magnitude error ``abs(|H|/|W| - 1)``:
 
       =========  =======  ============================  ==========================
-      Weighting  fs [Hz]  max ||H|/|W| - 1| in band     ... up to 0.999·fs/2
+      Weighting  fs [Hz]  in band ``|H|/|W| - 1``       up to 0.999·fs/2
       =========  =======  ============================  ==========================
       Wk         100      8.0e-07                       6.1e-03
       Wk         197.8    1.2e-09                       1.6e-04
