@@ -500,10 +500,8 @@ def time_domain_comfort(run) -> dict:
     """VDV [m/s^1.75], crest factor [-] and weighted RMS [m/s²] of a simulated or measured run.
 
     Weights the feet with ``Wk`` and the grip with ``Wh`` (:func:`freqscoot.comfort.weight_signal`:
-    the digital filter above twice the weighting's band-limiting corner, 200 Hz for Wk and
-    2517.85 Hz for Wh, the analog weighting applied in the frequency domain at or below it, e.g.
-    Wh at the usual 2 kHz or any weighting on a 200 Hz phone); ISO 2631-1 clause 6.3 (VDV) and
-    6.2.1 (crest factor).
+    the analog weighting applied in the frequency domain, at any sampling rate); ISO 2631-1
+    clause 6.3 (VDV) and 6.2.1 (crest factor).
 
     ``run`` is a :class:`~freqscoot.simulation.SimulationResult` (``outputs["feet"]``,
     ``outputs["grip"]``) or a :class:`~freqscoot.measured.MeasuredRun` (channels ``deck`` and

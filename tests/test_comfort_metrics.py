@@ -10,7 +10,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from scipy import integrate, signal
+from scipy import integrate
 
 from freqscoot.comfort import (
     COMFORT_THRESHOLDS,
@@ -23,7 +23,6 @@ from freqscoot.comfort import (
     weight_signal,
     weighted_rms,
     weighting,
-    weighting_filter,
 )
 from freqscoot.errors import FreqscootError
 
@@ -162,12 +161,9 @@ def test_time_domain_rms_agrees_with_psd_weighted_rms(name, fs, duration, make, 
     S = psd(f)
     a_w = weighted_rms(f, S, name)
 
-    # (1) Bilinear-transform error, computed exactly: the r.m.s. the *digital* filter
-    # would give with the same input PSD, relative to the analog a_w.
-    _, h = signal.sosfreqz(weighting_filter(name, fs), worN=f, fs=fs)
-    G = np.abs(h) ** 2 * S
-    bias = math.sqrt(integrate.trapezoid(G, f)) / a_w - 1.0
-    assert abs(bias) < 0.005, "filter far from the analog weighting; tolerance would be moot"
+    # (1) weight_signal applies the analog weighting itself (frequency domain): no method bias
+    # beyond the rounding-level errors benchmarks/bench_weighting_low_rate.py measures.
+    G = np.abs(weighting(name, f)) ** 2 * S
 
     # (2) Statistical scatter of the estimate. For a Gaussian process with one-sided
     # PSD G observed for T, Var(mean square) = (1/T)∫G² df (Bendat & Piersol), so the
@@ -175,10 +171,10 @@ def test_time_domain_rms_agrees_with_psd_weighted_rms(name, fs, duration, make, 
     # the statistical bandwidth (∫G)²/∫G². 4 σ: a seeded run, but a fair bound for any seed.
     T = y.size / fs   # total over all channels
     sigma = 0.5 * math.sqrt(integrate.trapezoid(G ** 2, f) / T) / integrate.trapezoid(G, f)
-    tol = abs(bias) + 4.0 * sigma
+    tol = 4.0 * sigma
     assert sigma < 0.03
     assert rms_time / a_w - 1.0 == pytest.approx(0.0, abs=tol), (
-        f"{name}: time {rms_time:.5g}, PSD {a_w:.5g}, bias {bias:+.2e}, sigma {sigma:.2e}")
+        f"{name}: time {rms_time:.5g}, PSD {a_w:.5g}, sigma {sigma:.2e}")
 
 
 def test_weight_signal_batch_and_validation():
@@ -196,22 +192,24 @@ def test_weight_signal_batch_and_validation():
         weight_signal(x, 1000.0, "Wx")
 
 
-# Below 2·f2 (Wk/Wd: 200 Hz, Wh: 2517.85 Hz) weight_signal applies the analog weighting in the
-# frequency domain. Bounds: the in-band errors benchmarks/bench_weighting_low_rate.py measures
-# (documented in weight_signal: ≤ 8e-7 in magnitude, phase alike, at these rates and 60 s), with
-# a factor ~10 of margin. The old path refused these rates; the bilinear filter just
-# above 2·f2 is off by 26-46 % in band, so the bound separates the methods by 10⁴.
+# weight_signal applies the analog weighting in the frequency domain at every rate. Bounds: the
+# in-band errors benchmarks/bench_weighting_low_rate.py measures (documented in weight_signal: ≤ 8e-7
+# in magnitude, phase alike, at these rates and 60 s), with a factor ~10 of margin. Below 2·f2 (Wk/Wd:
+# 200 Hz, Wh: 2517.85 Hz) the bilinear filter cannot be made at all; above it (250 Hz, 2.6 and 5 kHz)
+# it is off by 9-46 % in band, which the bound separates from by 10⁴.
 @pytest.mark.parametrize("name, fs", [("Wk", 100.0), ("Wk", 197.8), ("Wk", 200.0), ("Wd", 197.8),
-                                      ("Wh", 197.8), ("Wh", 2000.0), ("Wh", 2517.0)])
-def test_weight_signal_at_or_below_twice_f2_follows_the_analog_weighting(name, fs):
+                                      ("Wh", 197.8), ("Wh", 2000.0), ("Wh", 2517.0),
+                                      ("Wk", 250.0), ("Wh", 2600.0), ("Wh", 5000.0)])
+def test_weight_signal_follows_the_analog_weighting(name, fs):
     from benchmark_scripts import load
 
     a = load("bench_weighting_low_rate").accuracy(name, fs, duration_s=60.0)
-    assert a["method"] == "frequency domain"
     assert a["band_mag"] < 1e-5 and a["band_phase"] < 1e-5, a
     # Up to 0.999·fs/2 the jump of the analog phase at Nyquist rings through the record:
     # documented ≤ 6.1e-3 (Wk at 100 Hz, 60 s).
     assert a["all_mag"] < 0.01 and a["all_phase"] < 0.01, a
+    if a["filter_band_mag"] is not None:
+        assert a["filter_band_mag"] > 1e3 * a["band_mag"], a      # the digital filter it replaces
 
 
 def test_weight_signal_below_twice_f2_keeps_the_low_pass_shaping_below_nyquist():
@@ -224,16 +222,6 @@ def test_weight_signal_below_twice_f2_keeps_the_low_pass_shaping_below_nyquist()
     y = weight_signal(np.sin(2 * np.pi * f0 * t), fs, "Wh")[int(5 * fs):int(15 * fs)]
     amp = math.sqrt(2.0 * np.mean(y ** 2))
     assert amp == pytest.approx(abs(weighting("Wh", f0)), rel=1e-4)
-
-
-@pytest.mark.parametrize("name, fs", [("Wk", 200.0001), ("Wk", 1000.0), ("Wd", 250.0), ("Wh", 2600.0),
-                                      ("Wh", 5000.0)])
-def test_weight_signal_above_twice_f2_is_the_digital_filter_bit_for_bit(name, fs):
-    x = np.random.default_rng(5).standard_normal((2, 3000))
-    given = x.copy()
-    y = weight_signal(x, fs, name)
-    np.testing.assert_array_equal(y, signal.sosfilt(weighting_filter(name, fs), x, axis=-1))
-    np.testing.assert_array_equal(x, given)
 
 
 def test_weight_signal_frequency_domain_batch_start_from_rest_and_input_kept():

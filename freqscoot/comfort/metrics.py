@@ -18,10 +18,10 @@ import math
 
 import numpy as np
 from scipy import fft as sp_fft
-from scipy import integrate, signal
+from scipy import integrate
 
 from ..errors import FreqscootError, check_positive
-from .weighting import _brief, min_filter_rate_hz, settling_time_constant_s, weighting, weighting_filter
+from .weighting import _brief, settling_time_constant_s, weighting
 
 __all__ = ["weighted_rms", "weight_signal", "vdv", "crest_factor"]
 
@@ -119,7 +119,7 @@ def weighted_rms(f, S, name: str):
     return _scalar_if_0d(np.sqrt(integrate.trapezoid(w2 * S, f, axis=-1)))
 
 
-#: Zero-padding of the frequency-domain weighting (:func:`weight_signal` below ``2 f2``), in
+#: Zero-padding of the frequency-domain weighting (:func:`weight_signal`), in
 #: time constants of the weighting's slowest pole (:func:`~freqscoot.comfort.weighting.settling_time_constant_s`):
 #: the impulse response is down to ``exp(-30) ≈ 1e-13`` of its start there, so the end of the
 #: record does not wrap round onto its start (the circular convolution acts as a linear one).
@@ -140,47 +140,45 @@ def _weight_in_frequency_domain(x: np.ndarray, fs: float, name: str) -> np.ndarr
 def weight_signal(x, fs: float, name: str) -> np.ndarray:
     """Frequency-weighted acceleration a_w(t) [m/s²] of a sampled signal.
 
-    Two methods, by the sampling rate against twice the weighting's band-limiting
-    low-pass corner, ``2 f2`` (:func:`~freqscoot.comfort.weighting.min_filter_rate_hz`:
-    200 Hz for Wk/Wd, 2517.85 Hz for Wh, ISO 2631-1 / ISO 5349-1 Table A.1):
+    The analog ISO 2631-1 / ISO 5349-1 weighting applied in the frequency domain: the
+    record is zero-padded by ``FFT_PAD_TIME_CONSTANTS`` = 30 time constants of the
+    weighting's slowest pole (:func:`~freqscoot.comfort.weighting.settling_time_constant_s`),
+    transformed, multiplied by the analog ``W(j2πf)`` (:func:`~freqscoot.comfort.weighting`,
+    magnitude *and* phase) at every DFT frequency up to Nyquist, and transformed back. Like a
+    causal filter it starts from rest (the padding precedes the record's start in the
+    circular transform). Cost: one real FFT pair of ``n + pad`` points per signal (``pad`` =
+    3.4 k samples for Wk/Wd at 200 Hz, 2.1 k for Wh at 2 kHz).
 
-    * ``fs > 2 f2``: a causal digital filter, :func:`freqscoot.comfort.weighting_filter`
-      (bilinear transform of the analog weighting, prewarped at each stage's corner;
-      accuracy table there), run along the last axis with :func:`scipy.signal.sosfilt`.
-    * ``fs <= 2 f2`` (a 2 kHz simulation under Wh; phones and IMUs at ≤ 200 Hz under
-      any weighting): the low-pass corner is at or above Nyquist, where no digital
-      filter of this form can put it, yet it still shapes the response below Nyquist
-      (Wh's, 2nd-order Butterworth at 1258.9 Hz, is −1.46 dB at 1 kHz). The record is zero-padded by
-      ``FFT_PAD_TIME_CONSTANTS`` = 30 time constants of the slowest pole, transformed,
-      multiplied by the analog ``W(j2πf)`` (:func:`~freqscoot.comfort.weighting`,
-      magnitude *and* phase) at every DFT frequency up to Nyquist, and transformed back.
-      At the DFT frequencies the response is the analog one to rounding; for a sine
-      between them, fitted over the record away from its ends (a record of 60 s,
-      sines 0.5/8 Hz to 0.999·fs/2; ``benchmarks/bench_weighting_low_rate.py``), the
-      largest magnitude error ``abs(|H|/|W| - 1)``:
+    Why not the digital filter :func:`freqscoot.comfort.weighting_filter` (bilinear,
+    prewarped; until 2026-12-24 used above ``2 f2``): its magnitude error grows as about
+    2.2 (f/fs)² toward the top of the band, 1.4 % at 1 kHz and 26 % at 250 Hz (Wk), 9 % at
+    5 kHz and 46 % at 2.6 kHz (Wh), and below ``2 f2`` (:func:`~freqscoot.comfort.weighting.min_filter_rate_hz`:
+    200 Hz for Wk/Wd, 2517.85 Hz for Wh) it cannot put the band-limiting low-pass at all,
+    although that stage still shapes the response below Nyquist (Wh's, 2nd-order Butterworth
+    at 1258.9 Hz, is −1.46 dB at 1 kHz). It stays available for causal, streaming use.
 
-      =========  =======  ============================  ==========================
-      Weighting  fs [Hz]  in band ``|H|/|W| - 1``       up to 0.999·fs/2
-      =========  =======  ============================  ==========================
-      Wk         100      8.0e-07                       6.1e-03
-      Wk         197.8    1.2e-09                       1.6e-04
-      Wk         200      9.0e-10                       3.0e-05
-      Wd         197.8    3.0e-10                       4.3e-05
-      Wh         197.8    5.2e-07                       3.7e-03
-      Wh         1000     1.1e-08                       4.8e-05
-      Wh         2000     5.8e-10                       2.2e-06
-      Wh         2517     8.6e-13                       5.6e-08
-      =========  =======  ============================  ==========================
+    At the DFT frequencies the response is the analog one to rounding; for a sine between
+    them, fitted over the record away from its ends (60 s records; sines 0.5/8 Hz to
+    0.999·fs/2; ``benchmarks/bench_weighting_low_rate.py``), the largest magnitude error
+    ``abs(|H|/|W| - 1)``:
 
-      (phase errors of the same order in rad). "In band": 0.5-80 Hz (Wk/Wd), 8-1000 Hz
-      (Wh), cut at 0.95·fs/2. The error near Nyquist comes from the analog phase, which
-      does not return to 0 or π at ±fs/2: the response jumps there, and the jump rings
-      through the finite record.
+    =========  =======  ============================  ==========================
+    Weighting  fs [Hz]  in band ``|H|/|W| - 1``       up to 0.999·fs/2
+    =========  =======  ============================  ==========================
+    Wk         100      8.0e-07                       6.1e-03
+    Wk         197.8    1.2e-09                       1.6e-04
+    Wk         200      9.0e-10                       3.0e-05
+    Wd         197.8    3.0e-10                       4.3e-05
+    Wh         197.8    5.2e-07                       3.7e-03
+    Wh         1000     1.1e-08                       4.8e-05
+    Wh         2000     5.8e-10                       2.2e-06
+    Wh         2517     8.6e-13                       5.6e-08
+    =========  =======  ============================  ==========================
 
-      Like the filter, it behaves as starting from rest (the padding precedes the
-      record's start in the circular transform). Cost: one real FFT pair of
-      ``n + pad`` points per signal (``pad`` = 3.4 k samples for Wk/Wd at 200 Hz,
-      2.1 k for Wh at 2 kHz).
+    (phase errors of the same order in rad; the benchmark prints higher rates too). "In
+    band": 0.5-80 Hz (Wk/Wd), 8-1000 Hz (Wh), cut at 0.95·fs/2. The error near Nyquist comes
+    from the analog phase, which does not return to 0 or π at ±fs/2: the response jumps
+    there, and the jump rings through the finite record.
 
     A band-limited record holds nothing above its Nyquist frequency fs/2, so its
     weighted a_w(t), and the r.m.s., VDV and crest factor made from it, cover the
@@ -190,8 +188,8 @@ def weight_signal(x, fs: float, name: str) -> np.ndarray:
     whole weighted band. How much that leaves out depends on the vibration there,
     which the record cannot tell.
 
-    Either way the first few seconds carry the start-up transient of the 0.4 Hz (Wk/Wd)
-    or 6.3 Hz (Wh) high-pass; discard them before computing statistics.
+    The first few seconds carry the start-up transient of the 0.4 Hz (Wk/Wd) or 6.3 Hz
+    (Wh) high-pass; discard them before computing statistics.
 
     Parameters
     ----------
@@ -211,12 +209,8 @@ def weight_signal(x, fs: float, name: str) -> np.ndarray:
     FreqscootError
         Unknown ``name``; ``fs`` not finite or not > 0; ``x`` empty or not finite.
     """
-    rate_limit = min_filter_rate_hz(name)
     fs = check_positive("fs", fs)
-    x = _samples("x", x)
-    if fs > rate_limit:
-        return signal.sosfilt(weighting_filter(name, fs), x, axis=-1)
-    return _weight_in_frequency_domain(x, fs, name)
+    return _weight_in_frequency_domain(_samples("x", x), fs, name)
 
 
 def vdv(x_weighted, fs: float):

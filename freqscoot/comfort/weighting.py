@@ -240,8 +240,10 @@ def weighting_filter(name: str, fs: float) -> np.ndarray:
     250 Hz, 46 % (Wh) at 2.6 kHz (``benchmarks/bench_weighting_low_rate.py``).
 
     The band-limiting low-pass must lie below Nyquist, hence ``fs > 2 f2``
-    (200 Hz for Wk/Wd, 2518 Hz for Wh; :func:`min_filter_rate_hz`); slower records
-    are weighted in the frequency domain by :func:`freqscoot.comfort.weight_signal`.
+    (200 Hz for Wk/Wd, 2518 Hz for Wh; :func:`min_filter_rate_hz`).
+    :func:`freqscoot.comfort.weight_signal` does not use this filter (since 2026-12-24): it
+    applies the analog weighting in the frequency domain at any rate, to rounding in band;
+    the filter is for causal, streaming use.
     The digital filter is causal and starts from rest: discard the first few seconds
     of output (the 0.4 Hz high-pass of Wk/Wd settles within ~5 s) before computing
     statistics.
@@ -267,7 +269,7 @@ def weighting_filter(name: str, fs: float) -> np.ndarray:
     if fs <= min_filter_rate_hz(name):
         raise FreqscootError("fs", fs, f"must be > 2·f2 = {min_filter_rate_hz(name):.6g} Hz for {name!r} "
                              "(its band-limiting low-pass must lie below Nyquist; weight_signal weights "
-                             "slower records in the frequency domain)")
+                             "records of any rate in the frequency domain)")
     zs, ps, gain = [], [], 1.0
     for num, den, w0 in _stages(p):
         z, pl, k = signal.tf2zpk(num, den)
