@@ -134,26 +134,32 @@ def test_summary_says_a_finding_is_marginal_only_when_it_is():
     assert "marginal" not in finding_summary(fd(True), ex) and "marginal" not in finding_summary(fd(None), ex)
 
 
-def test_an_added_mode_is_checked_on_half_a_as_the_mode_found():
-    """The split-half check of ``unmodelled_mode`` refits the mode found on the record (its channels,
-    from its fit, within ±10 % of its frequency) on half A, not whatever the detector finds there:
-    own-model seed 2 (30 s), a 63.6 Hz mode found at 64.9 Hz, whose peak a half's fewer degrees of
-    freedom do not pass; half A's detector then offered an 82.5 Hz peak that its fit ran onto its
-    75.0 Hz bound, and that mode "generalised" in the finding's place."""
-    from freqscoot.diagnosis.causes.modes import fit_unmodelled_mode
+def test_an_added_mode_passes_the_split_half_check_only_as_the_mode_found(monkeypatch):
+    """The split-half check of ``unmodelled_mode`` runs the detector on half A afresh, and what it
+    finds counts only if it is the record's mode (within the ±10 % a fit may move): before, half A
+    could offer another peak whose mode then "generalised" in the finding's place (own-model seed 2,
+    30 s: a 64.9 Hz finding passed on a 75.0 Hz mode of half A). Own-model seed 2 (60 s), with the
+    detector on half A stubbed to find a mode 20 % or 5 % away."""
+    import dataclasses
+
+    from freqscoot.diagnosis.causes import modes
     from freqscoot.diagnosis.generator import hidden_effect_run
     from freqscoot.diagnosis.road_level import Context, operating_config
     from freqscoot.diagnosis.spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
 
-    sr = hidden_effect_run(2, "unmodelled_mode", duration_s=30.0)
-    true_hz = sr.truth[0]["frequency_hz"]
+    sr = hidden_effect_run(2, "unmodelled_mode")
     cache = {}
     ctx = Context(measured_spectra(sr.run.channels, sr.run.sample_rate_hz, band=BAND_HZ, resolution_hz=RESOLUTION_HZ),
                   cache, sr.run, acceptance.speed_ratios(sr.run))
     state = ctx.fit_level(ctx.initial_state(operating_config(sr.config, sr.run)))
-    cand = fit_unmodelled_mode(ctx, state)
-    assert cand is not None and abs(cand.frequency_hz / true_hz - 1) < 0.05 and cand.refit is not None
-    a, b = acceptance.halves(sr.run, BAND_HZ, RESOLUTION_HZ, cache)
-    on_a = cand.refit(a, a.fit_level(state))
-    assert on_a is not None and abs(on_a.frequency_hz / cand.frequency_hz - 1) < 0.10
-    assert acceptance.holdout_gain(cand, (a, b), state) > 0
+    cand = modes.fit_unmodelled_mode(ctx, state)
+    assert cand is not None and abs(cand.frequency_hz / sr.truth[0]["frequency_hz"] - 1) < 0.05
+    halves = acceptance.halves(sr.run, BAND_HZ, RESOLUTION_HZ, cache)
+    a = halves[0]
+    for ratio, same in ((1.20, False), (1 / 1.20, False), (1.05, True)):
+        other = dataclasses.replace(cand, frequency_hz=cand.frequency_hz * ratio)
+        monkeypatch.setattr(modes, "fit_unmodelled_mode", lambda c, st, other=other: other)
+        got = cand.refit(a, a.fit_level(state))
+        assert (got is other) if same else (got is None), ratio
+        if not same:
+            assert acceptance.holdout_gain(cand, halves, state) == -np.inf

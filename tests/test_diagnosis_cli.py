@@ -22,7 +22,9 @@ def _parse(argv):
 @pytest.fixture(scope="module")
 def run_csv(tmp_path_factory):
     d = tmp_path_factory.mktemp("run")
-    sr = hidden_effect_run(2, "unmodelled_mode", duration_s=30.0)
+    # 60 s, the generator's length: at 30 s the mode's peak does not pass the detector on half A
+    # (the split-half check, acceptance.holdout_gain)
+    sr = hidden_effect_run(2, "unmodelled_mode")
     csv, _ = write_run(sr, d / "RUN.csv")
     return csv, sr
 

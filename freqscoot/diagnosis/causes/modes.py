@@ -260,17 +260,16 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
     _, new, mode, chans, f0, zc, thr = best
 
     def refit(other: Context, st: ModelState) -> Candidate | None:
-        # The split-half check asks whether the mode found on the record predicts half B: the same
-        # mode (its channels, started at its fit) fitted on half A within ±10 % of its frequency,
-        # without the peak test, which a half's fewer degrees of freedom would fail for a real but
-        # weak peak (acceptance.holdout_gain). A fit on A that runs to its frequency bound has not
-        # found this mode there.
-        x0 = np.r_[np.log(mode.frequency_hz), np.log(mode.damping_ratio), [mode.participation[c] for c in chans]]
-        s = _fit_mode(other, st, mode.frequency_hz, chans, [x0])
-        if s is None:
+        # The split-half check asks whether the mode found on the record predicts half B. Half A
+        # runs the detector afresh (a weak peak must be there too: a half's fewer degrees of
+        # freedom lose weak true modes, and keep weak false ones out), and what it finds counts
+        # only if it is this mode, within the ±10 % a fit may move: before, half A could offer
+        # another peak, whose mode then "generalised" in the finding's place (own-model seed 2,
+        # 30 s: a 64.9 Hz finding passed on a 75.0 Hz mode of half A).
+        c = fit_unmodelled_mode(other, st)
+        if c is None or abs(np.log(c.frequency_hz / mode.frequency_hz)) > np.log(1.10):
             return None
-        m = _unpack(s.x, chans)
-        return _candidate(other.fit_level(st.with_(modes=st.modes + (m,))), m, chans, {})
+        return c
 
     return _candidate(new, mode, chans,
                       {"residual_peak_hz": f0, "peak_residual_db": float(_DB * np.max(r0[:, int(np.argmin(np.abs(ctx.f - f0)))])),
