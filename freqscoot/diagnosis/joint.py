@@ -65,12 +65,12 @@ from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, calibrated_mode, scan_parameter
-from .causes.modes import ZETA_RANGE
+from .causes.modes import ZETA_RANGE, added_mode_of
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
-from .expected import AddedMode, Lines, ModelState
+from .expected import Lines, ModelState
 from .road_level import road_summary
 from .spectra import BAND_HZ, BIN_CORRELATION, RESOLUTION_HZ
 
@@ -258,7 +258,7 @@ def _shared_mode(ctxs, states, starts):
     f = [st["frequency_hz"] for st in starts]
 
     def unpack(x):
-        return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
+        return added_mode_of(x, chans)
 
     def apply(s, x, _c):
         return s.with_(modes=s.modes + (unpack(x),))

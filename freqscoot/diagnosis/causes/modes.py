@@ -189,7 +189,7 @@ def mode_fit_problem(ctx: Context, state: ModelState, f0: float, chans) -> tuple
     chans = tuple(chans)
 
     def unpack(x):
-        return _unpack(x, chans)
+        return added_mode_of(x, chans)
 
     def resids(X):
         sts = ctx.fit_levels([state.with_(modes=state.modes + (unpack(x),)) for x in X], iterations=2)
@@ -244,7 +244,7 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
         sol = _fit_mode(ctx, state, f0, chans, starts)
         if sol is None:
             continue
-        mode = _unpack(sol.x, chans)
+        mode = added_mode_of(sol.x, chans)
         if sol.active_mask[1] > 0 and wider_than_plausible(ctx, state, f0, chans, sol.x):
             continue                  # a broad misfit there, not a structural mode (item 7)
         if any(abs(mode.frequency_hz / fm - 1) <= SAME_MODE for fm, _ in own):
@@ -277,7 +277,7 @@ def fit_unmodelled_mode(ctx: Context, state: ModelState) -> Candidate | None:
                        "peak_statistic": zc, "peak_threshold": thr}, refit)
 
 
-def _unpack(x, chans) -> AddedMode:
+def added_mode_of(x, chans) -> AddedMode:
     """The :class:`AddedMode` of a parameter vector x = (ln f_n, ln ζ, one participation per channel)."""
     return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
 
