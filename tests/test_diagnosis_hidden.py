@@ -192,3 +192,35 @@ def test_a_speed_finding_names_the_wheelbase_that_would_explain_it_too():
     assert ev["equivalent_wheelbase_plausible"] == (lo <= p / x <= hi)
     text = finding_summary(fd, ex)
     assert f"a wheelbase of {p / x:.3f} m" in text and "cannot tell them apart" in text
+
+
+def test_a_ripple_a_plausible_wheelbase_explains_is_no_speed_error():
+    """``speed_mismatch`` is named only where the data tell the speed from the wheelbase: the ripple
+    sees v/p alone, and 33 of 565 public GNSS rides named a speed error of median +6.5 % (a 0.751 m
+    wheelbase) where 92 others calibrated the wheelbase. A run whose wheelbase is 0.75 m (the model's
+    0.8 m; logged speed right) gets no speed candidate; a run 6 % slower than logged, whose equivalent
+    wheelbase 0.851 m moves the frame's modes as the speed does not, keeps it."""
+    from freqscoot.diagnosis.acceptance import speed_ratios
+    from freqscoot.diagnosis.causes.calibration import fit_speed_mismatch
+    from freqscoot.diagnosis.road_level import Context, operating_config
+    from freqscoot.diagnosis.spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
+    from freqscoot.identification.synthetic import reference_run
+
+    case = "paper-2.5bar-23kmh"
+
+    def candidate(truth):
+        run = reference_run(case, truth, 0, 60.0, 1000.0)
+        ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=BAND_HZ, resolution_hz=RESOLUTION_HZ),
+                      {}, run, speed_ratios(run))
+        return fit_speed_mismatch(ctx, ctx.fit_level(ctx.initial_state(operating_config(case, run))))
+
+    assert candidate({"wheelbase_m": 0.75}) is None
+    # ... and its wheelbase finding says the other reading of the ripple.
+    from freqscoot.diagnosis.report import finding_summary
+    res = diagnose(reference_run(case, {"wheelbase_m": 0.75}, 0, 60.0, 1000.0), case).to_dict()
+    (i,) = [k for k, f in enumerate(res["findings"]) if f["evidence"].get("parameter") == "wheelbase_m"]
+    text = finding_summary(res["findings"][i], res["extensions"][i])
+    assert "sees v/p" in text and "% off the logged one" in text, text
+    c = candidate({"speed_kmh": 23.0 * 0.94})
+    assert c is not None and c.evidence["speed_ratio"] == pytest.approx(0.94, abs=0.01)
+    assert c.evidence["likelihood_ratio_over_equivalent_wheelbase"] > c.evidence["likelihood_ratio_threshold"]

@@ -185,6 +185,11 @@ def _estimate_entries(cause: str, path: str, label, share0: float, v0: float, va
     if identifiable:
         statement = (f"the model's {path} ({mode}, {energy}) is {abs(pct):.0f} % "
                      f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
+        if path == "wheelbase_m":
+            # The wheelbase ripple's spacing is v/p: the other reading of it (fit_speed_mismatch names
+            # it only where the data tell the two apart).
+            statement += (f"; the wheelbase ripple sees v/p, so at the model's wheelbase a speed "
+                          f"{100 * (v0 / val - 1):+.1f} % off the logged one gives the same spacing")
     else:
         # The extension earned its place (information criterion, held-out half, the backward step),
         # so the mode differs; which value of this parameter makes it, the data do not say.
@@ -266,16 +271,31 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     wb_lo, wb_hi = (p * r for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
     wb = p / x
     inside = wb_lo <= wb <= wb_hi
+    lr_wb = None
+    if inside:
+        # A speed error is named only where the data show the speed, not just the ripple: beyond the
+        # spacing, the speed moves the road's level and its speed-scaled shape (G_d(f/v)/v). Where the
+        # logged speed on that plausible wheelbase explains the data about as well (quasi-likelihood
+        # ratio of the speed over it below the cause's own threshold), the ripple's misfit is the
+        # frame's calibration (frame_mismatch: wheelbase), not a narrow cause: 33 of 565 public phone
+        # rides with a GNSS speed (±3 %) named a speed error of median +6.5 %, a wheelbase of 0.751 m,
+        # where 92 others calibrated the wheelbase itself (docs/real-rides.md).
+        alt = ctx.fit_level(state.with_(config=state.config.replace(wheelbase_m=float(wb))))
+        lr_wb = (ctx.chi2(alt) - chi1) / dispersion
+        if not lr_wb > thr:
+            return None
     statement = (f"the wheelbase ripple's spacing v/p is {100 * (x - 1):+.1f} % off the model's: a speed of "
                  f"{v0 * x:.3g} km/h, not the logged {v0:.3g} km/h, or at the logged speed a wheelbase of "
                  f"{wb:.3f} m instead of {p:.3g} m (the ripple alone cannot tell them apart; "
-                 + (f"that wheelbase lies inside its plausible {wb_lo:.3f}-{wb_hi:.3f} m, so check both)" if inside
+                 + (f"that wheelbase lies inside its plausible {wb_lo:.3f}-{wb_hi:.3f} m, but the speed fits the data "
+                    f"better than it, by a quasi-likelihood ratio of {lr_wb:.3g} against {thr:.3g}; check both)" if inside
                     else f"that wheelbase lies outside its plausible {wb_lo:.3f}-{wb_hi:.3f} m, so the speed is the likelier)"))
     return Candidate("speed_mismatch", "speed_estimate", new, {"speed_kmh": v0 * x, "logged_speed_kmh": v0},
                      ctx.channels, v0 * x / 3.6 / p, 1,
                      {"ripple_spacing_logged_hz": v0 / 3.6 / p, "ripple_spacing_fitted_hz": v0 * x / 3.6 / p,
                       "speed_ratio": x, "likelihood_ratio": lr, "likelihood_ratio_threshold": thr,
                       "dispersion": dispersion, "equivalent_wheelbase_m": wb,
+                      "likelihood_ratio_over_equivalent_wheelbase": lr_wb,
                       "wheelbase_plausible_range_m": [wb_lo, wb_hi], "equivalent_wheelbase_plausible": inside,
                       "statement": statement})
 
