@@ -292,3 +292,14 @@ def test_an_unknown_at_key_no_longer_lists_the_labels():
         parse_at("descriptio=x")
     msg = str(e.value)
     assert "unknown parameter path" in msg and "description" not in msg.split(":", 1)[1]
+
+
+def test_junit_output_must_be_xml_before_any_work(tmp_path, capsys, monkeypatch):
+    # --junit wrote any name (a report as out.txt) after the whole check; now refused first, as the
+    # other commands' outputs are (files.check_suffix).
+    import freqscoot.design.check as check
+
+    monkeypatch.setattr(check, "check_design", lambda *a, **k: pytest.fail("the check ran"))
+    assert main(["check", "--config", CASE, "--expect", "pitch=4:5", "--junit", str(tmp_path / "out.txt")]) == 2
+    assert capsys.readouterr().err.strip().endswith("out.txt': must end in .xml")
+    assert not (tmp_path / "out.txt").exists()

@@ -145,11 +145,20 @@ def test_decade_top_is_a_power_of_ten_above_the_peak_with_hysteresis(peak, prev)
         assert math.log10(top / peak) <= lo + 1 + 1e-9      # a new range: the nearest power of ten
 
 
-def test_cli_explore_bad_input_is_one_line(capsys, tmp_path):
+def test_cli_explore_bad_input_is_one_line(capsys, tmp_path, monkeypatch):
     src = tmp_path / "mine.toml"
     src.write_text(load_config("paper-2.5bar-23kmh").to_toml())
     assert main(["explore", "--config", str(src), "--save-as", str(src)]) == 2
     assert "--save-as" in capsys.readouterr().err
+    # The save button writes a case file: another suffix is refused before any server starts (a
+    # stand-in server fails the test if it is reached).
+    import sys
+    import types
+    stub = types.ModuleType("voila.app")
+    stub.Voila = types.SimpleNamespace(launch_instance=lambda **k: pytest.fail("the server was started"))
+    monkeypatch.setitem(sys.modules, "voila.app", stub)
+    assert main(["explore", "--config", "paper-2.5bar-23kmh", "--save-as", str(tmp_path / "design.txt")]) == 2
+    assert capsys.readouterr().err.strip().endswith("design.txt': must end in .toml")
     assert main(["explore", "--config", "paper-2.5bar-23kmh", "--port", "70000"]) == 2
     assert capsys.readouterr().err.strip() == "freqscoot: error: --port = 70000: must be a TCP port, 1-65535"
     assert main(["explore", "--config", "no-such-case"]) == 2

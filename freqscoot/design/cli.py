@@ -104,13 +104,14 @@ def _once(option: str, specs, parse, twice: str) -> dict:
 
 def cmd_check(args) -> None:
     from ..errors import check_range
-    from ..files import check_not_input, write_text
+    from ..files import check_not_input, check_suffix, write_text
     from .check import check_design, junit_xml
     from .expect import parse_expect_option
 
     check_range("--riding-time", args.riding_time, 0.0, 24.0, "h")
     if args.junit:
         check_not_input("--junit", args.junit, _input_files(args.config))
+        check_suffix("--junit", args.junit, [".xml"])
     # A name given twice: the last won, silently (--expect pitch=1:10 --expect pitch=2:3 judged 2-3 only).
     expectations = _once("--expect", args.expect, parse_expect_option, "gives {} a second band; give each name once")
     at = _once("--at", args.at, parse_at, "sets {} a second time; give each parameter once")

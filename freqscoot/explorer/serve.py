@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..config import load_config
 from ..errors import FreqscootError, missing_extra
-from ..files import check_not_input, config_input
+from ..files import check_not_input, check_suffix, config_input
 from .state import default_save_name
 
 #: Voilà's own default port.
@@ -61,6 +61,7 @@ def cmd_explore(args) -> None:
     config = str(src.resolve()) if src.suffix.lower() == ".toml" else str(cfg.source)
     save = Path(args.save_as or default_save_name(cfg)).resolve()
     check_not_input("--save-as", save, [config_input(cfg)])
+    check_suffix("--save-as", save, [".toml"])            # the save button writes a case file
     try:
         from voila.app import Voila
     except ModuleNotFoundError:
