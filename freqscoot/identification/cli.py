@@ -40,7 +40,7 @@ def _fmt(x: float) -> str:
 def cmd_calibrate_run(args) -> None:
     """Handler of ``freqscoot calibrate --run``: read, identify, write TOML (and JSON), print a table."""
     from ..config import CASES, load_config
-    from ..files import check_not_input, write_text
+    from ..files import check_not_input, check_suffix, write_text
     from ..measured import read_run
     from .identify import BAND_HZ, RESOLUTION_HZ, identify
 
@@ -50,12 +50,9 @@ def cmd_calibrate_run(args) -> None:
     meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
     inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else []) + \
         ([Path(args.speed)] if args.speed else [])
-    if not str(args.out).lower().endswith(".toml"):
-        raise FreqscootError("--out", args.out, "must end in .toml")
-    check_not_input("--out", args.out, inputs)
+    check_not_input("--out", args.out, inputs)       # its suffix: cli.cmd_calibrate, for both forms
     if args.json is not None:
-        if not str(args.json).lower().endswith(".json"):
-            raise FreqscootError("--json", args.json, "must end in .json")
+        check_suffix("--json", args.json, [".json"])
         check_not_input("--json", args.json, inputs + [Path(args.out)])
     if args.config:
         load_config(args.config)                 # unknown case / bad file: one-line error before reading the run
