@@ -350,3 +350,14 @@ def test_psd_csv_suffix_any_case_and_a_folder_is_named_as_one(tmp_path):
         r = run(*args, cwd=tmp_path)
         assert r.returncode == 2 and r.stderr == "freqscoot: error: --%s = 'd.csv': is a directory; give a file name\n" % (
             "csv" if args[0] == "psd" else "out")
+
+
+def test_calibrate_run_json_suffix_before_any_work(tmp_path):
+    # The run is not read before the outputs' names are checked (it does not even exist here).
+    r = run("calibrate", "--run", str(tmp_path / "RUN.csv"), "--free", "tires.damping_front_Ns_m",
+            "--out", str(tmp_path / "new.toml"), "--json", str(tmp_path / "out.txt"))
+    assert r.returncode == 2 and r.stderr.strip().endswith("out.txt': must end in .json"), r.stderr
+    r = run("calibrate", "--run", str(tmp_path / "RUN.csv"), "--free", "tires.damping_front_Ns_m",
+            "--out", str(tmp_path / "new.toml"), "--json", str(tmp_path))
+    assert r.returncode == 2 and "is a directory; give a file name" in r.stderr, r.stderr
+    assert not list(tmp_path.iterdir())
