@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
@@ -14,6 +16,17 @@ def load(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def module_fixture(name: str):
+    """A module-scoped pytest fixture ``bench`` holding ``benchmarks/<name>.py`` (loaded once per
+    test file)."""
+
+    @pytest.fixture(scope="module")
+    def bench():
+        return load(name)
+
+    return bench
 
 
 def pavement_data(tmp_path: Path, duration_s: float, name: str = "20990101_000000") -> Path:

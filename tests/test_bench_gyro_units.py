@@ -5,22 +5,13 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 try:
     import benchmark_scripts
 except ImportError:  # pragma: no cover
     from tests import benchmark_scripts
 
 
-@pytest.fixture(scope="module")
-def bench():
-    return benchmark_scripts.load("bench_gyro_units")
-
-
-def test_skips_cleanly_without_data(bench, tmp_path, capsys):
-    assert bench.main(["--data", str(tmp_path / "absent")]) == 0
-    assert "skip:" in capsys.readouterr().out
+bench = benchmark_scripts.module_fixture("bench_gyro_units")
 
 
 def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):

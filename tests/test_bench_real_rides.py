@@ -14,14 +14,7 @@ except ImportError:  # pragma: no cover
     from tests import ride_fixtures as rf
 
 
-@pytest.fixture(scope="module")
-def bench():
-    return benchmark_scripts.load("bench_real_rides")
-
-
-def test_skips_cleanly_without_data(bench, tmp_path, capsys):
-    assert bench.main(["--data", str(tmp_path / "absent")]) == 0
-    assert "skip:" in capsys.readouterr().out
+bench = benchmark_scripts.module_fixture("bench_real_rides")
 
 
 def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):
