@@ -91,6 +91,25 @@ def test_parameter_unresolved_within_its_bounds_is_unidentifiable(short_run):
     assert all(res.parameters[k].identifiable for k in TRUTH)
 
 
+def test_a_parameter_the_data_place_beyond_its_bounds_gets_no_number(short_run):
+    # The run's rider is 70 kg (σ ≈ 1 kg on 20 s). Bounds of 80-150 kg exclude it: the fit stops on
+    # 80 kg, and the profile interval about that constrained maximum was a strip along the bound
+    # ("80 [80, 81]"), a number the bounds made. The unconstrained estimate lies beyond 80 kg by more
+    # than the 95 % criterion, so no value within the bounds is in the confidence set: no number.
+    from freqscoot.identification.intervals import Z95
+    res = identify(short_run, CASE, ["tires.damping_front_Ns_m", "speed_kmh", "rider_mass_kg=80:150"])
+    m = res.parameters["rider_mass_kg"]
+    assert not m.identifiable and m.estimate is None and m.interval_95 is None
+    assert "beyond its lower bound 80 kg" in m.reason
+    assert float(m.reason.split("(by ")[1].split(" ")[0]) > Z95
+    assert res.config["rider_mass_kg"] == m.model_value          # held at the model value, as unidentifiable
+    assert res.parameters["speed_kmh"].identifiable and res.parameters["tires.damping_front_Ns_m"].identifiable
+    # With the truth inside the bounds (10 σ from the lower one) the rule says nothing: a number.
+    inside = identify(short_run, CASE, ["tires.damping_front_Ns_m", "speed_kmh", "rider_mass_kg=60:150"])
+    m = inside.parameters["rider_mass_kg"]
+    assert m.identifiable and m.interval_95[0] <= 70.0 <= m.interval_95[1]
+
+
 def test_fit_lowers_error_and_recovers_values(short_run):
     res = identify(short_run, CASE, {k: None for k in TRUTH})
     assert res.error_db_after < res.error_db_before

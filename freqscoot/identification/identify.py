@@ -32,7 +32,7 @@ from ..config import Config, load_config
 from ..errors import FreqscootError
 from ..road import class_level, classify
 from .fit import Problem, maximise
-from .intervals import profile_intervals, uncertainty
+from .intervals import Z95, beyond_bounds, profile_intervals, uncertainty
 from .likelihood import SpectralModel, WelchData, bin_correlation, diagnosis_name, profile_loglik
 from .parameters import FreeParameter, as_free
 
@@ -268,6 +268,22 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
                  and unc.reasons[j].startswith(nuis_labels)] if nuis_labels else []
         newly = ~unc.identifiable & ~fixed & (~is_nuis | no_info)
         newly[trace] = False
+        # A parameter the data place beyond a bound is no result of its bounds: held at the
+        # model value like an unidentifiable one (a nuisance parameter stays free: a bound
+        # there is the plausible range its confounding is profiled over).
+        past = beyond_bounds(data, res, unc, fixed)
+        for j in np.flatnonzero((past > Z95) & ~fixed & ~is_nuis):
+            if j in trace:
+                continue
+            p = params[j]
+            u1 = past[j] * unc.sigma_u[j]
+            side, b = ("lower", p.lo) if res.u[j] < 0.5 else ("upper", p.hi)
+            reasons[p.path] = (f"the data place it beyond its {side} bound {b:g} {p.unit} (by {past[j]:.1f} standard "
+                               f"errors at the fit's one Newton step, about {u1 * p.width:.3g} {p.unit} past it): no "
+                               f"value within {p.lo:g}-{p.hi:g} {p.unit} is inside the 95 % confidence set; where "
+                               "the bounds are the plausible range, what the model misses is its structure, not this "
+                               "parameter (widen the bounds if a value beyond them is plausible)")
+            newly[j] = True
         if not newly.any():
             prof = profile_intervals(prob, res, unc, trace)
             for j, iv in prof.items():

@@ -34,7 +34,10 @@ A parameter is **unidentifiable** — reported without a number — when
 * it is confounded: its correlation with another free parameter (or the road level)
   is at least :data:`CONFOUNDED` in magnitude, i.e. the information matrix is near-
   singular in their plane (condition number of the pair ≥ (1 + r)/(1 − r) ≈ 200), and the
-  data fix only a combination of the two.
+  data fix only a combination of the two;
+* the data place it beyond a bound (:func:`beyond_bounds`): no value within the bounds is
+  inside the 95 % confidence set, so a number inside them would be the bound's, not the
+  data's.
 
 An interval that crosses one bound is clipped to it.
 
@@ -190,6 +193,46 @@ def uncertainty(data, J, S, u, names, fixed, discrepancy: bool = False) -> Uncer
     r = None if disc is None else data.psd / S - 1.0 - disc.mean
     return Uncertainty(sigma, ident, tuple(reasons), full, naive, residual_correlation_length(data, S, residual=r),
                        hinv, disc)
+
+
+def beyond_bounds(data, fit, unc: Uncertainty, fixed) -> np.ndarray:
+    """(p,) distance [sandwich σ] by which the 95 % confidence set lies beyond the nearer bound.
+
+    The fit (:mod:`.fit`) is held inside the unit box, so where the likelihood keeps rising
+    through a bound the estimate stops on it, and the profile interval about it (the region
+    within the criterion of that constrained maximum, :func:`profile_intervals`) is a
+    strip along the bound: "rider mass 40 kg [40, 51]" for a rider whom the model's legs
+    cannot reproduce. Whether any value within the bounds is consistent with the data is
+    asked of the unconstrained estimate instead, by one Newton step from the fit:
+    ``ũ = û + H⁻¹ s`` (``s = (ν/2) Σ w (Ŝ/S − 1) J``, the score, and ``H`` of
+    :func:`sandwich`, over the free parameters and ln G_d(n0); the step is the same Fisher
+    scoring step as the fit's, unprojected), with its sandwich σ. The value returned is
+    ``max(−ũ, ũ − 1)/σ``: above :data:`Z95` the bound lies outside the Wald 95 % interval
+    of the unconstrained estimate and the confidence set within the bounds is empty. For an
+    interior maximum ``s ≈ 0`` and the value is the estimate's own distance to the bounds,
+    negative. Parameters held fixed, or with no information, get −inf.
+
+    Parameters
+    ----------
+    data : WelchData
+    fit : FitResult
+        The constrained maximum (``u``, ``S``, ``jacobian`` of (free parameters, ln g)).
+    unc : Uncertainty
+        Its :func:`uncertainty` (σ, H⁻¹).
+    fixed : (p,) bool
+        Parameters held, not in ``fit.jacobian``.
+    """
+    free = np.flatnonzero(~np.asarray(fixed, bool))
+    r = data.psd / fit.S - 1.0
+    s = 0.5 * data.dof * np.einsum("cb,cb,cbi->i", data.weight, r, fit.jacobian)
+    step = unc.hessian_inv @ s
+    out = np.full(fit.u.size, -np.inf)
+    for k, j in enumerate(free):
+        sig = unc.sigma_u[j]
+        if np.isfinite(sig) and sig > 0 and unc.hessian_inv[k, k] > 0:
+            u1 = fit.u[j] + step[k]
+            out[j] = max(-u1, u1 - 1.0) / sig
+    return out
 
 
 #: Profile grid: offsets from the estimate in units of the sandwich σ, each side.
