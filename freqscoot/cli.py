@@ -165,7 +165,8 @@ def cmd_metrics(args) -> None:
     for end in ("front", "rear"):
         e = doc[end]
         print(f"{end:<9} DLC {e['dlc']:.3f}; P(contact loss) {e['contact_loss_probability']:.2e}; "
-              f"tire deflection RMS {1e3 * e['deflection_rms_m']:.3f} mm")
+              f"tire deflection RMS {1e3 * e['deflection_rms_m']:.3f} mm about a static sag of "
+              f"{1e3 * e['static_deflection_m']:.2f} mm under {e['static_load_n']:.0f} N")
 
 
 def _print_sensitivity(args) -> None:

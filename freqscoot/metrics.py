@@ -8,7 +8,9 @@ daily exposure A(8) for a riding time against Directive 2002/44/EC.
 Road holding (per tire): dynamic load coefficient ``DLC = σ_F / F_static``; the
 probability of contact loss under the Gaussian assumption,
 ``P(F_static + F_dyn < 0) = Φ(−1/DLC) = ½·erfc(1/(√2·DLC))``; the RMS dynamic tire
-deflection [m].
+deflection [m]; the static load [N] and static deflection (sag) [m] of each tire, from the
+statics of the rigid frame on its two tires and the tire law (paper Eqs. 1-2), which set the
+linearised stiffness ``k = a1 + 2·a2·δ`` every dynamic figure rests on.
 
 :func:`evaluate` takes a base configuration and arrays of overrides (dotted paths) and
 returns every metric as an array over the configurations, computed in batches with
@@ -62,6 +64,8 @@ METRICS = {
     "mode.pitch_hz": "Hz", "mode.front_wheel_hz": "Hz", "mode.rear_wheel_hz": "Hz",
     "mode.pitch_mac": "-", "mode.front_wheel_mac": "-", "mode.rear_wheel_mac": "-",
     "front.contact_length_m": "m", "rear.contact_length_m": "m",
+    "front.static_load_n": "N", "rear.static_load_n": "N",
+    "front.static_deflection_m": "m", "rear.static_deflection_m": "m",
 }
 
 
@@ -95,6 +99,12 @@ METRIC_DESCRIPTIONS = {
     "mode.rear_wheel_mac": "mass-weighted MAC of mode.rear_wheel_hz's mode with the base design's rear-wheel mode",
     "front.contact_length_m": "front tire contact-patch length (tire enveloping; NaN on the cut-off road)",
     "rear.contact_length_m": "rear tire contact-patch length (tire enveloping; NaN on the cut-off road)",
+    "front.static_load_n": "static radial load on the front tire (rigid frame on two tires: frame, rider and added masses)",
+    "rear.static_load_n": "static radial load on the rear tire (rigid frame on two tires: frame, rider and added masses)",
+    "front.static_deflection_m": "static deflection (sag) of the front tire under its load, on the tire law F = a1·δ + a2·δ² "
+                                 "(paper Eq. 1)",
+    "rear.static_deflection_m": "static deflection (sag) of the rear tire under its load, on the tire law F = a1·δ + a2·δ² "
+                                "(paper Eq. 1)",
 }
 
 
@@ -319,6 +329,9 @@ def evaluate(base, overrides: Mapping | None = None, *, f=None, riding_time_h: f
             "front.dlc": np.sqrt(force_var[:, 0]) / model.static.load_front_n,
             "rear.dlc": np.sqrt(force_var[:, 1]) / model.static.load_rear_n,
             "front.deflection_rms_m": rms[:, 4], "rear.deflection_rms_m": rms[:, 5],
+            "front.static_load_n": model.static.load_front_n, "rear.static_load_n": model.static.load_rear_n,
+            "front.static_deflection_m": model.static.deflection_front_m,
+            "rear.static_deflection_m": model.static.deflection_rear_m,
         }
         res.update(_mode_frequencies(model, mf, ref_modes))
         Lf, Lr = wheel_lengths(p, model.static) if model_of(p) == "enveloping" else (np.nan, np.nan)
@@ -473,14 +486,17 @@ def metrics_json(config, *, riding_time_h: float = 1.0, result: dict | None = No
         "handlebar": {"wh_rms": g["handlebar.wh_rms"], "rms": g["handlebar.rms"], "a8": g["handlebar.a8"],
                       "exposure": ha.status},
         "front": {"dlc": g["front.dlc"], "contact_loss_probability": g["front.contact_loss_probability"],
-                  "deflection_rms_m": g["front.deflection_rms_m"], "hub_rms": g["front_hub.rms"]},
+                  "deflection_rms_m": g["front.deflection_rms_m"], "hub_rms": g["front_hub.rms"],
+                  "static_load_n": g["front.static_load_n"], "static_deflection_m": g["front.static_deflection_m"]},
         "rear": {"dlc": g["rear.dlc"], "contact_loss_probability": g["rear.contact_loss_probability"],
-                 "deflection_rms_m": g["rear.deflection_rms_m"], "hub_rms": g["rear_hub.rms"]},
+                 "deflection_rms_m": g["rear.deflection_rms_m"], "hub_rms": g["rear_hub.rms"],
+                 "static_load_n": g["rear.static_load_n"], "static_deflection_m": g["rear.static_deflection_m"]},
         "modes_hz": {"pitch": g["mode.pitch_hz"], "front_wheel": g["mode.front_wheel_hz"],
                      "rear_wheel": g["mode.rear_wheel_hz"]},
         "operating_point": operating_point(config, r),
         "units": {"wk_rms": "m/s²", "wh_rms": "m/s²", "rms": "m/s²", "hub_rms": "m/s²", "a8": "m/s²",
                   "riding_time_h": "h", "dlc": "-", "contact_loss_probability": "-", "deflection_rms_m": "m",
+                  "static_load_n": "N", "static_deflection_m": "m",
                   "modes_hz": "Hz", "speed_kmh": "km/h", "lambda_min_m": "m", "contact_length_front_m": "m",
                   "contact_length_rear_m": "m"},
     }

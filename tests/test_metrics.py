@@ -184,3 +184,35 @@ def test_sweeping_an_absent_option_needs_all_its_fields():
     r = evaluate(CASE, {"suspension_front.stiffness_N_m": [1e4, 2e4], "suspension_front.unsprung_mass_kg": 2.0,
                         "suspension_front.damping_Ns_m": 200.0})
     assert r["valid"].all() and r["handlebar.wh_rms"][0] < evaluate(CASE)["handlebar.wh_rms"][0]
+
+
+@pytest.mark.parametrize("case", ["paper-2.5bar-23kmh", "paper-1.5bar-17kmh", "design-suspension-isolation"])
+def test_static_loads_carry_the_dynamic_models_mass_on_the_tire_law(case):
+    # Statics and dynamics of one model: the two static tire loads carry g times the mass the
+    # dynamic model heaves with (r^T M r, r = 1 on the translational DOFs, 0 on the pitch ones,
+    # added hardware included), and each static deflection carries its load on the tire law
+    # F = a1·δ + a2·δ² (paper Eq. 1, δ in mm).
+    from freqscoot.model.assembly import G, assemble
+    cfg = fs.load_config(case)
+    r = evaluate(cfg)
+    model = assemble(cfg.flat())
+    heave = np.array([0.0 if "pitch" in d else 1.0 for d in model.dofs])
+    total = float(r["front.static_load_n"][0] + r["rear.static_load_n"][0])
+    assert total == pytest.approx(G * heave @ model.M @ heave, rel=1e-9)
+    st = model.static
+    for end, a1, a2 in (("front", st.a1_front, st.a2_front), ("rear", st.a1_rear, st.a2_rear)):
+        d_mm = 1e3 * r[f"{end}.static_deflection_m"][0]
+        assert a1 * d_mm + a2 * d_mm ** 2 == pytest.approx(r[f"{end}.static_load_n"][0], rel=1e-9)
+    j = metrics_json(cfg)
+    assert j["front"]["static_deflection_m"] == r["front.static_deflection_m"][0]
+    assert j["units"]["static_load_n"] == "N" and METRICS["rear.static_deflection_m"] == "m"
+
+
+def test_static_sag_falls_with_pressure_and_rises_with_rider_mass():
+    # Table 1's law stiffens with pressure (1.5 -> 2.5 bar); a heavier rider loads both tires.
+    p = evaluate(CASE, {"tire_pressure_bar": np.linspace(1.5, 2.5, 6)})
+    m = evaluate(CASE, {"rider_mass_kg": np.linspace(50.0, 120.0, 6)})
+    for end in ("front", "rear"):
+        assert np.all(np.diff(p[f"{end}.static_deflection_m"]) < 0)
+        assert np.all(np.diff(p[f"{end}.static_load_n"]) == 0)
+        assert np.all(np.diff(m[f"{end}.static_deflection_m"]) > 0)

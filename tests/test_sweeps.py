@@ -339,7 +339,7 @@ def test_cli_sobol_refuses_a_range_past_the_valid_values_and_warns_when_a_combin
     assert main(["sweep", "--config", BASE, "--sobol", "8", "--range", "frame.cg_x_m=0.2:1.5", "--range",
                  "rider_mass_kg=60:100", "--no-progress", "--out", str(out)]) == 0
     warn = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
-    assert len(warn) == 1 and "Sobol' indices undefined (NaN) in 22 of 22" in warn[0]
+    assert len(warn) == 1 and f"Sobol' indices undefined (NaN) in {len(METRICS)} of {len(METRICS)}" in warn[0]
     assert "frame.cg_x_m beyond the wheelbase" in warn[0]
     assert main(["sweep", "--config", BASE, "--sobol", "8", "--range", "rider_mass_kg=60:100", "--no-progress",
                  "--out", str(out)]) == 0
