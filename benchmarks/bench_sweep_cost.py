@@ -2,14 +2,15 @@
 (``RESULT_BYTES``, ``CHUNK_BYTES``, ``PARTS_BYTES``, ``OUTPUT_BYTES``) that ``freqscoot sweep`` checks a
 sweep against before any work (docs/sweeps.md).
 
-    python benchmarks/bench_sweep_cost.py [--small 4096] [--large 65536] [--psd-large 32768]
+    python benchmarks/bench_sweep_cost.py [--small 4096] [--large 65536] [--psd-large 32768] [--chunks 1024 8192]
 
 Each measurement is a fresh Python process (so one's high-water mark does not hide the next's): the
 paper case swept over ``speed_kmh=10:25:N/16 × frame.mass_kg=-12:12:16`` (half the masses invalid, reasons
 of 32 characters, as a real sweep across a bound has), chunks of 1024. Result memory: the slope of the
 peak resident set (``ru_maxrss``) between the small and the large sweep into ``.nc`` (which holds the
-result); chunk memory: the slope of the peak of one chunk's evaluation between chunks of 1024 and 8192;
-disk: the ``.npz`` of a chunk and the output file, per configuration.
+result; both at least one chunk of 1024, so that the chunk's own memory cancels); chunk memory: the
+slope of the peak of one chunk's evaluation between the two ``--chunks``; disk: the ``.npz`` of the
+first of those chunks and the small sweep's output file, per configuration.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ import tempfile  # noqa: E402
 
 CASE = "paper-2.5bar-23kmh"
 MASSES = "frame.mass_kg=-12:12:16"
+#: Chunk size of the measured sweeps (the constants' own).
+SWEEP_CHUNK = 1024
 
 _SWEEP = r"""
 import io, json, os, resource, sys
@@ -51,7 +54,7 @@ print(json.dumps(out))
 """ % {"case": CASE, "masses": MASSES}
 
 
-def measure(kind: str, n: int, psd: bool, suffix: str = ".nc", chunk: int = 1024) -> dict:
+def measure(kind: str, n: int, psd: bool, suffix: str = ".nc", chunk: int = SWEEP_CHUNK) -> dict:
     """``{"peak_bytes", "file_bytes" | "parts_bytes"}`` of one sweep (``kind="sweep"``) or one chunk
     (``kind="chunk"``, ``n = chunk``) in a fresh process."""
     with tempfile.TemporaryDirectory() as folder:
@@ -61,38 +64,47 @@ def measure(kind: str, n: int, psd: bool, suffix: str = ".nc", chunk: int = 1024
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def result_bytes(psd: bool, small: int, large: int) -> float:
-    """Memory of the held (.nc) result per configuration [B]: slope of the peak between two sizes."""
-    a, b = measure("sweep", small, psd), measure("sweep", large, psd)
-    return (b["peak_bytes"] - a["peak_bytes"]) / (large - small)
-
-
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--small", type=int, default=4096)
-    ap.add_argument("--large", type=int, default=65536)
-    ap.add_argument("--psd-large", type=int, default=32768)
-    args = ap.parse_args(argv)
+def costs(small: int, large: int, psd_large: int, chunks: tuple[int, int] = (1024, 8192)) -> list[dict]:
+    """The measured cost of a configuration beside the constant of freqscoot.sweeps.run, one dict
+    ``{"constant", "psd", "measured", "used"}`` [B per configuration] per row of the table."""
     from freqscoot.sweeps import run
 
     rows = []
     for psd in (False, True):
-        large = args.psd_large if psd else args.large
-        res = result_bytes(psd, args.small, large)
-        c1, c8 = measure("chunk", 1024, psd, chunk=1024), measure("chunk", 8192, psd, chunk=8192)
-        chunk = (c8["peak_bytes"] - c1["peak_bytes"]) / (8192 - 1024)
-        nc = measure("sweep", args.small, psd, ".nc")["file_bytes"]
-        rows.append(("RESULT_BYTES", psd, res, run.RESULT_BYTES[psd]))
-        rows.append(("CHUNK_BYTES", psd, chunk, run.CHUNK_BYTES[psd]))
-        rows.append(("PARTS_BYTES", psd, c1["parts_bytes"], run.PARTS_BYTES[psd]))
-        rows.append(("OUTPUT_BYTES .nc", psd, nc, run.OUTPUT_BYTES[(".nc", psd)]))
-    csv = measure("sweep", args.small, False, ".csv")["file_bytes"]
-    rows.append(("OUTPUT_BYTES .csv", False, csv, run.OUTPUT_BYTES[(".csv", False)]))
+        top = psd_large if psd else large
+        a, b = measure("sweep", small, psd), measure("sweep", top, psd)
+        c1, c2 = (measure("chunk", c, psd, chunk=c) for c in chunks)
+        for name, got, used in (
+                ("RESULT_BYTES", (b["peak_bytes"] - a["peak_bytes"]) / (top - small), run.RESULT_BYTES[psd]),
+                ("CHUNK_BYTES", (c2["peak_bytes"] - c1["peak_bytes"]) / (chunks[1] - chunks[0]), run.CHUNK_BYTES[psd]),
+                ("PARTS_BYTES", c1["parts_bytes"], run.PARTS_BYTES[psd]),
+                ("OUTPUT_BYTES .nc", a["file_bytes"], run.OUTPUT_BYTES[(".nc", psd)])):
+            rows.append({"constant": name, "psd": psd, "measured": got, "used": used})
+    csv = measure("sweep", small, False, ".csv")["file_bytes"]
+    rows.append({"constant": "OUTPUT_BYTES .csv", "psd": False, "measured": csv, "used": run.OUTPUT_BYTES[(".csv", False)]})
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--small", type=int, default=4096)
+    ap.add_argument("--large", type=int, default=65536)
+    ap.add_argument("--psd-large", type=int, default=32768)
+    ap.add_argument("--chunks", type=int, nargs=2, default=(1024, 8192), metavar=("C1", "C2"))
+    args = ap.parse_args(argv)
+    if args.small < SWEEP_CHUNK:
+        ap.error(f"--small {args.small}: must be >= {SWEEP_CHUNK}, the sweeps' chunk (below it the result's slope "
+                 "also counts the chunk growing)")
+    if not args.small < min(args.large, args.psd_large):
+        ap.error(f"--large {args.large} and --psd-large {args.psd_large} must be > --small {args.small}")
+    if not 0 < args.chunks[0] < args.chunks[1]:
+        ap.error(f"--chunks {args.chunks[0]} {args.chunks[1]}: must be 0 < C1 < C2")
     print("| constant | psd | measured [B/configuration] | in freqscoot.sweeps.run |")
     print("|---|---|---|---|")
-    for name, psd, got, used in rows:
-        print(f"| {name} | {psd} | {got:.0f} | {used} |")
+    for r in costs(args.small, args.large, args.psd_large, tuple(args.chunks)):
+        print(f"| {r['constant']} | {r['psd']} | {r['measured']:.0f} | {r['used']} |")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
