@@ -19,6 +19,8 @@ Procedure
                                with speed
    ``tire_enveloping``         contact-patch σ a [m]: −3 dB point ∝ speed            –
    ``unmodelled_mode``         f_n [Hz], ζ, participation per channel (fixed f)      –
+                               within the rides' own f's ÷/× 1.05; none where f ends
+                               on that bound (causes.modes.frequency_on_bound)
    ``periodic_excitation``     orders and the effective wheel diameter D [m],        line variances
                                fundamental ``v_r/(πD)`` moves with speed
    ``sensor_noise``            the floor per channel [(m/s²)²/Hz]                    –
@@ -65,7 +67,7 @@ from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, calibrated_mode, scan_parameter
-from .causes.modes import ZETA_RANGE, added_mode_of
+from .causes.modes import ZETA_RANGE, added_mode_of, frequency_on_bound
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
@@ -238,7 +240,9 @@ def _shared_road(cause, ctxs, states, starts):
 
 
 def _least_squares_shared(ctxs, states, apply, x0s, lo, hi):
-    """Shared vector θ minimising the pooled chi-square (road level per ride), from each start."""
+    """The bounded least-squares fit (:func:`scipy.optimize.least_squares` result) of the shared
+    vector θ minimising the pooled chi-square (road level per ride), from each start (the lowest
+    cost kept)."""
     scale = [np.sqrt(c.weight / (c.var * BIN_CORRELATION)) for c in ctxs]
 
     def resid(x):
@@ -250,7 +254,7 @@ def _least_squares_shared(ctxs, states, apply, x0s, lo, hi):
         sol = least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale="jac", max_nfev=60)
         if best is None or sol.cost < best.cost:
             best = sol
-    return best.x
+    return best
 
 
 def _shared_mode(ctxs, states, starts):
@@ -267,7 +271,10 @@ def _shared_mode(ctxs, states, starts):
     hi = np.r_[np.log(max(f) * 1.05), np.log(ZETA_RANGE[1]), np.full(len(chans), 2.0)]
     x0s = [np.r_[np.log(st["frequency_hz"]), np.log(np.clip(st["damping_ratio"], *ZETA_RANGE)),
                  [st["participation"].get(c, 0.0) for c in chans]] for st in starts]
-    mode = unpack(_least_squares_shared(ctxs, states, apply, x0s, lo, hi))
+    sol = _least_squares_shared(ctxs, states, apply, x0s, lo, hi)
+    if frequency_on_bound(sol):
+        return None                  # no estimate of a mode in the rides' range (the single-run rule)
+    mode = unpack(sol.x)
     new = [c.fit_level(s.with_(modes=s.modes + (mode,))) for c, s in zip(ctxs, states)]
     return new, {"frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio,
                  "participation": dict(mode.participation)}, 2 + len(chans), [mode.frequency_hz] * len(new)
@@ -284,7 +291,7 @@ def _shared_noise(ctxs, states, starts):
 
     x0 = np.array([np.log(np.median([st["floor_m2_s4_per_hz"][c] for st in starts if c in st["floor_m2_s4_per_hz"]]))
                    for c in chans])
-    x = _least_squares_shared(ctxs, states, apply, [x0], np.minimum(lo, x0 - 1), hi)
+    x = _least_squares_shared(ctxs, states, apply, [x0], np.minimum(lo, x0 - 1), hi).x
     new = [c.fit_level(apply(s, x, c)) for c, s in zip(ctxs, states)]
     return new, {"floor_m2_s4_per_hz": {c: float(np.exp(v)) for c, v in zip(chans, x)}}, len(chans), \
         [None] * len(new)

@@ -282,14 +282,22 @@ def added_mode_of(x, chans) -> AddedMode:
     return AddedMode(float(np.exp(x[0])), float(np.exp(x[1])), {c: float(x[2 + i]) for i, c in enumerate(chans)})
 
 
+def frequency_on_bound(sol) -> bool:
+    """Whether a bounded added-mode fit (a :func:`scipy.optimize.least_squares` result on x = (ln f_n,
+    ln ζ, participations), as :func:`mode_fit_problem` sets it) ended with its frequency on a bound:
+    the resonance fitted is then not the one its range was placed about but one placed to lean its
+    flank on a misfit elsewhere (own-model seed 1: a 1.8 dB peak at 62.4 Hz fitted at 56.7 Hz, ζ on
+    its bound, lifting a +23 dB excess at 37 Hz and opening a −18 dB hole where it sat). As a scan
+    whose best is on its range's edge (``calibration.scan_parameter``), that is no estimate of a
+    mode there. The rule of the single-run fit (:func:`_fit_mode`) and of the rides' shared one
+    (:mod:`freqscoot.diagnosis.joint`)."""
+    return bool(sol.active_mask[0] != 0)
+
+
 def _fit_mode(ctx: Context, state: ModelState, f0: float, chans, starts):
     """The bounded least-squares fit of an added mode at ``f0`` [Hz] on ``chans``
     (:func:`mode_fit_problem`) from each start (the lowest cost kept), or None where it ends on
-    its frequency bound: the resonance fitted is then not the one at ``f0`` but one placed to
-    lean its flank on a misfit elsewhere (own-model seed 1: a 1.8 dB peak at 62.4 Hz fitted at
-    56.7 Hz, ζ on its bound, lifting a +23 dB excess at 37 Hz and opening a −18 dB hole where it
-    sat). As a scan whose best is on its range's edge (``calibration.scan_parameter``), that is no
-    estimate of a mode at ``f0``."""
+    its frequency bound (:func:`frequency_on_bound`)."""
     _, resids, lo, hi = mode_fit_problem(ctx, state, f0, chans)
     # The Jacobian's columns (f₀, ζ, participations) evaluated as one batch.
     fun, jac = batched_jacobian(lambda x: resids(x[None])[0], resids, lo, hi)
@@ -299,7 +307,7 @@ def _fit_mode(ctx: Context, state: ModelState, f0: float, chans, starts):
                           max_nfev=60)
         if sol is None or s.cost < sol.cost:
             sol = s
-    return None if sol.active_mask[0] != 0 else sol
+    return None if frequency_on_bound(sol) else sol
 
 
 def _candidate(state: ModelState, mode: AddedMode, chans, evidence: dict, refit=None) -> Candidate:
