@@ -19,7 +19,7 @@ Procedure
                                with speed
    ``tire_enveloping``         contact-patch σ a [m]: −3 dB point ∝ speed            –
    ``unmodelled_mode``         f_n [Hz], ζ, participation per channel (fixed f)      –
-                               within the rides' own f's ÷/× 1.05; none where f ends
+                               within the rides' own f ÷/× 1.05; none if f ends
                                on that bound (causes.modes.frequency_on_bound)
    ``periodic_excitation``     orders and the effective wheel diameter D [m],        line variances
                                fundamental ``v_r/(πD)`` moves with speed
