@@ -292,3 +292,33 @@ def test_fmin_alone_on_rides_of_different_rates_names_fmax(run_csv, tmp_path):
     with pytest.raises(FreqscootError, match="rides of different rates.*40 Hz of slow.csv") as exc:
         args.func(args)
     assert exc.value.field == "--fmax" and not (tmp_path / "o.json").exists()
+
+
+
+def test_the_sidecars_gyro_file_is_an_input_no_output_overwrites(run_csv, tmp_path):
+    """The ``[gyro] file`` a sidecar names is read like the run: ``--spectra`` on it was written over
+    it (a user's gyroscope recording replaced by a spectrum CSV). Refused before any work, for one
+    run, for several and for ``calibrate --run``, and the file is left as it was."""
+    from freqscoot.identification.cli import cmd_calibrate_run
+
+    csv, _ = run_csv
+    runs, gyros = [], {}
+    for name, gyro in (("A", "A_Gyro.csv"), ("B", "B_Gyro.pdf"), ("C", "C_Gyro.json")):
+        (tmp_path / f"{name}.csv").write_bytes(csv.read_bytes())
+        (tmp_path / f"{name}.toml").write_text(csv.with_suffix(".toml").read_text() + f'\n[gyro]\nfile = "{gyro}"\n')
+        gyros[name] = tmp_path / gyro
+        gyros[name].write_text(f"the gyro recording {name}\n")
+        runs.append(str(tmp_path / f"{name}.csv"))
+    cases = [([runs[0], "--spectra", str(gyros["A"])], "--spectra"),
+             ([runs[0], runs[1], "--json", str(tmp_path / "o.json"), "--report", str(gyros["B"])], "--report")]
+    for argv, field in cases:
+        args = _parse(argv)
+        with pytest.raises(FreqscootError, match="would overwrite an input file") as exc:
+            args.func(args)
+        assert exc.value.field == field and "\n" not in str(exc.value)
+    args = argparse.Namespace(run=runs[2], meta=None, config=None, speed=None, target=None, free=["speed_kmh"],
+                              out=str(tmp_path / "new.toml"), json=str(gyros["C"]))
+    with pytest.raises(FreqscootError, match="would overwrite an input file") as exc:
+        cmd_calibrate_run(args)
+    assert exc.value.field == "--json"
+    assert all(g.read_text() == f"the gyro recording {n}\n" for n, g in gyros.items())

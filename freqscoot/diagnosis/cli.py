@@ -26,7 +26,7 @@ def cmd_diagnose(args) -> None:
     if len(args.run) > 1:
         return cmd_diagnose_rides(args)
     args.run, args.meta, args.speed = args.run[0], _one(args.meta, "--meta"), _one(args.speed, "--speed")
-    from ..config import CASES, load_config
+    from ..config import load_config
     from ..files import write_text
     from ..measured import read_run
     from .spectra import BAND_HZ, RESOLUTION_HZ
@@ -34,9 +34,7 @@ def cmd_diagnose(args) -> None:
 
     run_path = Path(args.run)
     meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
-    inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else []) + \
-        ([Path(args.speed)] if args.speed else [])
-    _check_outputs(args, inputs)
+    _check_outputs(args, run_inputs(run_path, meta, args.config, args.speed))
     if args.config:
         load_config(args.config)                     # unknown case / bad file: one-line error now
     band = band_options(args, BAND_HZ)
@@ -71,6 +69,16 @@ def cmd_diagnose(args) -> None:
               file=sys.stderr)
     print(f"road class {result['road']['class']}; error {result['error_db']['before']:.2f} dB -> "
           f"{result['error_db']['after']:.2f} dB; wrote {_wrote(args)}", file=sys.stderr)
+
+
+def run_inputs(run_path: Path, meta: Path, config, speed) -> list[Path]:
+    """The files a command on one run reads, which no output may overwrite: the run, its sidecar,
+    the files the sidecar names (its gyroscope file), a ``--config`` TOML and a ``--speed`` trace."""
+    from ..config import CASES
+    from ..measured.io import sidecar_inputs
+
+    return [run_path, meta, *sidecar_inputs(meta)] + ([Path(config)] if config and config not in CASES else []) + \
+        ([Path(speed)] if speed else [])
 
 
 def band_options(args, default) -> tuple[float, float]:
@@ -171,7 +179,7 @@ def _wrote(args) -> str:
 
 def cmd_diagnose_rides(args) -> None:
     """Handler for several runs: read every ride first (one-line errors before any fit), diagnose jointly."""
-    from ..config import CASES, load_config
+    from ..config import load_config
     from ..files import write_text
     from ..measured import read_run
     from .joint import diagnose_rides, write_joint_report
@@ -189,9 +197,7 @@ def cmd_diagnose_rides(args) -> None:
             raise FreqscootError(field, given, f"is given once per run ({n} runs) or not at all")
     metas = [Path(m) for m in args.meta] if args.meta else [r.with_suffix(".toml") for r in runs]
     speeds = list(args.speed) if args.speed else [None] * n
-    inputs = runs + metas + [Path(s) for s in speeds if s] + \
-        ([Path(args.config)] if args.config and args.config not in CASES else [])
-    _check_outputs(args, inputs)
+    _check_outputs(args, [p for r, m, s in zip(runs, metas, speeds) for p in run_inputs(r, m, args.config, s)])
     if args.config:
         load_config(args.config)
     band = band_options(args, BAND_HZ)

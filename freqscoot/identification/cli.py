@@ -39,17 +39,17 @@ def _fmt(x: float) -> str:
 
 def cmd_calibrate_run(args) -> None:
     """Handler of ``freqscoot calibrate --run``: read, identify, write TOML (and JSON), print a table."""
-    from ..config import CASES, load_config
+    from ..config import load_config
     from ..files import check_not_input, check_suffix, write_text
     from ..measured import read_run
+    from ..diagnosis.cli import run_inputs
     from .identify import BAND_HZ, RESOLUTION_HZ, identify
 
     if args.target:
         raise FreqscootError("--target", args.target[0], "is not used with --run (the run is the target); drop it")
     run_path = Path(args.run)
     meta = Path(args.meta) if args.meta else run_path.with_suffix(".toml")
-    inputs = [run_path, meta] + ([Path(args.config)] if args.config and args.config not in CASES else []) + \
-        ([Path(args.speed)] if args.speed else [])
+    inputs = run_inputs(run_path, meta, args.config, args.speed)
     check_not_input("--out", args.out, inputs)       # its suffix: cli.cmd_calibrate, for both forms
     if args.json is not None:
         check_suffix("--json", args.json, [".json"])

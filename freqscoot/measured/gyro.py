@@ -43,7 +43,7 @@ from freqscoot.files import missing_input
 from freqscoot.measured.notes import note
 
 __all__ = ["GYRO_KEYS", "RATE_UNITS", "SCALE_LOWPASS_HZ", "SCALE_LAG_S", "SCALE_Z", "GyroColumns", "GyroScale",
-           "read_gyro", "gyro_scale", "unit_verdict", "gyro_units_note"]
+           "gyro_file", "read_gyro", "gyro_scale", "unit_verdict", "gyro_units_note"]
 
 #: Keys of ``[gyro]`` that are not column names.
 GYRO_KEYS = ("file", "time_column", "units")
@@ -89,6 +89,16 @@ def _in_gaps(t_g: np.ndarray, t: np.ndarray) -> np.ndarray:
     return dt[i] > GAP_INTERVALS * float(np.median(dt))
 
 
+def gyro_file(sidecar: dict, meta_path: Path) -> Path | None:
+    """The file the sidecar's ``[gyro] file`` names, as :func:`read_gyro` reads it (a relative name
+    is relative to the sidecar's folder), or None when there is none or it is no file name."""
+    table = sidecar.get("gyro")
+    file = table.get("file") if isinstance(table, dict) else None
+    if not isinstance(file, str):
+        return None
+    return Path(file) if Path(file).is_absolute() else Path(meta_path).parent / file
+
+
 def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.ndarray, origin_s: float,
               locations, column_of, time_column, seconds, run_path: Path | None = None) -> GyroColumns | None:
     """The ``[gyro]`` table's columns on the run's raw instants [rad/s], or None without a table.
@@ -132,7 +142,7 @@ def read_gyro(sidecar: dict, meta_path: Path, run_columns: dict, time_raw_s: np.
     if file is not None:
         if not isinstance(file, str):
             raise FreqscootError("gyro.file", file, "must be a file name (relative to the sidecar's folder)")
-        path = Path(file) if Path(file).is_absolute() else meta_path.parent / file
+        path = gyro_file(sidecar, meta_path)
         problem = missing_input(path, "gyro file")
         if problem is not None:
             raise FreqscootError("gyro.file", file, f"{problem} (looked for {path})")

@@ -257,6 +257,20 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
         raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
 
 
+def sidecar_inputs(meta: str | PathLike) -> list[Path]:
+    """The files a sidecar names besides its run (its ``[gyro] file``), resolved as :func:`read_run`
+    resolves them: inputs that no output may overwrite (:func:`freqscoot.files.check_not_input`).
+    A sidecar that cannot be read names none here; :func:`read_run` then says what is wrong with it."""
+    from freqscoot.measured.gyro import gyro_file
+
+    try:
+        sidecar = read_sidecar(meta)
+    except FreqscootError:
+        return []
+    path = gyro_file(sidecar, Path(meta))
+    return [] if path is None else [path]
+
+
 def _read_csv(path: Path, names=None) -> _Table:
     from freqscoot.measured.formats import read_text_table
 
