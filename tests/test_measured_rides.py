@@ -138,6 +138,8 @@ def _run_with_trace(tmp_path, trace_text, suffix=".csv", meta_extra=None):
     ("time [s],Speed [m/s]\n0,5\n1,-1\n2,5\n3,5\n", "speed must be >= 0"),
     ("time [s],Speed [m/s]\n0,\n1,\n2,NaN\n3,\n", "no finite value"),
     ("time [s],speed\n0,5\n1,5\n2,5\n", "needs its unit in the header"),
+    # A unit it does not read was said to be missing ("needs its unit in the header") on a header that has one.
+    ("time [s],speed [knots]\n0,5\n1,5\n2,5\n", r"'knots' is not a speed unit freqscoot reads \(it reads m/s, km/h"),
 ])
 def test_bad_speed_trace_one_line(tmp_path, text, match):
     run, trace = _run_with_trace(tmp_path, text)

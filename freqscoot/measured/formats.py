@@ -67,6 +67,8 @@ ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "ms^-2": 
                 "g": 9.80665, "mg": 9.80665e-3}
 # Speed units by spelling (lower case), factor to m/s.
 _SPEED_UNITS = {"m/s": 1.0, "km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "mph": 0.44704}
+#: The speed-unit spellings :func:`speed_factor` reads (any case, spaces ignored), for messages.
+SPEED_UNITS = tuple(_SPEED_UNITS)
 # A unit at the end of a name: "x [unit]", "x (unit)", "x/unit", or a suffix "_ms", "_kmh", "_g".
 _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*$")
 _SLASH = re.compile(r"^(.*?[A-Za-z0-9_])\s*/\s*(g|s|ms|ns|us|µs)$")

@@ -30,8 +30,8 @@ import numpy as np
 
 from freqscoot.errors import MISSING, FreqscootError, missing_extra
 from freqscoot.files import missing_input
-from freqscoot.measured.formats import (app_layout, base_name, header_unit, read_text_table, speed_factor,
-                                        time_factor)
+from freqscoot.measured.formats import (SPEED_UNITS, app_layout, base_name, header_unit, read_text_table,
+                                        speed_factor, time_factor)
 
 __all__ = ["MIN_SPEED_KMH", "BIN_WIDTH_KMH", "MAX_BINS", "SpeedProfile", "check_speed_trace", "read_speed_file",
            "speed_bins", "speed_statistics", "parse_start_time"]
@@ -198,6 +198,10 @@ def read_speed_file(path, *, clock_origin_s: float = 0.0, start_time=None, relat
     unit = header_unit(sname) or {"speed_kmh": "km/h", "speed_m_s": "m/s"}.get(base_name(sname).lower()) or \
         ("m/s" if layout == "sensor_logger" else None)       # Sensor Logger: speed in m/s (UNITS.md)
     factor = speed_factor(unit)
+    if factor is None and unit is not None:
+        # "speed [knots]" was told it "needs its unit in the header": it has one, not one read.
+        raise FreqscootError("--speed", sname, f"speed column of {path.name}: {unit!r} is not a speed unit freqscoot "
+                             f"reads (it reads {', '.join(SPEED_UNITS)}); convert the column and its header")
     if factor is None:
         raise FreqscootError("--speed", sname, f"speed column of {path.name} needs its unit in the header, e.g. "
                              "'Speed [m/s]', 'speed (km/h)' or 'speed_kmh'")
