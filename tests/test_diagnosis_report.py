@@ -63,3 +63,19 @@ def test_pages_label_the_frequency_axis_readably_and_name_the_run(mode_diagnosis
     for fig in figs:
         assert fig.axes[0].get_title().startswith("RUN.csv: ") and texts_outside(fig) == []
     assert not channel_figure(d, c).axes[0].get_title().startswith("RUN")   # no name given: none shown
+
+
+def test_psd_page_keeps_the_measured_spectrum_readable_when_the_model_falls_away():
+    """Above the model's road cut-off the model before falls to ~1e-14 (m/s²)²/Hz: the PSD axis ran
+    down to it, twelve decades, the measured spectrum squeezed into the top two. The axis now ends
+    30 dB beyond the measured spectrum, where the residual panel clips too."""
+    from freqscoot.diagnosis.report import channel_figure
+
+    sr = hidden_effect_run(0, "road_cutoff")
+    d = diagnose(sr.run, sr.config, intervals=False)
+    for i, c in enumerate(d.context.channels):
+        S, Mb = d.context.spectra.psd[i], d.context.evaluate(d.state_before)[i]
+        assert Mb.min() < 1e-6 * S.min()             # the case: a model far below the data
+        lo, hi = channel_figure(d, c).axes[0].get_ylim()
+        assert lo >= 0.99e-3 * S.min() and hi <= 1.01e3 * S.max()
+        assert lo <= S.min() and hi >= S.max()       # the measured spectrum is all on the axis

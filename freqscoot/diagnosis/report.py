@@ -20,6 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
+from .spectra import CLIP_DB  # noqa: E402
+
 _A4 = (8.27, 11.69)
 _DB = 10.0 / np.log(10.0)
 
@@ -37,6 +39,11 @@ def _titled(run: str | None, title: str) -> str:
     return title if not run else f"{run}: {title}"
 
 
+#: The PSD axis's reach beyond the measured spectrum, as a ratio: the error figure's (and the
+#: residual panel's) clip, ``CLIP_DB`` = 30 dB.
+_CLIP_RATIO = 10.0 ** (CLIP_DB / 10.0)
+
+
 def channel_figure(diagnosis, channel: str, run: str | None = None):
     """Figure for one channel: PSDs (top) and residuals (bottom); ``run`` (the run's file
     name, optional) heads the title."""
@@ -49,6 +56,10 @@ def channel_figure(diagnosis, channel: str, run: str | None = None):
     ax.loglog(f, S, "k-", lw=1.0, label="measured (Welch)")
     ax.loglog(f, np.where(Mb > 0, Mb, np.nan), "C0--", lw=1.0, label="model before")
     ax.loglog(f, np.where(Ma > 0, Ma, np.nan), "C3-", lw=1.0, alpha=0.8, label="model after extensions")
+    # At most 30 dB beyond the measured spectrum, where the residual panel below clips: a model
+    # with no road above its cut-off (1e-14 (m/s²)²/Hz) stretched the axis over twelve decades.
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(max(lo, _CLIP_RATIO ** -1 * np.min(S)), min(hi, _CLIP_RATIO * np.max(S)))
     ax.set_ylabel("acceleration PSD [(m/s²)²/Hz]")
     eb, ea = diagnosis.error_before[channel], diagnosis.error_after[channel]
     ax.set_title(_titled(run, f"{channel}: error {eb:.2f} dB before, {ea:.2f} dB after"))
@@ -56,9 +67,9 @@ def channel_figure(diagnosis, channel: str, run: str | None = None):
     ax.grid(True, which="both", alpha=0.3)
     for M, style, label in ((Mb, "C0-", "before"), (Ma, "C3-", "after")):
         r = _DB * np.log(S / np.maximum(M, 1e-300))
-        clipped = np.abs(r) >= 30
+        clipped = np.abs(r) >= CLIP_DB
         # The error figure clips at ±30 dB too; say so where it does (a model with no road above its cut-off).
-        ax2.semilogx(f, np.clip(r, -30, 30), style, lw=0.8,
+        ax2.semilogx(f, np.clip(r, -CLIP_DB, CLIP_DB), style, lw=0.8,
                      label=label + (f" ({int(clipped.sum())} bins beyond ±30 dB, clipped)" if clipped.any() else ""))
     ax2.axhline(0, color="k", lw=0.5)
     ax2.set_xlabel("frequency [Hz]")
