@@ -426,6 +426,12 @@ def test_a_folder_given_as_an_input_file_is_said_to_be_one(tmp_path):
     with pytest.raises(FreqscootError, match="is a folder, not a data file") as err:
         read_run(folder)
     assert err.value.field == "path"
+    # A session folder without a suffix (the public pavement set's 20210813_142326/) was told
+    # "format must be one of .csv, .mat, .tdms, .txt", as if it were a file of another kind.
+    session = tmp_path / "20210813_142326"
+    session.mkdir()
+    with pytest.raises(FreqscootError, match="is a folder, not a data file") as err:
+        read_run(session)
     run = write(tmp_path, {"time_s": np.arange(N) / FS, "deck": np.zeros(N)}, OP)
     with pytest.raises(FreqscootError, match="is a folder, not a sidecar TOML") as err:
         read_run(run, meta=tmp_path)

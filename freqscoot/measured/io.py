@@ -734,7 +734,7 @@ def read_run(
 
     data_path = Path(path)
     reader = _READERS.get(data_path.suffix.lower())
-    if reader is None:
+    if reader is None and not data_path.is_dir():       # a folder is said to be one, whatever its name
         raise FreqscootError("path", str(data_path), f"format must be one of {', '.join(_READERS)}")
     problem = missing_input(data_path, "data file")
     if problem is not None:
