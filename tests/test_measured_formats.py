@@ -106,6 +106,13 @@ def test_decimal_commas_in_a_comma_separated_file_say_what_to_change(tmp_path):
     rows = "\n".join(f"{a:.6f},{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
     with pytest.raises(FreqscootError, match="decimal commas in a comma-separated file: export with ';'"):
         read_run(_write(tmp_path, "time_s,deck\n" + rows.replace(";", ",") + "\n", OP))
+    # Written by a locale that drops the decimals of whole numbers ("0" for 0,000000), the rows have
+    # 3 or 4 fields: that read "cannot be read (ValueError: rows have 3 to 4 values; ...)", no advice.
+    rows = "\n".join(f"{a:g},{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match="rows have 3 to 4 values but the header names 2 columns; the values "
+                       "look like decimal commas in a comma-separated file: export with ';'") as err:
+        read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP))
+    assert "ValueError" not in str(err.value)
 
 
 def test_clipping_refused_in_a_resampled_triaxial_run(tmp_path):

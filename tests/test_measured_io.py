@@ -423,7 +423,8 @@ def test_missing_data_file(tmp_path):
         ("", "empty"),
         ("time_s,deck\n", "no data rows"),
         ("time_s,deck,deck\n0,1,2\n0.001,2,3\n", "each column once"),
-        ("time_s,deck\n0,1\n0.001,2,3\n0.002,3\n", "cannot be read"),
+        # One row too long: said in the words of the uniform case (it read "cannot be read (ValueError: ...)").
+        ("time_s,deck\n0,1\n0.001,2,3\n0.002,3\n", "rows have 2 to 3 values but the header names 2 columns$"),
         ("time_s,deck,handlebar\n0,1\n0.001,2\n", "header names 3"),
     ],
 )

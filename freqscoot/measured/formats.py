@@ -363,16 +363,16 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
         counts = [len(_fields(line, delimiter)) for line in head_lines[header + 1:]]
         skip = numbers[header] + 1
     header_line = numbers[header] if header >= 0 else -1      # 0-based line of the header (-1: none)
-    if width > len(names) and min(counts) < width:
-        raise _malformed(path, ValueError(f"rows have {min(counts)} to {width} values; the header names {len(names)}"),
-                         field)
     if width > len(names):
         hint = ""
-        if delimiter == "," and width >= 2 * len(names) - 1:
+        if delimiter == "," and width >= 2 * len(names) - 1 and min(counts) > len(names):
+            # Also when whole numbers lost their decimals ("0" for 0,000): rows of n+1 to 2n fields,
+            # every one longer than the header (a row of the header's width is a stray separator's).
             hint = ("; the values look like decimal commas in a comma-separated file: export with ';' or a tab as "
                     "separator, or with a decimal point")
+        widths = f"{min(counts)} to {width}" if min(counts) < width else f"{width}"
         raise FreqscootError(field, str(path),
-                             f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
+                             f"{what} rows have {widths} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:max(header, 0)])
     named = "the header names" if header >= 0 else f"the sidecar's {names_field} names"
     try:
