@@ -301,8 +301,13 @@ class Config(Mapping):
                 tire.check_law(value)
                 continue
             if path not in SCHEMA:
+                from .measured.io import READ_KEYS
+
                 close = difflib.get_close_matches(path, list(SCHEMA), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
+                if path.split(".")[0] in READ_KEYS:
+                    # A run's sidecar (or simulate's RUN.toml) given as the configuration.
+                    hint = " (a key of a run's sidecar, which goes with its run as --meta, not as a configuration)"
                 raise FreqscootError(path, value, f"unknown key{hint}; see `freqscoot config show`")
             check_value(path, value)
         law = flat.get("tires.law")

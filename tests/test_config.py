@@ -126,3 +126,17 @@ def test_a_changed_copy_saved_says_it_is_one():
     assert tomllib.loads(again.to_toml())["description"] == saved["description"]
     own = cfg.replace(rider_mass_kg=70.0, description="my light rider")                 # the user's own words stay
     assert tomllib.loads(own.to_toml())["description"] == "my light rider"
+
+
+@pytest.mark.parametrize("text, field", [
+    # freqscoot simulate's RUN.toml and a measured run's sidecar, given as --config: "sample_rate_hz =
+    # 500.0: unknown key; see `freqscoot config show`" did not say that the file is another kind.
+    ('case = "paper-2.5bar-23kmh"\nspeed_kmh = 23.0\nsample_rate_hz = 500.0\n', "sample_rate_hz"),
+    ('tire_pressure_bar = 2.5\nrider_mass_kg = 75.0\ntime_column = "t"\n[channels]\nAccX = "deck"\n', "time_column"),
+])
+def test_a_runs_sidecar_given_as_a_configuration_is_said_to_be_one(tmp_path, text, field):
+    path = tmp_path / "RUN.toml"
+    path.write_text(text)
+    with pytest.raises(FreqscootError, match="a key of a run's sidecar, which goes with its run as --meta") as err:
+        load_config(path)
+    assert err.value.field == field and "--meta" in str(err.value) and "\n" not in str(err.value)
