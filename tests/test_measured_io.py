@@ -206,7 +206,18 @@ def test_invalid_toml(tmp_path):
     data.with_suffix(".toml").write_text("speed_kmh = = 3\n")
     with pytest.raises(FreqscootError, match="invalid TOML") as err:
         read_run(data)
-    assert "\n" not in str(err.value)
+    assert "\n" not in str(err.value) and "in quotes" not in str(err.value)
+
+
+@pytest.mark.parametrize("key", ["AccX [m/s^2]", "Acceleration x (m/s^2)", "Acc X"])
+def test_a_column_name_written_as_a_bare_key_is_said_to_need_quotes(tmp_path, key):
+    # A header name with spaces or brackets, unquoted, read "invalid TOML (Expected '=' after a key in a
+    # key/value pair (at line 5, column 6))": right, but not what to write.
+    data = write_run(tmp_path, sim_columns(), meta=None)
+    data.with_suffix(".toml").write_text(tomli_w.dumps(SIM_META) + f'[channels]\n{key} = "deck"\n')
+    with pytest.raises(FreqscootError, match="invalid TOML") as err:
+        read_run(data)
+    assert f'write it in quotes: "{key}" = "deck"' in str(err.value) and "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize("key", ["speed_kmh", "tire_pressure_bar", "rider_mass_kg"])

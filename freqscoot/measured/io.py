@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from collections import Counter
 from dataclasses import dataclass, field, replace
@@ -254,7 +255,22 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
+        raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})"
+                             f"{_bare_key_hint(text, str(exc))}") from None
+
+
+def _bare_key_hint(text: str, message: str) -> str:
+    """What to write when a TOML error is at a key that is a column name with spaces or brackets,
+    unquoted (``AccX [m/s^2] = "deck"``, as a header writes it), else ""."""
+    at = re.search(r"at line (\d+)", message)
+    lines = text.splitlines()
+    if at is None or not 0 < int(at.group(1)) <= len(lines):
+        return ""
+    bare = re.match(r"""^\s*([^"'=#\s\[][^=#"']*?)\s*=(.*)$""", lines[int(at.group(1)) - 1])
+    if bare is None or re.fullmatch(r"[A-Za-z0-9_.-]+", bare.group(1)):
+        return ""
+    return f'; a key that is more than letters, digits, _ and - (a column name): write it in quotes: ' \
+        f'"{bare.group(1)}" ={bare.group(2)}'
 
 
 def sidecar_inputs(meta: str | PathLike) -> list[Path]:
