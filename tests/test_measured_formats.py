@@ -334,3 +334,18 @@ def test_a_missing_fix_is_an_empty_field_and_a_runs_text_cell_stays_a_gap(tmp_pa
     table = read_text_table(path)
     assert list(table.columns) == ["time_s", "deck"] and table.text_cells == {"deck": (3, "abc")}
     assert np.isnan(table.columns["deck"][1])
+
+
+def test_a_header_written_as_a_comment_is_said_to_be_one(tmp_path):
+    # numpy.savetxt(..., header="time_s,deck") writes "# time_s,deck": the reader skips '#' lines, and
+    # said the file "needs a header row naming the columns", above the header the user sees.
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match=r"line 1 \('# time_s,deck'\) would be one, but its '#' makes it a "
+                       "comment: remove the '#'") as err:
+        read_run(_write(tmp_path, "# time_s,deck\n" + rows + "\n", OP))
+    assert "\n" not in str(err.value)
+    # A comment that is not a header (another number of fields) is not named.
+    with pytest.raises(FreqscootError, match="needs a header row") as err:
+        read_run(_write(tmp_path, "# logged by a phone\n" + rows + "\n", OP))
+    assert "would be one" not in str(err.value)

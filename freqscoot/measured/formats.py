@@ -234,6 +234,22 @@ def _no_table(path: Path, lines: list[str], numbers: list[int], what: str, field
                           f"numbers{no_header_hint}")
 
 
+def _commented_header(text: str, first: int, row: str) -> str:
+    """The advice when the line before the first content line (0-based line ``first``, the data row
+    ``row``) is a '#' comment with as many fields as the row, as ``numpy.savetxt(header=...)`` writes a
+    header: remove the '#'. Else ""."""
+    if first == 0:
+        return ""
+    line = text.split("\n", first)[first - 1].strip()
+    if not line.startswith("#"):
+        return ""
+    for delimiter in (",", ";", "\t"):
+        names, values = _fields(line.lstrip("#"), delimiter), _fields(row, delimiter)
+        if len(names) == len(values) > 1 and not any(_is_number(n, ".") for n in names):
+            return f"; line {first} ({line[:40]!r}) would be one, but its '#' makes it a comment: remove the '#'"
+    return ""
+
+
 def _line_numbers(text: str, header_line: int, rows) -> dict:
     """Data row index (0-based, as the parser counts: blank and '#' lines skipped) -> 1-based file line."""
     wanted, out, k = set(rows), {}, -1
@@ -353,7 +369,8 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
     else:
         sniffed = _sniff(head_lines)
         if sniffed is None:
-            raise _no_table(path, head_lines, numbers, what, field, no_header_hint)
+            raise _no_table(path, head_lines, numbers, what, field,
+                            _commented_header(text, numbers[0], head_lines[0]) + no_header_hint)
         delimiter, decimal, header, width = sniffed
         names = _fields(head_lines[header], delimiter)
         duplicated = sorted({n for n in names if names.count(n) > 1})
