@@ -148,6 +148,23 @@ def test_bad_speed_trace_one_line(tmp_path, text, match):
     assert "\n" not in str(err.value)
 
 
+def test_a_truncated_last_row_does_not_make_the_speed_trace_another_rides(tmp_path):
+    # A logger stopped mid-write leaves a last row of a cut-off stamp and no values ("690991312141").
+    # The reader counts it as a missing sample, but the trace's overlap check took the run's span from
+    # the first to the last finite stamp, "the run's 0--690217 s", and refused the trace as another ride's.
+    import tomli_w
+    t_ns = 690_000_000_000_000 + np.arange(4000) * 1_000_000
+    x = np.random.default_rng(0).standard_normal(t_ns.size)
+    run = tmp_path / "r.csv"
+    rows = "\n".join(f"{a},{b:.6f}" for a, b in zip(t_ns, x))
+    run.write_text("TimestampAcc [ns],deck\n" + rows + f"\n{str(t_ns[-1])[:12]},\n")
+    run.with_suffix(".toml").write_text(tomli_w.dumps(rf.OP))
+    trace = tmp_path / "gnss.csv"
+    trace.write_text("TimestampGNSS [ns],Speed [m/s]\n" + "\n".join(f"{t_ns[0] + k * 10 ** 9},5" for k in range(5)) + "\n")
+    r = read_run(run, speed=trace)
+    assert r.speed_kmh == pytest.approx(18.0) and r.duration_s == pytest.approx(4.0, abs=0.01)
+
+
 GPX = """<?xml version="1.0" encoding="UTF-8"?>
 <gpx version="1.1" creator="freqscoot tests" xmlns="http://www.topografix.com/GPX/1/1">
 <trk><trkseg>{points}</trkseg></trk></gpx>

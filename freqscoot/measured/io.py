@@ -868,12 +868,14 @@ def read_run(
         first_bad = f" (first at sample {i}, counted from 0: {', '.join(where)})"
     slow = no_speed = np.zeros(n, dtype=bool)
     if profile is not None:
-        tt = time_s[finite_t]
-        if tt.size and (profile.time_s[-1] < tt[0] - 1.0 or profile.time_s[0] > tt[-1] + 1.0):
+        # The span of the samples with values: a last row cut off mid-write (a stamp of its first
+        # digits, no values) made it "the run's 0--690217 s", and the trace another ride's.
+        tt = time_s[valid] if valid.any() else time_s[finite_t]
+        if tt.size and (profile.time_s[-1] < tt.min() - 1.0 or profile.time_s[0] > tt.max() + 1.0):
             # Not "nothing usable": the trace is of another ride or on another clock.
             raise FreqscootError("--speed" if speed is not None else "speed", profile.source,
                                  f"its time span {profile.time_s[0]:.6g}-{profile.time_s[-1]:.6g} s does not overlap "
-                                 f"the run's {tt[0]:.6g}-{tt[-1]:.6g} s (on the run's clock): a trace of another "
+                                 f"the run's {tt.min():.6g}-{tt.max():.6g} s (on the run's clock): a trace of another "
                                  "ride, or on another clock")
         v_raw = profile.at(np.where(finite_t, time_s, 0.0))
         # Excluded: below walking pace, or without a speed (more than 1 s outside the trace's span);
