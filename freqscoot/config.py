@@ -461,14 +461,23 @@ def differences_from_case(cfg: Config) -> list[str] | None:
 def parameter_table(cfg: Config) -> list[tuple[str, Any, str, str]]:
     """Rows ``(path, value, unit, source)`` for every parameter, in schema order.
 
-    Derived values (not in the configuration) have a source starting with ``derived:``.
+    Derived values (not in the configuration) have a source starting with ``derived:``; a value
+    that differs from the shipped case the ``case`` key names (a ``calibrate`` output, an edited
+    copy) starts with ``changed from CASE's VALUE; there:`` before that case's source, which is not
+    this value's.
     """
     flat = cfg.flat()
     derived = cfg.derived()
+    case = cfg.get("case")
+    ref = dict(_shipped_flat(str(case))) if case in SHIPPED else {}
     rows = []
     for path, spec in SCHEMA.items():
         if path in flat:
-            rows.append((path, flat[path], spec.unit, spec.source))
+            source = spec.source
+            if path in ref and ref[path] != flat[path]:
+                shown = f"{ref[path]:g}" if isinstance(ref[path], float) else str(ref[path])
+                source = f"changed from {case}'s {shown}; there: {source}"
+            rows.append((path, flat[path], spec.unit, source))
         elif path in derived:
             rows.append((path, derived[path], spec.unit, "derived: " + spec.source.removeprefix("derived unless given: ")))
     return rows

@@ -140,3 +140,18 @@ def test_a_runs_sidecar_given_as_a_configuration_is_said_to_be_one(tmp_path, tex
     with pytest.raises(FreqscootError, match="a key of a run's sidecar, which goes with its run as --meta") as err:
         load_config(path)
     assert err.value.field == field and "--meta" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_parameter_table_says_which_values_are_not_the_cases():
+    # calibrate --run's NEW.toml keeps its case's key; the report's parameter page gave a fitted
+    # frame.pitch_inertia_kgm2 = 0.562 the case's source, "calibrated to the paper's modes", and a
+    # rider_mass_kg = 75 "assumption: 80 kg, average adult".
+    base = load_config("paper-2.5bar-23kmh")
+    cfg = base.replace(**{"frame.pitch_inertia_kgm2": 0.5617765935339845, "rider_mass_kg": 75.0})
+    rows = {path: src for path, _v, _u, src in parameter_table(cfg)}
+    same = {path: src for path, _v, _u, src in parameter_table(base)}
+    assert rows["frame.pitch_inertia_kgm2"] == ("changed from paper-2.5bar-23kmh's 1.11; there: "
+                                                + same["frame.pitch_inertia_kgm2"])
+    assert rows["rider_mass_kg"].startswith("changed from paper-2.5bar-23kmh's 80; there: assumption: 80 kg")
+    assert all(rows[p] == same[p] for p in rows if p not in ("frame.pitch_inertia_kgm2", "rider_mass_kg")
+               and not rows[p].startswith("derived:"))
