@@ -316,3 +316,25 @@ def test_cli_report_refuses_a_non_report_out_before_any_work(monkeypatch, tmp_pa
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("freqscoot: error: --out = ") and "must end in .pdf" in err
     assert calls == [] and list(tmp_path.iterdir()) == []
+
+
+def test_parameter_page_values_stay_on_one_line():
+    # A calibrated frame.pitch_inertia_kgm2 = 0.561777 (six significant digits, as a calibration writes
+    # them) was drawn as "0." over "561777": the value column was narrower than the number.
+    from freqscoot.report.document import CELL_PAD_PT, TEXT_W_IN, Table, wrap
+    from freqscoot.report.pdf import parameter_page
+
+    cfg = load_config("paper-2.5bar-23kmh").replace(**{"frame.pitch_inertia_kgm2": 0.5617765935339845,
+                                                       "tires.damping_front_Ns_m": 123.456789,
+                                                       "frame.cg_x_m": 0.000123456789})
+    table = next(b for b in parameter_page(cfg).blocks if isinstance(b, Table))
+    width = TEXT_W_IN * 72 * table.widths[1] / sum(table.widths) - 2 * CELL_PAD_PT
+    values = [row[1] for row in table.rows]
+    assert {"0.561777", "123.457", "0.000123457"} <= set(values)
+    assert all(len(wrap(v, width, table.size)) == 1 for v in values), \
+        [v for v in values if len(wrap(v, width, table.size)) > 1]
+    # ... so do the widest number :g writes and every unit and parameter name of the schema.
+    from freqscoot.config import SCHEMA
+    for column, texts in ((1, ["-0.000123457", "-1.23457e+06"]), (2, [s.unit for s in SCHEMA.values()]), (0, list(SCHEMA))):
+        w = TEXT_W_IN * 72 * table.widths[column] / sum(table.widths) - 2 * CELL_PAD_PT
+        assert [t for t in texts if len(wrap(t, w, table.size)) > 1] == []

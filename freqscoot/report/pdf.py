@@ -126,7 +126,7 @@ def parameter_page(cfg: Config) -> Page:
     rows = [(path, _fmt_value(value), unit, source) for path, value, unit, source in parameter_table(cfg)]
     intro = f"Source: {cfg.source}" + (f" — {cfg['description']}" if cfg.get("description") else "")
     return Page(f"2  Configuration — {case_title(cfg)}",
-                [Paragraph(intro), Table(("parameter", "value", "unit", "source"), rows, (38, 9, 9, 44), (L, R, L, L))],
+                [Paragraph(intro), Table(("parameter", "value", "unit", "source"), rows, (34, 14, 11, 41), (L, R, L, L))],
                 subtitle="SI units as named; 'calibrated' parameters were fitted to the paper's modes",
                 bookmark=(SECTIONS[1], case_title(cfg)))
 
