@@ -79,3 +79,19 @@ def test_psd_page_keeps_the_measured_spectrum_readable_when_the_model_falls_away
         lo, hi = channel_figure(d, c).axes[0].get_ylim()
         assert lo >= 0.99e-3 * S.min() and hi <= 1.01e3 * S.max()
         assert lo <= S.min() and hi >= S.max()       # the measured spectrum is all on the axis
+
+
+def test_a_finding_with_an_empty_finding_band_says_why_it_has_no_band_gain():
+    """Where the extension changes the model nowhere by more than the Welch half-width, its finding
+    band is empty and its gain None: the line read "does not meet the gain criterion" with no number,
+    beside lines that give "(0.11 dB over its band)"."""
+    from freqscoot.diagnosis.report import finding_summary
+
+    fd = {"cause": "road_waviness", "description": "road shape", "evidence": {
+        "gain_criterion_met": False, "gain_db_finding_band": None, "finding_band_fraction": 0.0}}
+    ex = {"parameters": {"waviness": 2.114}}
+    text = finding_summary(fd, ex)
+    assert text.endswith("does not meet the gain criterion (no bin where it changes the model by more than "
+                         "the measured spectrum's 95 % half-width)"), text
+    fd["evidence"].update(gain_db_finding_band=0.25, finding_band_fraction=0.2)
+    assert finding_summary(fd, ex).endswith("does not meet the gain criterion (0.25 dB over its band)")

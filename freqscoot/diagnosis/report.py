@@ -122,8 +122,12 @@ def finding_summary(fd: dict, ex: dict, speed_kmh: float | None = None) -> str:
                     f"{speed_kmh / 3.6 / (np.pi * ex['parameters']['fundamental_hz']):.3f} m"
     gain = ev.get("gain_db_finding_band")
     crit = ev.get("gain_criterion_met")
-    judged = "" if crit is None else ("; meets the gain criterion" if crit else "; does not meet the gain criterion") + (
-        "" if gain is None else f" ({gain:.2f} dB over its band)")
+    # No gain where the finding band is empty (the extension changes the model nowhere by more than
+    # the Welch half-width, docs/measured-data.md): said, not left without a number.
+    band = (" (no bin where it changes the model by more than the measured spectrum's 95 % half-width)"
+            if gain is None and ev.get("finding_band_fraction") == 0 else "" if gain is None
+            else f" ({gain:.2f} dB over its band)")
+    judged = "" if crit is None else ("; meets the gain criterion" if crit else "; does not meet the gain criterion") + band
     if ev.get("split_robust") is False:
         splits = " or ".join(f"{float(k):.0%}" for k in ev.get("holdout_delta_chi2_other_splits", {}))
         judged += f"; marginal: not confirmed when the record is split at {splits} instead of halves"
