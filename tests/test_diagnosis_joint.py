@@ -35,13 +35,33 @@ def rides(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def joint_json(rides, tmp_path_factory):
+def joint_run(rides, tmp_path_factory):
+    """The CLI on rides 1 and 2: (JSON, stderr)."""
+    import contextlib
+    import io
+
     out = tmp_path_factory.mktemp("joint") / "joint.json"
     pdf = out.with_suffix(".pdf")
     args = _parse([str(rides[0]), str(rides[1]), "--json", str(out), "--report", str(pdf)])
-    args.func(args)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        args.func(args)
     assert pdf.read_bytes()[:4] == b"%PDF"
-    return json.loads(out.read_text())
+    return json.loads(out.read_text()), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def joint_json(joint_run):
+    return joint_run[0]
+
+
+def test_progress_is_shown_per_ride_and_for_the_joint_fit(joint_run):
+    # Two oakwood sessions took 36 s after one line "diagnosing 2 rides alone, then jointly ...",
+    # 22 rides minutes: each stage now has its line, and the report its "writing".
+    stages = [line for line in joint_run[1].splitlines() if line.startswith("freqscoot: ")]
+    assert stages[2:5] == ["freqscoot: diagnosing ride 1 of 2 alone ...", "freqscoot: diagnosing ride 2 of 2 alone ...",
+                           "freqscoot: fitting the shared extensions over the 2 rides ..."], stages
+    assert len(stages) == 6 and stages[5].startswith("freqscoot: writing ") and stages[5].endswith("joint.pdf ...")
 
 
 def test_fixed_frequency_mode_is_shared_at_one_frequency(joint_json):

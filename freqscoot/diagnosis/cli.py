@@ -217,13 +217,13 @@ def cmd_diagnose_rides(args) -> None:
                              f"{band[1]:g} Hz is above 0.4·fs = {0.4 * rides[k].sample_rate_hz:.4g} Hz of {runs[k].name}; give "
                              "--fmax at most that, or leave --fmin out (the default band is capped per ride)")
     band = capped.pop()
-    _progress(f"diagnosing {n} rides alone, then jointly")
     j = diagnose_rides(rides, args.config, names=[str(r) for r in runs], band=band, resolution_hz=resolution,
-                       wheel_tolerance=args.wheel_tolerance)
+                       wheel_tolerance=args.wheel_tolerance, progress=_progress)
     result = j.to_dict()
     if args.json:
         write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
     if args.report:
+        _progress(f"writing {args.report}")
         write_joint_report(j, args.report)
     for ride in result["rides"]:
         for note in ride["data_notes"]:

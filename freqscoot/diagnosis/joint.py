@@ -400,7 +400,7 @@ def _ride_specific(d: Diagnosis) -> list:
 
 
 def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz=RESOLUTION_HZ,
-                   causes=None, wheel_tolerance=None) -> JointDiagnosis:
+                   causes=None, wheel_tolerance=None, progress=None) -> JointDiagnosis:
     """Diagnose several rides of one scooter and rider jointly (module docstring).
 
     Parameters
@@ -416,12 +416,21 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
     band, resolution_hz, causes, wheel_tolerance
         As :func:`~freqscoot.diagnosis.diagnose.diagnose`, for each ride's own diagnosis (whose
         line findings start the shared wheel diameter's fit).
+    progress : callable, optional
+        Called with the stage's text (``"diagnosing ride 2 of 3 alone"``, then the joint fit's)
+        as each begins: the CLI's progress lines (each stage takes seconds per ride).
     """
     runs = list(runs)
     names = tuple(names) if names is not None else tuple(f"ride{i + 1}" for i in range(len(runs)))
     _check_rides(runs, names)
-    alone = tuple(diagnose(r, config, band=band, resolution_hz=resolution_hz, causes=causes,
-                           wheel_tolerance=wheel_tolerance) for r in runs)
+    say = progress or (lambda _text: None)
+    alone = []
+    for i, r in enumerate(runs, 1):
+        say(f"diagnosing ride {i} of {len(runs)} alone")
+        alone.append(diagnose(r, config, band=band, resolution_hz=resolution_hz, causes=causes,
+                              wheel_tolerance=wheel_tolerance))
+    alone = tuple(alone)
+    say(f"fitting the shared extensions over the {len(runs)} rides")
     ctxs = [d.context for d in alone]
     # Start: the unextended model per ride, with the ride's own low-frequency terms.
     states = []
