@@ -106,6 +106,13 @@ def test_decimal_commas_in_a_comma_separated_file_say_what_to_change(tmp_path):
     rows = "\n".join(f"{a:.6f},{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
     with pytest.raises(FreqscootError, match="decimal commas in a comma-separated file: export with ';'"):
         read_run(_write(tmp_path, "time_s,deck\n" + rows.replace(";", ",") + "\n", OP))
+    # Written by a locale that drops the decimals of whole numbers ("0" for 0,000000), the rows have
+    # 3 or 4 fields: that read "cannot be read (ValueError: rows have 3 to 4 values; ...)", no advice.
+    rows = "\n".join(f"{a:g},{b:.6f}".replace(".", ",") for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match="rows have 3 to 4 values but the header names 2 columns; the values "
+                       "look like decimal commas in a comma-separated file: export with ';'") as err:
+        read_run(_write(tmp_path, "time_s,deck\n" + rows + "\n", OP))
+    assert "ValueError" not in str(err.value)
 
 
 def test_clipping_refused_in_a_resampled_triaxial_run(tmp_path):
@@ -327,3 +334,18 @@ def test_a_missing_fix_is_an_empty_field_and_a_runs_text_cell_stays_a_gap(tmp_pa
     table = read_text_table(path)
     assert list(table.columns) == ["time_s", "deck"] and table.text_cells == {"deck": (3, "abc")}
     assert np.isnan(table.columns["deck"][1])
+
+
+def test_a_header_written_as_a_comment_is_said_to_be_one(tmp_path):
+    # numpy.savetxt(..., header="time_s,deck") writes "# time_s,deck": the reader skips '#' lines, and
+    # said the file "needs a header row naming the columns", above the header the user sees.
+    t, x = _signal()
+    rows = "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(t, x[0]))
+    with pytest.raises(FreqscootError, match=r"line 1 \('# time_s,deck'\) would be one, but its '#' makes it a "
+                       "comment: remove the '#'") as err:
+        read_run(_write(tmp_path, "# time_s,deck\n" + rows + "\n", OP))
+    assert "\n" not in str(err.value)
+    # A comment that is not a header (another number of fields) is not named.
+    with pytest.raises(FreqscootError, match="needs a header row") as err:
+        read_run(_write(tmp_path, "# logged by a phone\n" + rows + "\n", OP))
+    assert "would be one" not in str(err.value)

@@ -206,7 +206,18 @@ def test_invalid_toml(tmp_path):
     data.with_suffix(".toml").write_text("speed_kmh = = 3\n")
     with pytest.raises(FreqscootError, match="invalid TOML") as err:
         read_run(data)
-    assert "\n" not in str(err.value)
+    assert "\n" not in str(err.value) and "in quotes" not in str(err.value)
+
+
+@pytest.mark.parametrize("key", ["AccX [m/s^2]", "Acceleration x (m/s^2)", "Acc X"])
+def test_a_column_name_written_as_a_bare_key_is_said_to_need_quotes(tmp_path, key):
+    # A header name with spaces or brackets, unquoted, read "invalid TOML (Expected '=' after a key in a
+    # key/value pair (at line 5, column 6))": right, but not what to write.
+    data = write_run(tmp_path, sim_columns(), meta=None)
+    data.with_suffix(".toml").write_text(tomli_w.dumps(SIM_META) + f'[channels]\n{key} = "deck"\n')
+    with pytest.raises(FreqscootError, match="invalid TOML") as err:
+        read_run(data)
+    assert f'write it in quotes: "{key}" = "deck"' in str(err.value) and "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize("key", ["speed_kmh", "tire_pressure_bar", "rider_mass_kg"])
@@ -423,7 +434,8 @@ def test_missing_data_file(tmp_path):
         ("", "empty"),
         ("time_s,deck\n", "no data rows"),
         ("time_s,deck,deck\n0,1,2\n0.001,2,3\n", "each column once"),
-        ("time_s,deck\n0,1\n0.001,2,3\n0.002,3\n", "cannot be read"),
+        # One row too long: said in the words of the uniform case (it read "cannot be read (ValueError: ...)").
+        ("time_s,deck\n0,1\n0.001,2,3\n0.002,3\n", "rows have 2 to 3 values but the header names 2 columns$"),
         ("time_s,deck,handlebar\n0,1\n0.001,2\n", "header names 3"),
     ],
 )

@@ -67,6 +67,8 @@ ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "m/s**2": 1.0, "m/s²": 1.0, "ms^-2": 
                 "g": 9.80665, "mg": 9.80665e-3}
 # Speed units by spelling (lower case), factor to m/s.
 _SPEED_UNITS = {"m/s": 1.0, "km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "mph": 0.44704}
+#: The speed-unit spellings :func:`speed_factor` reads (any case, spaces ignored), for messages.
+SPEED_UNITS = tuple(_SPEED_UNITS)
 # A unit at the end of a name: "x [unit]", "x (unit)", "x/unit", or a suffix "_ms", "_kmh", "_g".
 _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*$")
 _SLASH = re.compile(r"^(.*?[A-Za-z0-9_])\s*/\s*(g|s|ms|ns|us|µs)$")
@@ -232,6 +234,22 @@ def _no_table(path: Path, lines: list[str], numbers: list[int], what: str, field
                           f"numbers{no_header_hint}")
 
 
+def _commented_header(text: str, first: int, row: str) -> str:
+    """The advice when the line before the first content line (0-based line ``first``, the data row
+    ``row``) is a '#' comment with as many fields as the row, as ``numpy.savetxt(header=...)`` writes a
+    header: remove the '#'. Else ""."""
+    if first == 0:
+        return ""
+    line = text.split("\n", first)[first - 1].strip()
+    if not line.startswith("#"):
+        return ""
+    for delimiter in (",", ";", "\t"):
+        names, values = _fields(line.lstrip("#"), delimiter), _fields(row, delimiter)
+        if len(names) == len(values) > 1 and not any(_is_number(n, ".") for n in names):
+            return f"; line {first} ({line[:40]!r}) would be one, but its '#' makes it a comment: remove the '#'"
+    return ""
+
+
 def _line_numbers(text: str, header_line: int, rows) -> dict:
     """Data row index (0-based, as the parser counts: blank and '#' lines skipped) -> 1-based file line."""
     wanted, out, k = set(rows), {}, -1
@@ -351,7 +369,8 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
     else:
         sniffed = _sniff(head_lines)
         if sniffed is None:
-            raise _no_table(path, head_lines, numbers, what, field, no_header_hint)
+            raise _no_table(path, head_lines, numbers, what, field,
+                            _commented_header(text, numbers[0], head_lines[0]) + no_header_hint)
         delimiter, decimal, header, width = sniffed
         names = _fields(head_lines[header], delimiter)
         duplicated = sorted({n for n in names if names.count(n) > 1})
@@ -361,16 +380,16 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
         counts = [len(_fields(line, delimiter)) for line in head_lines[header + 1:]]
         skip = numbers[header] + 1
     header_line = numbers[header] if header >= 0 else -1      # 0-based line of the header (-1: none)
-    if width > len(names) and min(counts) < width:
-        raise _malformed(path, ValueError(f"rows have {min(counts)} to {width} values; the header names {len(names)}"),
-                         field)
     if width > len(names):
         hint = ""
-        if delimiter == "," and width >= 2 * len(names) - 1:
+        if delimiter == "," and width >= 2 * len(names) - 1 and min(counts) > len(names):
+            # Also when whole numbers lost their decimals ("0" for 0,000): rows of n+1 to 2n fields,
+            # every one longer than the header (a row of the header's width is a stray separator's).
             hint = ("; the values look like decimal commas in a comma-separated file: export with ';' or a tab as "
                     "separator, or with a decimal point")
+        widths = f"{min(counts)} to {width}" if min(counts) < width else f"{width}"
         raise FreqscootError(field, str(path),
-                             f"{what} rows have {width} values but the header names {len(names)} columns{hint}")
+                             f"{what} rows have {widths} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:max(header, 0)])
     named = "the header names" if header >= 0 else f"the sidecar's {names_field} names"
     try:

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from collections import Counter
 from dataclasses import dataclass, field, replace
@@ -254,7 +255,36 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})") from None
+        raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})"
+                             f"{_bare_key_hint(text, str(exc))}") from None
+
+
+def _bare_key_hint(text: str, message: str) -> str:
+    """What to write when a TOML error is at a key that is a column name with spaces or brackets,
+    unquoted (``AccX [m/s^2] = "deck"``, as a header writes it), else ""."""
+    at = re.search(r"at line (\d+)", message)
+    lines = text.splitlines()
+    if at is None or not 0 < int(at.group(1)) <= len(lines):
+        return ""
+    bare = re.match(r"""^\s*([^"'=#\s\[][^=#"']*?)\s*=(.*)$""", lines[int(at.group(1)) - 1])
+    if bare is None or re.fullmatch(r"[A-Za-z0-9_.-]+", bare.group(1)):
+        return ""
+    return f'; a key that is more than letters, digits, _ and - (a column name): write it in quotes: ' \
+        f'"{bare.group(1)}" ={bare.group(2)}'
+
+
+def sidecar_inputs(meta: str | PathLike) -> list[Path]:
+    """The files a sidecar names besides its run (its ``[gyro] file``), resolved as :func:`read_run`
+    resolves them: inputs that no output may overwrite (:func:`freqscoot.files.check_not_input`).
+    A sidecar that cannot be read names none here; :func:`read_run` then says what is wrong with it."""
+    from freqscoot.measured.gyro import gyro_file
+
+    try:
+        sidecar = read_sidecar(meta)
+    except FreqscootError:
+        return []
+    path = gyro_file(sidecar, Path(meta))
+    return [] if path is None else [path]
 
 
 def _read_csv(path: Path, names=None) -> _Table:
@@ -720,7 +750,7 @@ def read_run(
 
     data_path = Path(path)
     reader = _READERS.get(data_path.suffix.lower())
-    if reader is None:
+    if reader is None and not data_path.is_dir():       # a folder is said to be one, whatever its name
         raise FreqscootError("path", str(data_path), f"format must be one of {', '.join(_READERS)}")
     problem = missing_input(data_path, "data file")
     if problem is not None:
@@ -838,12 +868,14 @@ def read_run(
         first_bad = f" (first at sample {i}, counted from 0: {', '.join(where)})"
     slow = no_speed = np.zeros(n, dtype=bool)
     if profile is not None:
-        tt = time_s[finite_t]
-        if tt.size and (profile.time_s[-1] < tt[0] - 1.0 or profile.time_s[0] > tt[-1] + 1.0):
+        # The span of the samples with values: a last row cut off mid-write (a stamp of its first
+        # digits, no values) made it "the run's 0--690217 s", and the trace another ride's.
+        tt = time_s[valid] if valid.any() else time_s[finite_t]
+        if tt.size and (profile.time_s[-1] < tt.min() - 1.0 or profile.time_s[0] > tt.max() + 1.0):
             # Not "nothing usable": the trace is of another ride or on another clock.
             raise FreqscootError("--speed" if speed is not None else "speed", profile.source,
                                  f"its time span {profile.time_s[0]:.6g}-{profile.time_s[-1]:.6g} s does not overlap "
-                                 f"the run's {tt[0]:.6g}-{tt[-1]:.6g} s (on the run's clock): a trace of another "
+                                 f"the run's {tt.min():.6g}-{tt.max():.6g} s (on the run's clock): a trace of another "
                                  "ride, or on another clock")
         v_raw = profile.at(np.where(finite_t, time_s, 0.0))
         # Excluded: below walking pace, or without a speed (more than 1 s outside the trace's span);
