@@ -233,7 +233,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
     if refitted is not state:
         state, err = refitted, ctx.error_db(refitted)
-    _refresh_calibration_modes(ctx.base_config, state, findings)
+    _refresh_calibration_modes(ctx.base_config, state, findings, ctx.spectra.band)
     _final_model_gains(ctx, state, findings, [(c, befores[id(c)]) for c, _ in steps])
     return Diagnosis(ctx, state0, state, err0, err, findings, extensions, steps, notes,
                      getattr(source, "speed_distribution", None))
@@ -363,15 +363,24 @@ def _final_model_gains(ctx: Context, final: ModelState, findings, steps) -> None
                               "final_model_gain_criterion_met": fb["criterion_met"]})
 
 
-def _refresh_calibration_modes(base, state: ModelState, findings) -> None:
+def _refresh_calibration_modes(base, state: ModelState, findings, band_hz) -> None:
     """A calibration finding's frequency is its mode's in the final calibrated model (earlier
     steps may have been dropped or joined since it was accepted): the mode of the model as
-    given (``base``) that the parameter is tied to, followed by shape."""
-    from .causes.calibration import attributed_mode, followed_mode
+    given (``base``) that the parameter is tied to, followed by shape. Where the analysed band
+    ``band_hz`` [Hz] does not hold that mode the finding has no frequency
+    (:func:`~freqscoot.diagnosis.causes.calibration.band_frequency`), and its statement says
+    where the mode is (``evidence.fitted_mode_hz`` keeps the model's frequency)."""
+    from .causes.calibration import attributed_mode, band_frequency, followed_mode
 
     for f in findings:
         if f["cause"] in CALIBRATION_CAUSES:
             m = followed_mode(attributed_mode(base, f["evidence"]["element"])[1], state.config)
             if m is not None:
-                f["frequency_hz"] = m.frequency_hz
-                f["evidence"]["fitted_mode_hz"] = m.frequency_hz
+                ev = f["evidence"]
+                f["frequency_hz"] = band_frequency(m, band_hz)
+                ev["fitted_mode_hz"] = m.frequency_hz
+                ev["mode_in_band"] = f["frequency_hz"] is not None
+                if not ev["mode_in_band"]:
+                    ev["statement"] += (f"; that mode is at {m.frequency_hz:.4g} Hz in the calibrated model, outside the "
+                                        f"analysed band {band_hz[0]:.4g}-{band_hz[1]:.4g} Hz: the data move the "
+                                        "parameter through the modes in the band, so no frequency is given")

@@ -66,7 +66,8 @@ from ..errors import FreqscootError
 from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, calibrated_mode, scan_parameter
+from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, band_frequency, calibrated_mode,
+                                 scan_parameter)
 from .causes.modes import ZETA_RANGE, added_mode_of, frequency_on_bound
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
@@ -167,9 +168,9 @@ def _shared_calibration(cause, ctxs, states, starts):
     new = [c.fit_level(s.with_(config=s.config.replace(**{path: val}))) for c, s in zip(ctxs, states)]
     element = next(e for p, e, _, _ in PARAMETERS[cause] if p == path)
     # Each ride's mode of that element in its model, followed by shape into the calibrated model
-    # (the single-ride rule: labels can swap where modes veer).
-    fr = [getattr(calibrated_mode(s0.config, s.config, element)[2], "frequency_hz", None)
-          for s0, s in zip(states, new)]
+    # (the single-ride rule: labels can swap where modes veer), where the ride's band holds it.
+    fr = [band_frequency(calibrated_mode(s0.config, s.config, element)[2], c.spectra.band)
+          for c, s0, s in zip(ctxs, states, new)]
     return new, {path: val, "model_value": v0}, 1, fr
 
 
@@ -489,7 +490,7 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
         gains = [float(np.mean([b[c] - a[c] for c in chans])) for b, a in zip(err_b, err_a)]
         fixed = cause in ("unmodelled_mode",) + CALIBRATION_CAUSES
         findings.append({"cause": cause, "channels": list(chans),
-                         "frequency_hz": (float(np.mean(fr)) if fixed and fr[0] is not None else None),
+                         "frequency_hz": _mean_frequency(fr) if fixed else None,
                          "frequency_hz_per_ride": fr, "rides_found_alone": rides_found,
                          "speed_scaled": cause in ("periodic_excitation", "road_cutoff", "tire_enveloping",
                                                    "speed_mismatch"),
@@ -542,10 +543,17 @@ def _backfit(ctxs, states, findings, extensions, found):
                 states, ex["parameters"], _, fr = res[0], res[1], res[2], res[3]
                 fd["frequency_hz_per_ride"] = fr
                 if fd["frequency_hz"] is not None:
-                    fd["frequency_hz"] = float(np.mean(fr))
+                    fd["frequency_hz"] = _mean_frequency(fr)
                 kept = True
         fd["evidence"]["backfitted"] = kept
     return states
+
+
+def _mean_frequency(fr) -> float | None:
+    """A shared finding's frequency [Hz]: the mean over the rides whose band holds it (a
+    calibration's mode outside a ride's band has none there, ``band_frequency``), else None."""
+    held = [x for x in fr if x is not None]
+    return float(np.mean(held)) if held else None
 
 
 def _channels(cause, params, alone, rides_found):

@@ -99,6 +99,21 @@ def followed_mode(mode, cfg):
     return match_modes([mode], mode_list(assemble(cfg.flat())), min_mac=0.0)[0].mode
 
 
+def band_frequency(mode, band_hz) -> float | None:
+    """``mode``'s frequency [Hz] where the analysed band ``(lo, hi)`` [Hz] holds it, else None.
+
+    A calibration is tied to its element's mode (:func:`attributed_mode`) wherever that mode
+    lies. Where the band does not hold it — a 99 Hz phone's band ends at 0.4·fs = 39.6 Hz,
+    below the rear wheel-hop; a run resampled to 20 Hz ends at 8 Hz — the data move the
+    parameter through the modes they do hold, and the mode's frequency is the calibrated
+    model's, not one the data show: a finding reported "at 55 Hz" from a 1-8 Hz band read
+    as though the spectrum held a mode there.
+    """
+    if mode is None:
+        return None
+    return float(mode.frequency_hz) if band_hz[0] <= mode.frequency_hz <= band_hz[1] else None
+
+
 def calibrated_mode(cfg_before, cfg_after, element: str) -> tuple:
     """``(share, model mode, calibrated mode)``: the mode ``element`` is tied to in ``cfg_before``
     (:func:`attributed_mode`) and that mode followed by shape into ``cfg_after``
@@ -154,7 +169,7 @@ def _calibrate(ctx: Context, state: ModelState, cause: str, extension: str) -> C
     share0, m0, m1 = calibrated_mode(state.config, new.config, element)
     label = m1.label if m1 is not None else None
     return Candidate(cause, extension, new, {path: val, "model_value": v0},
-                     _helped(ctx, state, new) or ctx.channels, m1.frequency_hz if m1 is not None else None, 1,
+                     _helped(ctx, state, new) or ctx.channels, band_frequency(m1, ctx.spectra.band), 1,
                      {"parameter": path, "element": element, "mode": label, "energy_share": share0,
                       "model_mode_hz": m0.frequency_hz if m0 is not None else None,
                       "fitted_mode_hz": m1.frequency_hz if m1 is not None else None,
