@@ -300,6 +300,26 @@ def test_a_text_cell_in_a_data_row_is_that_samples_gap_not_a_header(tmp_path):
     assert any(n.kind == "gap" and "1 NaN/Inf/missing sample(s) (first at sample 99" in n for n in run.notes)
 
 
+def test_a_spreadsheet_error_cell_is_a_gap_and_keeps_the_rest_of_its_row(tmp_path):
+    """Excel writes '#DIV/0!' or '#N/A' into a CSV: a '#' after data is a text cell, not a comment
+    that ends the line (the parser's comment character took the later cells of the row with it,
+    without a word), and whole-line comments still are comments."""
+    t, x = _signal(n=4000, fs=500.0)
+    lines = [f"{a:.6f},{b:.6f},{c:.6f},{d:.6f}" for a, b, c, d in zip(t, *x)]
+    lines[200] = f"{t[200]:.6f},#DIV/0!,{x[1][200]:.6f},{x[2][200]:.6f}"
+    lines[300] = f"{t[300]:.6f},{x[0][300]:.6f},#N/A,{x[2][300]:.6f}"
+    text = "# exported from a spreadsheet\ntime_s,front_hub,rear_hub,deck\n" + "\n".join(lines[:150]) + \
+        "\n# a comment line among the data\n" + "\n".join(lines[150:]) + "\n"
+    table = read_text_table(_write(tmp_path, text, OP))
+    assert list(table.columns) == ["time_s", "front_hub", "rear_hub", "deck"] and table.columns["deck"].size == 4000
+    assert np.isnan(table.columns["front_hub"][200]) and np.isnan(table.columns["rear_hub"][300])
+    assert table.columns["rear_hub"][200] == pytest.approx(round(x[1][200], 6))
+    assert table.columns["deck"][300] == pytest.approx(round(x[2][300], 6))
+    # Named with its line in the file (data row 201 after two comment lines and the header); '#N/A'
+    # is one of the parser's missing-value spellings, a gap without a text note, as 'NA' is.
+    assert table.text_cells["front_hub"] == (204, "#DIV/0!") and "rear_hub" not in table.text_cells
+
+
 @pytest.mark.parametrize("text, needle", [
     # Rows separated by spaces under a comma header (it said "has a header but no data rows", field `path`).
     ("time_s,speed_kmh\n" + "".join(f"{0.5 * i} {15 + i % 3}\n" for i in range(40)),

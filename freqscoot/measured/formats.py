@@ -234,6 +234,11 @@ def _no_table(path: Path, lines: list[str], numbers: list[int], what: str, field
                           f"numbers{no_header_hint}")
 
 
+#: A '#' after data on a line (a spreadsheet's error cell), and a whole-line '#' comment.
+_INLINE_HASH = re.compile(r"(?m)^[ \t]*[^#\s][^\n]*#")
+_FULL_LINE_COMMENT = re.compile(r"(?m)^[ \t]*#[^\n]*$")
+
+
 def _commented_header(text: str, first: int, row: str) -> str:
     """The advice when the line before the first content line (0-based line ``first``, the data row
     ``row``) is a '#' comment with as many fields as the row, as ``numpy.savetxt(header=...)`` writes a
@@ -392,13 +397,22 @@ def read_text_table(path: str | Path, *, what: str = "CSV", field: str = "path",
                              f"{what} rows have {widths} values but the header names {len(names)} columns{hint}")
     preamble = tuple(head_lines[:max(header, 0)])
     named = "the header names" if header >= 0 else f"the sidecar's {names_field} names"
+    # The parser's comment character ends a line wherever it stands, so a cell such as Excel's
+    # '#N/A' or '#DIV/0!' silently took the rest of its row with it ('t,1.0,#DIV/0!,3.0' lost
+    # the 3.0). Where a '#' follows data on a line, whole-line comments are blanked instead (the
+    # line count stays, for skiprows and the messages' line numbers) and the cell is read as text:
+    # a gap the notes name, like any text cell.
+    inline_hash = "#" in text and _INLINE_HASH.search(text) is not None
     try:
         # The parser reads the bytes (decoding them itself) when they are UTF-8: a StringIO of
         # the decoded text would be encoded back first, a third of the read time.
-        source = (io.BytesIO(raw[3:] if encoding == "utf-8 (BOM)" else raw) if encoding.startswith("utf-8")
-                  else io.StringIO(text))
+        if inline_hash:
+            source = io.StringIO(_FULL_LINE_COMMENT.sub("", text))
+        else:
+            source = (io.BytesIO(raw[3:] if encoding == "utf-8 (BOM)" else raw) if encoding.startswith("utf-8")
+                      else io.StringIO(text))
         frame = pd.read_csv(source, sep=delimiter, decimal=decimal, header=None,
-                            skiprows=skip, comment="#", skip_blank_lines=True, quotechar='"',
+                            skiprows=skip, comment=None if inline_hash else "#", skip_blank_lines=True, quotechar='"',
                             skipinitialspace=True, index_col=False, names=range(len(names) + 1),
                             low_memory=False)
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OverflowError) as exc:
