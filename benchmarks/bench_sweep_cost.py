@@ -7,7 +7,7 @@ sweep against before any work (docs/sweeps.md).
 Each measurement is a fresh Python process (so one's high-water mark does not hide the next's): the
 paper case swept over ``speed_kmh=10:25:N/16 × frame.mass_kg=-12:12:16`` (half the masses invalid, reasons
 of 32 characters, as a real sweep across a bound has), chunks of 1024. Result memory: the slope of the
-peak resident set (``ru_maxrss``) between the small and the large sweep into ``.nc`` (which holds the
+peak resident set (``VmHWM``, Linux) between the small and the large sweep into ``.nc`` (which holds the
 result; both at least one chunk of 1024, so that the chunk's own memory cancels); chunk memory: the
 slope of the peak of one chunk's evaluation between the two ``--chunks``; disk: the ``.npz`` of the
 first of those chunks and the small sweep's output file, per configuration.
@@ -31,7 +31,7 @@ MASSES = "frame.mass_kg=-12:12:16"
 SWEEP_CHUNK = 1024
 
 _SWEEP = r"""
-import io, json, os, resource, sys
+import io, json, os, sys
 import numpy as np
 from pathlib import Path
 from freqscoot.sweeps.space import sweep_spec
@@ -49,7 +49,13 @@ else:
     run_sweep(spec, path, progress=False, load=False)
     out["file_bytes"] = path.stat().st_size / spec.size
     path.unlink()
-out["peak_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024   # Linux: kB
+# The process's own peak, VmHWM of /proc/self/status (the address space's high-water mark, new at
+# exec). Not ru_maxrss: Linux folds the pre-exec address space's peak into it, i.e. the parent's
+# resident size at the fork, so a parent larger than a chunk's peak (a test process that has
+# imported xarray and the sweeps, ~180 MB) set the smaller chunk's figure and the slope came out
+# at a third of the constant's.
+with open("/proc/self/status") as fh:
+    out["peak_bytes"] = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM:")) * 1024   # kB
 print(json.dumps(out))
 """ % {"case": CASE, "masses": MASSES}
 

@@ -10,14 +10,14 @@ result's slope) and the chunks 1024 and 2048: nine processes, ~30 s. What holds 
 * the ``.nc`` is a header (names, attributes, coordinates: ~9 kB) plus the same bytes per
   configuration, so at 1024 configurations it is at most ~9 B per configuration above the figure at
   4096 (within 5 %); the CSV's per-configuration size varies with the length of its numbers (2120
-  and 2145 B in two runs at 4096, the module says);
-* the chunk's memory slope with PSDs spans 1024 configurations × 33.6 kB = 34 MB, against a run-to-run
+  and 2145 B in two runs at 4096 with 22 metrics, the module says);
+* the chunk's memory slope with PSDs spans 1024 configurations × 33.9 kB = 35 MB, against a run-to-run
   noise of the peak of < 1 MB (33.4-34.9 kB in five runs here): within 15 %, less than the share of
-  one copy of the chunk's PSDs (4 points × 512 frequencies, float32: 8 kB of the 33.6 kB), so an
+  one copy of the chunk's PSDs (4 points × 512 frequencies, float32: 8 kB of the 33.9 kB), so an
   evaluation that holds one copy more or less than the module says fails.
 
-Not checked at this size: the memory slopes without PSDs (1024 × 264-574 B < 0.6 MB, within that
-noise) and the result's slope with PSDs, which is not yet the module's asymptotic 49.9 kB here
+Not checked at this size: the memory slopes without PSDs (1024 × 633-640 B < 0.7 MB, within that
+noise) and the result's slope with PSDs, which is not yet the module's asymptotic 50.0 kB here
 (57-70 kB per configuration between 1024 and 4096, 39-50 kB between 4096 and 16384, measured with
 this script's ``measure``; the constant is the slope between 4096 and 32768).
 """
@@ -37,7 +37,7 @@ except ImportError:  # pragma: no cover
     from tests import benchmark_scripts
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
-                                reason="ru_maxrss is in kB on Linux only (the script's unit)")
+                                reason="the script reads the peak from /proc/self/status (VmHWM, Linux)")
 
 SMALL = ["--small", "1024", "--large", "2048", "--psd-large", "2048", "--chunks", "1024", "2048"]
 

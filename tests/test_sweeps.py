@@ -503,7 +503,7 @@ def _limits(monkeypatch, memory=None, disk=None):
 
 def test_cli_refuses_a_sweep_larger_than_memory_before_any_work(tmp_path, capsys, monkeypatch):
     """The brief's 10^10-point grid started and would hang or exhaust memory; it is refused up front
-    with the point count and the memory it would need (574 B each, measured) against what is available.
+    with the point count and the memory it would need (RESULT_BYTES each, measured) against what is available.
     Nothing is allocated: the refusal comes from the grid sizes."""
     _no_work(monkeypatch)
     out = tmp_path / "x.nc"
@@ -512,23 +512,30 @@ def test_cli_refuses_a_sweep_larger_than_memory_before_any_work(tmp_path, capsys
     cap = capsys.readouterr()
     err = cap.err.strip().splitlines()
     assert cap.out == "" and len(err) == 1, cap.err
+    from freqscoot.resources import format_bytes
+    from freqscoot.sweeps.run import RESULT_BYTES
     assert err[0].startswith("freqscoot: error: sweep = '10000000000 configurations (100000 × 100000)': a .nc result "
-                             "is held in memory while written: ~5.74 TB (574 B per configuration without --psd")
+                             f"is held in memory while written: ~{format_bytes(10 ** 10 * RESULT_BYTES[False])} "
+                             f"({format_bytes(RESULT_BYTES[False])} per configuration without --psd")
     assert "available" in err[0] and "write .csv" in err[0]
     assert not list(tmp_path.iterdir())          # no output, no parts folder
 
 
 def test_the_memory_bound_follows_the_machine_and_the_psd(tmp_path, monkeypatch):
     """Derived from memory, not a cap: the same 1000-point grid fits in 10 MB without PSDs
-    (1000 × (574 + 264) B: result and chunk) and not with them (1000 × (49.9 + 33.6) kB); a
+    (1000 × (RESULT_BYTES + CHUNK_BYTES): result and chunk, ~1 MB) and not with them (~84 MB); a
     streamed .csv holds only a chunk."""
-    from freqscoot.sweeps.run import check_resources
+    import re
+
+    from freqscoot.resources import format_bytes
+    from freqscoot.sweeps.run import CHUNK_BYTES, RESULT_BYTES, check_resources
 
     _limits(monkeypatch, memory=10_000_000, disk=10 ** 15)
     grid = ["speed_kmh=10:25:100", "frame.mass_kg=8:12:10"]
     assert check_resources(sweep_spec(BASE, grid), tmp_path / "a.nc")["memory"] < 10_000_000
+    need = re.escape(format_bytes(1000 * (RESULT_BYTES[True] + CHUNK_BYTES[True])))
     with pytest.raises(FreqscootError, match=r"^sweep = '1000 configurations \(100 × 10\)': a \.nc result .* "
-                                             r"~83\.5 MB .*with --psd.*10 MB available \(test\); sweep fewer"):
+                                             rf"~{need} .*with --psd.*10 MB available \(test\); sweep fewer"):
         check_resources(sweep_spec(BASE, grid, psd=True), tmp_path / "a.nc")
     big = sweep_spec(BASE, ["speed_kmh=10:25:1000", "frame.mass_kg=8:12:1000"], chunk_size=1024)
     with pytest.raises(FreqscootError, match="held in memory"):
@@ -546,12 +553,15 @@ def test_the_memory_bound_follows_the_machine_and_the_psd(tmp_path, monkeypatch)
 def test_cli_refuses_a_sweep_larger_than_the_free_disk(tmp_path, capsys, monkeypatch):
     _no_work(monkeypatch)
     _limits(monkeypatch, memory=10 ** 12, disk=1_000_000)
-    # 1000 configurations to CSV: 1000 × (391 + 2145) B = 2.54 MB on disk (chunks, then the file).
+    # 1000 configurations to CSV: 1000 × (PARTS_BYTES + OUTPUT_BYTES) on disk (chunks, then the file).
+    from freqscoot.resources import format_bytes
+    from freqscoot.sweeps.run import OUTPUT_BYTES, PARTS_BYTES
     assert main(["sweep", "--config", BASE, "--grid", "speed_kmh=10:25:100", "--grid", "frame.mass_kg=8:12:10",
                  "--no-progress", "--out", str(tmp_path / "x.csv")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
+    need = format_bytes(1000 * (PARTS_BYTES[False] + OUTPUT_BYTES[(".csv", False)]))
     assert len(err) == 1 and err[0].startswith("freqscoot: error: sweep = '1000 configurations (100 × 10)': needs "
-                                               "~2.54 MB of disk for x.csv and its chunks in x.csv.parts/")
+                                               f"~{need} of disk for x.csv and its chunks in x.csv.parts/")
     assert "1 MB free there" in err[0] and not list(tmp_path.iterdir())
 
 

@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
                    "evaluations; writes OUT.sobol.nc/.csv with S1/ST and confidence")
     p.add_argument("--range", action="append", default=[], metavar="NAME=LO:HI", help="sampled parameter (repeatable)")
     p.add_argument("--seed", type=int, default=0, help="seed of the LHS / Sobol' design (default 0)")
-    p.add_argument("--psd", action="store_true", help="keep the four PSDs at 512 frequencies (.nc only; 16.6 kB/config on disk, "
+    p.add_argument("--psd", action="store_true", help="keep the four PSDs at 512 frequencies (.nc only; 16.7 kB/config on disk, "
                    "50 kB in memory while written)")
     p.add_argument("--riding-time", type=float, default=1.0, metavar="H", help="daily riding time for A(8) [h]")
     p.add_argument("--chunk-size", type=int, default=None, metavar="K",

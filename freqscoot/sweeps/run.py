@@ -14,7 +14,7 @@ chunks are there they are combined into ``OUT`` (atomically) and the parts are r
 
 Memory: computing holds one chunk per worker. Combining into CSV streams chunk by chunk
 (bounded, any size). NetCDF3 (xarray's dependency-free scipy backend) writes whole
-variables, so combining into ``.nc`` holds the result in memory (574 B per configuration
+variables, so combining into ``.nc`` holds the result in memory (640 B per configuration
 without PSDs, 50 kB with them, measured: :data:`RESULT_BYTES`): use ``.csv`` for sweeps of
 millions of configurations. A sweep whose memory or disk (:func:`resource_estimate`) exceeds
 what the machine has now is refused before any work (:func:`check_resources`).
@@ -39,24 +39,27 @@ from .space import SweepSpec
 
 # -- what a configuration costs (measured: python benchmarks/bench_sweep_cost.py) ------------------
 #
-# Peak resident memory (ru_maxrss) and file sizes on the paper case, Linux x86-64, each measurement a
+# Peak resident memory (VmHWM; ru_maxrss until 2026-12-25, the same in a standalone run) and file sizes on the paper case, Linux x86-64, each measurement a
 # fresh process: speed_kmh × frame.mass_kg grids whose mass axis is half invalid (frame.mass_kg=-12:12:16,
 # reasons of 32 characters; an all-valid grid costs ~13 % less memory), chunks of 1024; memory as the
 # slope between two sizes, so that the fixed cost of the imports is not in it.
 
 #: Memory of the whole result while it is combined and written (``.nc``, a Sobol' analysis, or
-#: ``run_sweep(load=True)``), by ``psd`` [B per configuration]: 574 B without PSDs, 49.9 kB with
+#: ``run_sweep(load=True)``), by ``psd`` [B per configuration]: 640 B without PSDs, 50.0 kB with
 #: (slope between 4096 and 65536 / 32768 configurations: the Dataset's arrays and their copies while
-#: NetCDF3 is written; the file itself holds 16.6 kB).
-RESULT_BYTES = {False: 574, True: 49_900}
+#: NetCDF3 is written; the file itself holds 16.7 kB). Remeasured 2026-12-25 with the 26 metrics
+#: (the static loads and sags added): two runs, 634/640 B and 49.5/50.0 kB, the larger kept
+#: (22 metrics: 574 B, 49.9 kB).
+RESULT_BYTES = {False: 640, True: 49_970}
 #: Working memory of evaluating one chunk, its output included, by ``psd`` [B per configuration of the
-#: chunk]: 264 B and 33.6 kB (slope of the peak between chunks of 1024 and 8192).
-CHUNK_BYTES = {False: 264, True: 33_600}
-#: Disk of the finished chunks in ``OUT.parts/`` (``.npz``), by ``psd`` [B per configuration]: 391 B and 16.8 kB.
-PARTS_BYTES = {False: 391, True: 16_776}
-#: Disk of the combined output, by (suffix, ``psd``) [B per configuration]: NetCDF 233 B and 16.6 kB, CSV
-#: (one row per configuration and metric) 2145 B (2120 B in a second run; the larger kept).
-OUTPUT_BYTES = {(".nc", False): 233, (".nc", True): 16_618, (".csv", False): 2_145}
+#: chunk]: 633 B and 33.9 kB (slope of the peak between chunks of 1024 and 8192; two runs, 334/633 B
+#: and 33.5/33.9 kB, the larger kept: without PSDs the slope is within the peak's noise).
+CHUNK_BYTES = {False: 633, True: 33_859}
+#: Disk of the finished chunks in ``OUT.parts/`` (``.npz``), by ``psd`` [B per configuration]: 425 B and 16.8 kB.
+PARTS_BYTES = {False: 425, True: 16_809}
+#: Disk of the combined output, by (suffix, ``psd``) [B per configuration]: NetCDF 265 B and 16.7 kB, CSV
+#: (one row per configuration and metric) 2520 B (the same in a second run; 2145 and 2120 B with 22 metrics).
+OUTPUT_BYTES = {(".nc", False): 265, (".nc", True): 16_650, (".csv", False): 2_520}
 
 #: Points of the PSD output, in :func:`freqscoot.metrics.evaluate` order.
 PSD_POINTS = ("front_hub", "rear_hub", "deck", "handlebar")
