@@ -204,9 +204,9 @@ def beyond_bounds(data, fit, unc: Uncertainty, fixed) -> np.ndarray:
     strip along the bound: "rider mass 40 kg [40, 51]" for a rider whom the model's legs
     cannot reproduce. Whether any value within the bounds is consistent with the data is
     asked of the unconstrained estimate instead, by one Newton step from the fit:
-    ``ũ = û + H⁻¹ s`` (``s = (ν/2) Σ w (Ŝ/S − 1) J``, the score, and ``H`` of
-    :func:`sandwich`, over the free parameters and ln G_d(n0); the step is the same Fisher
-    scoring step as the fit's, unprojected), with its sandwich σ. The value returned is
+    ``ũ = û + I⁻¹ s`` (:func:`~.fit.score` and the information ``I = H/c`` of
+    :func:`~.fit.information`, over the free parameters and ln G_d(n0): the fit's own Fisher
+    scoring step, unprojected), with its sandwich σ. The value returned is
     ``max(−ũ, ũ − 1)/σ``: above :data:`Z95` the bound lies outside the Wald 95 % interval
     of the unconstrained estimate and the confidence set within the bounds is empty. For an
     interior maximum ``s ≈ 0`` and the value is the estimate's own distance to the bounds,
@@ -222,10 +222,11 @@ def beyond_bounds(data, fit, unc: Uncertainty, fixed) -> np.ndarray:
     fixed : (p,) bool
         Parameters held, not in ``fit.jacobian``.
     """
+    from .fit import score
+
     free = np.flatnonzero(~np.asarray(fixed, bool))
-    r = data.psd / fit.S - 1.0
-    s = 0.5 * data.dof * np.einsum("cb,cb,cbi->i", data.weight, r, fit.jacobian)
-    step = unc.hessian_inv @ s
+    # The fit's scoring step I⁻¹·s, with its information I = H/c (fit.information): H⁻¹·(c·s).
+    step = unc.hessian_inv @ (bin_correlation() * score(data, fit.S, fit.jacobian))
     out = np.full(fit.u.size, -np.inf)
     for k, j in enumerate(free):
         sig = unc.sigma_u[j]
