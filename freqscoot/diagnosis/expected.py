@@ -98,6 +98,9 @@ class ModelState:
     longwave_break_n: float = 0.0
     #: Δw_L [-], the road's extra exponent well below ``longwave_break_n``.
     longwave_slope: float = 0.0
+    #: ρ [-], the coherence of the front and rear wheels' inputs as the model sees them
+    #: (:func:`wheelbase_mixture`): 1 is the exact wheelbase delay of paper Eq. 3.
+    wheelbase_coherence: float = 1.0
 
     def with_(self, **kw) -> "ModelState":
         return replace(self, **kw)
@@ -120,6 +123,22 @@ class ModelState:
         """``v/λ_min`` [Hz] where the road ends in the paper's hard cut (Section 4), else None
         (a roll-off of finite Δw continues beyond it)."""
         return self.speed_m_s / self.lambda_min_m if np.isinf(self.cutoff_slope) else None
+
+
+def wheelbase_mixture(coherent, anticoherent, rho: float):
+    """``|H_f + H_r·e^{−jωτ}|²`` averaged over a front-rear phase uncertainty [same unit as the inputs].
+
+    ``coherent`` is ``|H_f + H_r·e^{−jωτ}|²`` (paper Eq. 3's delayed sum), ``anticoherent``
+    ``|H_f − H_r·e^{−jωτ}|²``. With the rear input's phase off by a Gaussian φ of standard
+    deviation σ_φ [rad], ``E|H_f + H_r·e^{−j(ωτ+φ)}|² = |H_f|² + |H_r|² + 2·Re(H_f·conj(H_r·e^{−jωτ}))·ρ``,
+    ``ρ = E[cos φ] = e^{−σ_φ²/2}``: ``(1+ρ)/2·coherent + (1−ρ)/2·anticoherent``. ρ = 1 is the
+    exact delay; ρ < 1 keeps the incoherent sum and shrinks the interference term, so a zero of the
+    wheelbase filter (front and rear cancelling) is filled to at least ``1 − ρ`` of the
+    incoherent sum ``|H_f|² + |H_r|²``.
+    """
+    if rho == 1.0:
+        return coherent
+    return 0.5 * (1.0 + rho) * coherent + 0.5 * (1.0 - rho) * anticoherent
 
 
 def low_shape(f, fc_hz: float):

@@ -29,7 +29,7 @@ from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import class_level, classify, temporal_psd
 from ..spectra.speed_mixture import check_speed_bins
-from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel,
+from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, wheelbase_mixture,
                        longwave_factor, low_shape, mode_factor, rolloff_factor, welch_kernel_matrix)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
                       resolved_weight)
@@ -142,7 +142,7 @@ class Context:
         """``|h_c(f)|²`` [(m/s²)²/m²·Hz/Hz] on the fine grid, (n_channels, n_fine)."""
         return self.transfer_speeds(cfg, {}, np.array([[float(cfg["speed_kmh"]) / 3.6]]))[0, 0]
 
-    def transfer_speeds(self, cfg, overrides: dict, speeds_m_s) -> np.ndarray:
+    def transfer_speeds(self, cfg, overrides: dict, speeds_m_s, coherence: float = 1.0) -> np.ndarray:
         """``|h_c(f; v)|²`` on the fine grid, (K, B, n_channels, n_fine), for a batch of
         configurations at K speeds each.
 
@@ -155,13 +155,15 @@ class Context:
         configuration, the overrides and the speeds: fits that move only the road, modes,
         lines or noise, and scans that recur on an unchanged configuration (the round after
         a road, line or noise finding; the split-half refits, whose contexts share the cache).
+        ``coherence`` ρ < 1: the delayed sum averaged over a front-rear phase uncertainty
+        (:func:`~freqscoot.diagnosis.expected.wheelbase_mixture`).
         """
         speeds = np.atleast_2d(np.asarray(speeds_m_s, dtype=float))
         flat = self.flat(cfg)
         key = (self.f_fine.size, float(self.df), self.channels, speeds.shape, tuple(np.round(speeds.ravel(), 12)),
                self._flat_key(cfg),
                tuple(sorted((k, np.shape(v), tuple(np.ravel(v).tolist())) for k, v in overrides.items()
-                            if k != "speed_kmh")))
+                            if k != "speed_kmh")), float(coherence))
         hit = self._cache.get(key)
         if hit is not None:
             return hit
@@ -189,6 +191,11 @@ class Context:
         # as in freqscoot.psd: per-wheel gains at each speed, (K, B, n_fine) each.
         gains = wheel_gains(par, static, self.f_fine, speeds)
         T = road_power(mf, self.f_fine, wheelbase[None, :] / speeds, idx, np.float64, gains)
+        if coherence != 1.0:
+            # The same sum with the rear input's sign flipped: |H_f − H_r·e^{−jωτ}|².
+            front, rear = gains if gains is not None else (np.ones(self.f_fine.size), np.ones(self.f_fine.size))
+            T = wheelbase_mixture(T, road_power(mf, self.f_fine, wheelbase[None, :] / speeds, idx, np.float64,
+                                                (front, -np.asarray(rear))), float(coherence))
         T = T.reshape(speeds.shape + T.shape[-2:])
         T.setflags(write=False)                     # shared between callers
         if len(self._cache) > 256 or sum(v.nbytes for v in self._cache.values()) > _CACHE_BYTES:
@@ -224,7 +231,8 @@ class Context:
         read-only, memoised on the configuration object and road shape: the added-mode and
         level fits evaluate many states that differ only in their modes, lines or floors."""
         key = (id(state.config), float(state.waviness), float(state.lambda_min_m), float(state.cutoff_slope),
-               float(state.envelope_m), float(state.longwave_break_n), float(state.longwave_slope))
+               float(state.envelope_m), float(state.longwave_break_n), float(state.longwave_slope),
+               float(state.wheelbase_coherence))
         hit = self._plain.get(key)
         if hit is not None and hit[0] is state.config:
             return hit[1]
@@ -248,10 +256,10 @@ class Context:
         if not overrides and B > 1 and np.all(speeds == speeds[:, :1]):
             # One configuration at one speed per bin (the road-shape scans): its transfer
             # once, shared by the members, not once per member.
-            T = self.transfer_speeds(state.config, overrides, speeds[:, :1])
+            T = self.transfer_speeds(state.config, overrides, speeds[:, :1], state.wheelbase_coherence)
             T = np.broadcast_to(T, (T.shape[0], B) + T.shape[2:])            # (K, B, nch, n_fine)
         else:
-            T = self.transfer_speeds(state.config, overrides, speeds)          # (K, B, nch, n_fine)
+            T = self.transfer_speeds(state.config, overrides, speeds, state.wheelbase_coherence)
         if roads is not None:                                                 # one road per member
             G = np.stack([self.roads(roads, row) for row in speeds])
         elif speed_scale is None and "speed_kmh" not in overrides:             # one road per speed bin
@@ -386,6 +394,7 @@ class Context:
         """:meth:`broadband_unit` of several states, those not memoised smoothed in one product."""
         keys = [(id(st.config), float(st.waviness), float(st.lambda_min_m), float(st.cutoff_slope),
                  float(st.envelope_m), float(st.longwave_break_n), float(st.longwave_slope),
+                 float(st.wheelbase_coherence),
                  tuple((m.frequency_hz, m.damping_ratio, tuple(sorted(m.participation.items()))) for m in st.modes))
                 for st in states]
         out = []

@@ -55,6 +55,26 @@ ZETA_WIDE = 0.5
 #: Level [-] of that test, per fitted peak: a mode at the range's end is declined for
 #: wanting to be wider in at most 5 % of the cases where it is not.
 WIDER_ALPHA = 0.05
+#: Coherence ρ [-] of the front and rear inputs in the model a peak must also stand against
+#: (:func:`~freqscoot.diagnosis.expected.wheelbase_mixture`): the delayed sum averaged over a
+#: front-rear phase uncertainty of σ_φ = √(−2 ln ρ) = 0.46 rad, so the model's wheelbase zeros
+#: are filled to at least 1 − ρ = −10 dB of the incoherent sum. Where the front and rear paths
+#: nearly cancel at a channel (the deck near the pitch node, the handlebar at 40-55 Hz: −16 to
+#: −37 dB in the paper case), the model's level there is set by their phase, which a scooter
+#: that is not the model has otherwise: a wheel-hop mode 15 % lower, 17.8 Hz at ζ 0.20 against
+#: the model's 21 Hz at 0.12, turns the front path by 0.67 rad at 16 Hz (assumption: a real
+#: scooter's wheel-hop modes lie within the diagnosis's calibration ranges of the model's, so its
+#: phase differs by that order; 0.46 rad is the smaller, conservative figure). A zero of the model
+#: misplaced by it leaves a narrow peak in the residual that is no resonance of the data (clean
+#: test-bench runs at 18 km/h: the deck at 16.3-16.9 Hz in 3 of 20, at the model's −16 dB zero at
+#: 16.1 Hz, the data's zero at 14.2 Hz).
+WHEELBASE_COHERENCE = 0.9
+#: Change [dB] of the model's level under that phase uncertainty above which a bin is the model's
+#: zero rather than evidence (:func:`phase_sensitive_bins`): the 3 dB a finding must be worth (the
+#: gain criterion, issue #8 item 5). A peak found where the model's own level is uncertain by more
+#: cannot be told from the zero misplaced; a shallower zero is kept (own-model ride, 15 km/h: a
+#: 66 Hz handlebar mode on the model's zero at 65.4 Hz, which the phase moves by 2.3 dB).
+PHASE_SENSITIVE_DB = 3.0
 
 
 def _peak_statistic(ctx: Context, state: ModelState) -> tuple:
@@ -95,6 +115,33 @@ def patch_zeros_hz(f, flat, speed_m_s: float) -> np.ndarray:
         g = patch_gain(f / speed_m_s, float(L), pressure_of(flat))
         out.append(f[np.nonzero(np.signbit(g[1:]) != np.signbit(g[:-1]))[0]])
     return np.concatenate(out)
+
+
+def phase_sensitive_bins(ctx: Context, state: ModelState) -> np.ndarray:
+    """(n_channels, nb) bool: the bins where the model's level depends on the front-rear phase by
+    more than ``PHASE_SENSITIVE_DB``: ``|10·log10(S_ρ/S)|`` above it, ``S_ρ`` the model (Welch-smoothed,
+    unit road) with the front and rear inputs of coherence ``WHEELBASE_COHERENCE``
+    (:func:`~freqscoot.diagnosis.expected.wheelbase_mixture`). With ρ = 0.9 and 3 dB that is where the
+    delayed sum lies more than about 10 dB below the incoherent one: ``ρ + (1 − ρ)/q = 2`` at q = −10.4 dB."""
+    S = ctx.broadband_unit(state)
+    S_rho = ctx.broadband_unit(state.with_(wheelbase_coherence=WHEELBASE_COHERENCE))
+    return np.abs(_DB * np.log(np.maximum(S_rho, 1e-300) / np.maximum(S, 1e-300))) > PHASE_SENSITIVE_DB
+
+
+def _at_wheelbase_zero(ctx: Context, f0s, zetas, states) -> np.ndarray:
+    """(templates, channels) bool: the template's half-power band ``f₀(1 ± ζ)`` (at least ±1 bin)
+    holds a :func:`phase_sensitive_bins` bin of the channel under any of ``states``. There the
+    residual's shape is the model's zero, placed by a phase the data need not share, as much as
+    the data's: a misplaced zero leaves a narrow peak that is no resonance (``WHEELBASE_COHERENCE``)."""
+    bad = np.zeros((len(ctx.channels), ctx.f.size), dtype=bool)
+    for st in states:
+        bad |= phase_sensitive_bins(ctx, st)
+    # Per template, any bad bin in [f₀ − h, f₀ + h]: a cumulative count over the bins.
+    cum = np.concatenate([np.zeros((bad.shape[0], 1)), np.cumsum(bad, axis=1)], axis=1)
+    h = np.maximum(zetas * f0s, ctx.df)
+    lo = np.searchsorted(ctx.f, f0s - h, side="left")
+    hi = np.searchsorted(ctx.f, f0s + h, side="right")
+    return (cum[:, hi] - cum[:, lo]).T > 0
 
 
 def _in_band_modes(ctx: Context, cfg) -> list:
@@ -143,6 +190,12 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
         # floors): a calibration move that opens a hole next to a mode of the data is that
         # mode's calibration, not a mode the model lacks.
         z = np.minimum(z, _peak_statistic(ctx, ctx.fit_level(state.with_(config=base)))[2])
+    # A peak whose half-power band holds a bin where the model's level hangs on the front-rear
+    # phase (a zero of its wheelbase filter) more than the data's own scatter is not tested there.
+    z = np.where(_at_wheelbase_zero(ctx, f0s, zetas, [state] + ([state.with_(config=base)] if base is not state.config
+                                                                 else [])), -np.inf, z)
+    if not np.any(z > thr):
+        return []
     model_modes, own_modes = _own_modes(ctx, state)
     crit = -normal_threshold(DIP_ALPHA / max(1, len(model_modes) * len(ctx.channels)))
     # Missing: a significant dip on at least half the channels (a mode shows on most of
