@@ -31,13 +31,17 @@ SEEDS = range(10)
 #: ripple removed with two harmonics instead of four (own model 9/10, false modes in 3 of
 #: 10 bench speed runs).
 SHORTFALL = {
-    ("named", "unmodelled_mode"): "8/10: seeds 1 and 6 missed. Seed 1's 37.3 Hz handlebar mode (participation "
+    ("named", "unmodelled_mode"): "7/10: seeds 1, 4 and 6 missed. Seed 1's 37.3 Hz handlebar mode (participation "
                                   "0.91, ζ 0.037) is broad in the log residual (+10 dB at 30 Hz, +23 dB at 37, +7 at "
                                   "45): its matched-filter z is about 1 against the local continuum and the tire "
-                                  "derivatives. Until 2026-12-24 a 56.7 Hz mode fitted from a 62.4 Hz peak onto its "
+                                  "derivatives. Seed 4's 40.5 Hz handlebar mode (19.6 km/h) sits on a zero of the "
+                                  "model's wheelbase filter there, where a 0.46 rad front-rear phase uncertainty moves "
+                                  "the model by 3.1 dB: not tested there since 2026-12-25 (causes.modes."
+                                  "PHASE_SENSITIVE_DB; clean bench runs at 18 km/h got false deck modes at such zeros). "
+                                  "Until 2026-12-24 a 56.7 Hz mode fitted from a 62.4 Hz peak onto its "
                                   "frequency bound counted as a hit (frequency error 52 %)",
-    ("frequency", "unmodelled_mode"): "8/10 within 5 % (seeds 1 and 6 missed)",
-    ("criterion", "unmodelled_mode"): "8/10 (seeds 1, 6)",
+    ("frequency", "unmodelled_mode"): "7/10 within 5 % (seeds 1, 4 and 6 missed)",
+    ("criterion", "unmodelled_mode"): "7/10 (seeds 1, 4, 6)",
 }
 
 

@@ -73,7 +73,9 @@ WHEELBASE_COHERENCE = 0.9
 #: zero rather than evidence (:func:`phase_sensitive_bins`): the 3 dB a finding must be worth (the
 #: gain criterion, issue #8 item 5). A peak found where the model's own level is uncertain by more
 #: cannot be told from the zero misplaced; a shallower zero is kept (own-model ride, 15 km/h: a
-#: 66 Hz handlebar mode on the model's zero at 65.4 Hz, which the phase moves by 2.3 dB).
+#: 66 Hz handlebar mode on the model's zero at 65.4 Hz, which the phase moves by 2.3 dB). The cost,
+#: on data the model made, where its zeros are exact: own-model seed 4's 40.5 Hz handlebar mode, on
+#: a zero the phase moves by 3.1 dB, is no longer named (10 seeds: 8/10 -> 7/10).
 PHASE_SENSITIVE_DB = 3.0
 
 
