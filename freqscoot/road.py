@@ -51,6 +51,28 @@ def classify(gd_n0: float) -> str:
     return ROAD_CLASSES[k]
 
 
+#: Class steps (factors of 4 in G_d(n0)) below class A's geometric mean beyond which a level is
+#: "smoother than roads are classified" (:func:`below_classes_note`): two, i.e. below 1e-6 m³, a
+#: class step under the lower edge that class A would have if it were bounded like the others
+#: (ISO 8608 Table C.1 gives A no lower limit). Convention, not a standard's figure; no one of the
+#: 565 diagnosed public phone rides (docs/real-rides.md) lies below it (lowest 2.2e-6 m³), every
+#: parked session of the second scooter does (4.5e-9 to 4.1e-7 m³, docs/second-scooter.md).
+BELOW_CLASSES_STEPS = 2.0
+
+
+def below_classes_note(gd_n0: float) -> str | None:
+    """A sentence when ``gd_n0`` [m³] lies more than :data:`BELOW_CLASSES_STEPS` class steps below
+    class A's geometric mean, else None: the road is class A by ISO 8608 (which gives A no lower
+    limit), but a level that low says the record holds little road input."""
+    steps = float(np.log(GD_N0_CLASS_A / check_positive("gd_n0", gd_n0)) / np.log(4.0))
+    if steps <= BELOW_CLASSES_STEPS:
+        return None
+    return (f"the road level {gd_n0:.2g} m³ lies {steps:.1f} class steps (factors of 4) below class A's "
+            f"geometric mean of {GD_N0_CLASS_A:.2g} m³: class A by ISO 8608, which gives A no lower limit, but "
+            f"smoother than roads are classified; the record holds little road input (a parked or carried "
+            f"scooter, a floor, a test rig), or the speed in the sidecar is far from the ride's")
+
+
 def class_level(gd_n0: float, waviness: float, n_band) -> float:
     """The ``G_d(n0)`` [m³] an ISO 8608 class is read from: the w = 2 line through the fitted road.
 

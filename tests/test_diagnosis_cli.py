@@ -35,7 +35,7 @@ def test_json_contract_and_report(run_csv, tmp_path):
     args = _parse([str(csv), "--config", "paper-2.5bar-23kmh", "--json", str(out), "--report", str(pdf)])
     args.func(args)
     res = json.loads(out.read_text())
-    assert set(res["road"]) == {"class", "gd_n0", "waviness", "class_gd_n0"}
+    assert set(res["road"]) == {"class", "gd_n0", "waviness", "class_gd_n0", "class_note"}
     assert set(res["error_db"]) >= {"before", "after", "per_channel"}
     assert res["gain_db"] == pytest.approx(res["error_db"]["before"] - res["error_db"]["after"])
     for f in res["findings"]:
@@ -322,3 +322,33 @@ def test_the_sidecars_gyro_file_is_an_input_no_output_overwrites(run_csv, tmp_pa
         cmd_calibrate_run(args)
     assert exc.value.field == "--json"
     assert all(g.read_text() == f"the gyro recording {n}\n" for n, g in gyros.items())
+
+
+def test_a_road_far_below_class_a_is_said_to_be_one(run_csv, tmp_path, capsys):
+    # A parked scooter with the ride's sidecar (second scooter's standing clips: G_d(n0) 7e-9 to 7e-7 m³)
+    # was reported as "road class A" and nothing else: ISO 8608 gives class A no lower limit, so the
+    # class stays A, and the JSON, stderr and report say how far below the classes the level lies.
+    from freqscoot.diagnosis.report import findings_text
+
+    rng = np.random.default_rng(5)
+    fs, n = 200.0, 12000
+    t = np.arange(n) / fs
+    # A sensor floor alone: 6 mm/s²/√Hz white, on the deck (the parked sessions' measured median).
+    deck = 6e-3 * np.sqrt(fs / 2) * rng.standard_normal(n)
+    csv = tmp_path / "parked.csv"
+    np.savetxt(csv, np.column_stack([t, deck]), delimiter=",", header="time_s,deck", comments="", fmt="%.9g")
+    csv.with_suffix(".toml").write_text('speed_kmh = 12.0\ntire_pressure_bar = 2.5\nrider_mass_kg = 45.0\n')
+    out = tmp_path / "parked.json"
+    args = _parse([str(csv), "--json", str(out)])
+    args.func(args)
+    res = json.loads(out.read_text())
+    road = res["road"]
+    assert road["class"] == "A" and road["class_gd_n0"] < 1e-6
+    assert road["class_note"].startswith(f"the road level {road['class_gd_n0']:.2g} m³ lies ")
+    assert f"road: {road['class_note']}" in capsys.readouterr().err
+    assert any(x.startswith("Road: the road level") for x in findings_text(res).splitlines())
+    # A ride's road gets no note.
+    args = _parse([str(run_csv[0]), "--json", str(tmp_path / "ride.json")])
+    args.func(args)
+    assert json.loads((tmp_path / "ride.json").read_text())["road"]["class_note"] is None
+    assert "road: " not in capsys.readouterr().err

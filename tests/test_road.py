@@ -100,3 +100,15 @@ def test_a_steeper_fit_over_a_band_keeps_the_roads_class():
 def test_class_level_band_must_be_positive():
     with pytest.raises(FreqscootError, match="n_band"):
         road.class_level(1e-5, 2.5, (0.0, 3.0))
+
+
+def test_below_classes_note_only_two_class_steps_below_class_a():
+    from freqscoot.road import BELOW_CLASSES_STEPS, GD_N0_CLASS_A, below_classes_note
+
+    edge = GD_N0_CLASS_A / 4.0 ** BELOW_CLASSES_STEPS          # 1e-6 m³
+    assert below_classes_note(edge * 1.01) is None and below_classes_note(GD_N0_CLASS_A) is None
+    assert below_classes_note(1e-3) is None                   # a rough road: a class, no note
+    note = below_classes_note(edge / 4.0)
+    assert note.startswith("the road level 2.5e-07 m³ lies 3.0 class steps")
+    with pytest.raises(FreqscootError, match="gd_n0"):
+        below_classes_note(0.0)

@@ -69,6 +69,8 @@ def cmd_diagnose(args) -> None:
               file=sys.stderr)
     for c in result["consistent_with_model"]:
         print(f"consistent with the model ({c['cause']}, not a finding): {c['statement']}", file=sys.stderr)
+    if result["road"].get("class_note"):
+        print(f"road: {result['road']['class_note']}", file=sys.stderr)
     print(f"road class {result['road']['class']}; error {result['error_db']['before']:.2f} dB -> "
           f"{result['error_db']['after']:.2f} dB; wrote {_wrote(args)}", file=sys.stderr)
 
@@ -233,6 +235,8 @@ def cmd_diagnose_rides(args) -> None:
         op = ride["operating_point"]
         print(f"{ride['run']}: {op['speed_kmh']:g} km/h, road class {ride['road']['class']}, error "
               f"{ride['error_db']['before']:.2f} dB -> {ride['error_db']['after']:.2f} dB", file=sys.stderr)
+        if ride["road"].get("class_note"):
+            print(f"{ride['run']}: road: {ride['road']['class_note']}", file=sys.stderr)
     from .report import _value
 
     for fd, ex in zip(result["findings"], result["extensions"]):

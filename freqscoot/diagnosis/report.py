@@ -153,6 +153,7 @@ def findings_text(result: dict) -> str:
     err = result["error_db"]
     out = [f"Road: class {road['class']} (w = 2 level {road['class_gd_n0']:.3g} m³ over the band), "
            f"G_d(n0) = {road['gd_n0']:.3g} m³, waviness w = {road['waviness']:.2f}",
+           *(textwrap.wrap(f"Road: {road['class_note']}", 95, subsequent_indent="      ") if road.get("class_note") else []),
            f"Error: {err['before']:.2f} dB before, {err['after']:.2f} dB after (gain {result['gain_db']:.2f} dB)",
            *textwrap.wrap(f"Model: {operating_point_text(result)} (speed, pressure and rider mass as the sidecar "
                           f"or speed trace gave them); band {result['band_hz'][0]:.4g}-{result['band_hz'][1]:.4g} Hz",

@@ -27,7 +27,7 @@ from ..model.assembly import OUTPUTS, assemble, static_state
 from ..model.response import modal_form, road_power
 from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
-from ..road import class_level, classify, temporal_psd
+from ..road import below_classes_note, class_level, classify, temporal_psd
 from ..spectra.speed_mixture import check_speed_bins
 from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, wheelbase_mixture,
                        longwave_factor, low_shape, mode_factor, rolloff_factor, welch_kernel_matrix)
@@ -568,7 +568,10 @@ def error_db(f, S_measured, S_model, clip_db: float = CLIP_DB) -> float:
 
 
 def road_summary(state: ModelState, band_hz) -> dict:
-    """``{"class", "gd_n0" [m³], "waviness" [-], "class_gd_n0" [m³]}`` of a fitted state.
+    """``{"class", "gd_n0" [m³], "waviness" [-], "class_gd_n0" [m³], "class_note"}`` of a fitted state.
+
+    ``class_note`` is :func:`freqscoot.road.below_classes_note` of ``class_gd_n0`` (None unless the
+    level lies far below class A).
 
     The class is read from ``class_gd_n0``, the w = 2 level through the fit over the spatial
     band ``band_hz/v`` (:func:`freqscoot.road.class_level`, ISO 8608 Annex C), so a run's class
@@ -582,7 +585,8 @@ def road_summary(state: ModelState, band_hz) -> dict:
         n_c = float(np.sqrt(band_hz[0] * band_hz[1])) / v
         gd = gd * float(longwave_factor(n_c, state.longwave_break_n, state.longwave_slope))
     level = class_level(gd, state.waviness, (band_hz[0] / v, band_hz[1] / v))
-    return {"class": classify(level), "gd_n0": state.gd_n0, "waviness": float(state.waviness), "class_gd_n0": level}
+    return {"class": classify(level), "gd_n0": state.gd_n0, "waviness": float(state.waviness), "class_gd_n0": level,
+            "class_note": below_classes_note(level)}
 
 
 @dataclass(frozen=True, eq=False)
