@@ -8,8 +8,10 @@ peak within ±10 % of a model mode (:data:`SAME_MODE`), or within ±30 % of one 
 data lacks (significant dip at the model mode's own frequency and damping), is that
 mode's stiffness/damping mismatch. After calibrations the peak must be significant
 against both the calibrated model and the model as given (a calibration that moves a
-model mode away from a peak of the data does not turn that peak into a new mode). The
-extension is fitted only on the channels where the peak is significant.
+model mode away from a peak of the data does not turn that peak into a new mode). Nor is a
+peak tested on a channel where its half-power band holds a zero of the model's wheelbase filter
+whose level the front-rear phase sets (:func:`phase_sensitive_bins`): a zero misplaced is no
+resonance. The extension is fitted only on the channels where the peak is significant.
 """
 
 from __future__ import annotations
@@ -163,7 +165,8 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
     """Significant resonance peaks in the residual (:mod:`freqscoot.diagnosis.resonance`).
 
     Returns up to ``n_max`` ``(f0 [Hz], ζ, channels, z per channel, threshold)``, strongest
-    first, none within ±5 % of a stronger one and none a shifted copy of a model mode.
+    first, none within ±5 % of a stronger one, none a shifted copy of a model mode and none, on
+    a channel, at a zero of the model's wheelbase filter there (:func:`_at_wheelbase_zero`).
     """
     f0s, zetas, z, r = _peak_statistic(ctx, state)
     if f0s.size == 0:
