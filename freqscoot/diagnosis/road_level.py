@@ -29,8 +29,8 @@ from ..config import CASES, Config, load_config
 from ..linearity import psd_deviation_db
 from ..road import below_classes_note, class_level, classify, temporal_psd
 from ..spectra.speed_mixture import check_speed_bins
-from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel, wheelbase_mixture,
-                       longwave_factor, low_shape, mode_factor, rolloff_factor, welch_kernel_matrix)
+from .expected import (FINE_SUBDIVISION, KERNEL_MARGIN_BINS, ModelState, envelope_factor, line_kernel,
+                       longwave_factor, low_shape, mode_factor, rolloff_factor, welch_kernel_matrix, wheelbase_mixture)
 from .spectra import (_CLIP, BAND_HZ, BIN_CORRELATION, CLIP_DB, RESOLUTION_HZ, MeasuredSpectra, measured_spectra,
                       resolved_weight)
 

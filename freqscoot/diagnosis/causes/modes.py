@@ -196,7 +196,7 @@ def _residual_peaks(ctx: Context, state: ModelState, n_max: int = 3) -> list[tup
         # mode's calibration, not a mode the model lacks.
         z = np.minimum(z, _peak_statistic(ctx, ctx.fit_level(state.with_(config=base)))[2])
     # A peak whose half-power band holds a bin where the model's level hangs on the front-rear
-    # phase (a zero of its wheelbase filter) more than the data's own scatter is not tested there.
+    # phase (a zero of its wheelbase filter) by more than PHASE_SENSITIVE_DB is not tested there.
     z = np.where(_at_wheelbase_zero(ctx, f0s, zetas, [state] + ([state.with_(config=base)] if base is not state.config
                                                                  else [])), -np.inf, z)
     if not np.any(z > thr):
