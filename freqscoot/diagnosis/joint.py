@@ -70,7 +70,7 @@ from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, band_frequency, calibrated_mode,
-                                 scan_parameter)
+                                 scan_parameter, speed_scaled)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
@@ -187,10 +187,7 @@ def _shared_speed(ctxs, states, starts):
         return None
     fine = np.linspace(grid[i - 1], grid[i + 1], 9)
     x = float(fine[int(np.argmin(pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=fine))[1]))])
-    new = [c.fit_level(s.with_(config=s.config.replace(speed_kmh=float(s.config["speed_kmh"]) * x),
-                               lambda_min_m=s.lambda_min_m * x, envelope_m=s.envelope_m * x,
-                               longwave_break_n=s.longwave_break_n / x))
-           for c, s in zip(ctxs, states)]
+    new = [speed_scaled(c, s, x) for c, s in zip(ctxs, states)]
     return new, {"speed_ratio": x}, 1, [s.speed_m_s / float(s.config["wheelbase_m"]) for s in new]
 
 

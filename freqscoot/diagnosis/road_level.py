@@ -22,7 +22,7 @@ import numpy as np
 from scipy.special import polygamma, psi
 
 from ..analysis import check_stable
-from ..enveloping import wheel_gains
+from ..enveloping import model_of, wheel_gains
 from ..model.assembly import OUTPUTS, assemble, static_state
 from ..model.response import modal_form, road_power
 from ..config import CASES, Config, load_config
@@ -209,8 +209,9 @@ class Context:
 
         ``overrides`` {config path: (B,) values} as for :meth:`transfer_speeds`; ``speed_scale``
         (B,) [-] scales the speed of each member with the road's cut-off ``λ_min`` and the
-        contact-patch length (so those stay where they are in frequency and only the
-        wheelbase delay ``p/v`` moves: the speed scan). A ride with a speed trace is the
+        contact-patch length, the Gaussian one and the physical patches' (``enveloping_scale``),
+        so those stay where they are in frequency and only the wheelbase delay ``p/v`` moves: the
+        speed scan. A ride with a speed trace is the
         time-weighted mixture over its speed bins (:func:`~freqscoot.spectra.speed_mixture.mix_over_speeds`,
         weights as there). ``roads`` (B,) states whose road shape (waviness, λ_min, roll-off,
         contact patch) each member takes in place of ``state``'s, on ``state``'s configuration
@@ -250,6 +251,14 @@ class Context:
         sizes += [len(roads)] if roads is not None else []
         B = max(sizes, default=1)
         x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))
+        if speed_scale is not None and model_of(self.flat(state.config)) == "enveloping":
+            # The physical contact patches (short_wavelength = "enveloping") stay where the data put
+            # them in frequency too: their lengths scale with the speed (the filter is in n = f/v),
+            # as λ_min and the Gaussian patch do below. Unscaled, the patches' zeros moved with the
+            # scanned speed and held it at the logged one (test bench, 18 km/h: a 20 % speed error
+            # not found once the bench's patch was accepted).
+            s0 = overrides.get("enveloping_scale", self.flat(state.config).get("enveloping_scale", 1.0))
+            overrides = {**overrides, "enveloping_scale": np.asarray(s0, dtype=float) * x}
         v_member = np.broadcast_to(np.asarray(overrides.get("speed_kmh", state.speed_m_s * 3.6), dtype=float),
                                    (B,)) / 3.6 * x
         speeds = ratios[:, None] * v_member[None, :]                           # (K, B) [m/s]

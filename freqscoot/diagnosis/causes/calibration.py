@@ -21,6 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ...enveloping import model_of
 from ...model import rider as rider_model
 from ...model.assembly import assemble
 from ...model.modes import mode_list
@@ -243,6 +244,19 @@ SPEED_RANGE = (0.75, 1.25)
 SPEED_TOLERANCE = 0.05
 
 
+def speed_scaled(ctx: Context, state: ModelState, x: float) -> ModelState:
+    """``state`` at ``x`` times its speed [-] with the road's features where the data put them in
+    frequency, as the speed scan has them (:meth:`Context.unit_batch`'s ``speed_scale``): λ_min,
+    the Gaussian patch and the physical contact patches (``short_wavelength = "enveloping"``,
+    ``enveloping_scale``) ``x`` times longer, a long-wave break's n_b ``1/x``; road level re-fitted."""
+    flat = ctx.flat(state.config)
+    kw = {"speed_kmh": float(flat["speed_kmh"]) * x}
+    if model_of(flat) == "enveloping":
+        kw["enveloping_scale"] = float(flat.get("enveloping_scale", 1.0)) * x
+    return ctx.fit_level(state.with_(config=state.config.replace(**kw), lambda_min_m=state.lambda_min_m * x,
+                                     envelope_m=state.envelope_m * x, longwave_break_n=state.longwave_break_n / x))
+
+
 def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     """Speed from the wheelbase-filter ripple (spacing v/p), the cut-off and the level together.
 
@@ -273,9 +287,7 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     x = float(fine[int(np.argmin(chi_f))])
     if abs(x - 1.0) < SPEED_TOLERANCE:
         return None
-    new = ctx.fit_level(state.with_(config=state.config.replace(speed_kmh=float(v0 * x)),
-                                    lambda_min_m=state.lambda_min_m * x, envelope_m=state.envelope_m * x,
-                                    longwave_break_n=state.longwave_break_n / x))
+    new = speed_scaled(ctx, state, x)
     chi0, chi1 = ctx.chi2(state), ctx.chi2(new)
     dispersion = quasi_dispersion(chi1, ctx.n_eff, 1)
     tau = p / (v0 / 3.6)
