@@ -299,10 +299,24 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     # The ripple sees v/p only: the same spacing is the logged speed on a wheelbase p/x. Said in the
     # finding, with the wheelbase's plausible range (frame_mismatch), so that a scooter whose wheelbase
     # differs from the model's is not read as a wrong speed log without a word.
-    wb_lo, wb_hi = (p * r for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
+    # The plausible range is the scooter's against the model as the user gave it, whatever a
+    # calibration has done to the wheelbase since.
+    base = ctx.base_config or state.config
+    wb_lo, wb_hi = (float(base["wheelbase_m"]) * r
+                    for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
     wb = p / x
     inside = wb_lo <= wb <= wb_hi
     lr_wb = None
+    if inside and float(base["wheelbase_m"]) != p:
+        # The wheelbase is itself a calibration (frame_mismatch): the model's geometry is a fitted
+        # stand-in for the data's frame, so its dynamics cannot tell the ripple's delay from the
+        # speed. With the road's features held in frequency (λ_min, the patches, the long-wave
+        # break scale with the speed), the speed then differs from a plausible delay p/(x·v) only
+        # in the road's level, which is re-fitted: nothing but the spacing sees it. Clean test-bench
+        # run at 12 km/h (seed 214): the wheelbase calibrated to 0.758 m (bench 0.782) for the
+        # dynamics, then a speed ratio 0.945 (delay 0.802 m) beat the logged speed on 0.802 m of
+        # geometry by a quasi-likelihood ratio of 96 against 15.8: a speed error that was not there.
+        return None
     if inside:
         # A speed error is named only where the data show the speed, not just the ripple: beyond the
         # spacing, the speed moves the road's level and its speed-scaled shape (G_d(f/v)/v). Where the
