@@ -5,7 +5,10 @@ At 18 km/h the bench's contact patches are accepted first (``tire_enveloping``, 
 its first zero lies in the band). The speed scan then moved the patches' zeros with the scanned
 speed (their filter is in n = f/v) while the data hold them still, and a 17-20 % speed error was
 named in 2 of 10 runs; with the patch lengths scaled with the speed, as λ_min and the Gaussian
-patch always were, in 9 of 10.
+patch always were, in 9 of 10. With every road feature held in frequency the speed differs from a
+plausible wheelbase delay only in the road's level, so where the wheelbase is itself a calibration
+(its geometry a fitted stand-in) a speed inside its plausible range is not named: the scaling alone
+named a false speed error on a clean 12 km/h run (seed 214).
 """
 
 from __future__ import annotations
@@ -42,3 +45,40 @@ def test_speed_error_found_at_18_kmh_on_the_bench():
     assert sum(hits) >= 9, hits
     errs = [r["frequency_error"] for r in rows if r["hit"]]
     assert max(errs) < 0.05, errs                          # the ripple at the true speed v_true/p
+
+
+def _speed_candidate(truth, wheelbase_m=None):
+    """The speed candidate on an own-model run (paper case, 60 s at 1 kHz), the model's wheelbase
+    set to ``wheelbase_m`` as a calibration would (the given model keeps 0.8 m)."""
+    from freqscoot.diagnosis.acceptance import speed_ratios
+    from freqscoot.diagnosis.causes.calibration import fit_speed_mismatch
+    from freqscoot.diagnosis.road_level import Context, operating_config
+    from freqscoot.diagnosis.spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
+    from freqscoot.identification.synthetic import reference_run
+
+    case = "paper-2.5bar-23kmh"
+    run = reference_run(case, truth, 0, 60.0, 1000.0)
+    ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=BAND_HZ, resolution_hz=RESOLUTION_HZ),
+                  {}, run, speed_ratios(run))
+    state = ctx.initial_state(operating_config(case, run))
+    if wheelbase_m is not None:
+        state = state.with_(config=state.config.replace(wheelbase_m=wheelbase_m))
+    return fit_speed_mismatch(ctx, ctx.fit_level(state))
+
+
+def test_no_speed_error_against_a_calibrated_wheelbase_inside_its_range():
+    # The same data, 6 % slower than logged: against the model's own 0.8 m the speed is named (the
+    # wheelbase 0.851 m that would explain the ripple moves the frame's modes, the speed does not);
+    # once the wheelbase is a calibration (0.79 m), the geometry is a fitted stand-in and the
+    # equivalent 0.84 m lies inside the given model's plausible 0.744-0.856 m: no speed error.
+    truth = {"speed_kmh": 23.0 * 0.94}
+    named = _speed_candidate(truth)
+    assert named is not None and named.evidence["speed_ratio"] == pytest.approx(0.94, abs=0.01)
+    assert _speed_candidate(truth, wheelbase_m=0.79) is None
+
+
+def test_clean_bench_run_at_12_kmh_gets_no_speed_error():
+    # The run that made the scaling a false alarm (seed 214: wheelbase calibrated to 0.758 m, then a
+    # speed ratio 0.945 beat 0.802 m of geometry by a quasi-likelihood ratio of 96 against 15.8).
+    g, res, _ = run_bench(214, (), intervals=False, speed_kmh=12.0)
+    assert "speed_mismatch" not in [f["cause"] for f in res["findings"]], g["narrow_findings"]
