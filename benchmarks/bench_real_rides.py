@@ -69,6 +69,14 @@ FREQ_TOL = 0.05
 #: The sensitivity variants (assumption check): pressure [bar] within the tire law's measured
 #: range (1.5-2.5 bar, paper Table 1; the model refuses others without a [tires.law]), rider mass [kg].
 VARIANTS = (("pressure", 1.5), ("pressure", 2.0), ("mass", 60.0), ("mass", 90.0))
+#: Relative error [-] of a ride's speed from the phone's GNSS trace, passed as ``--speed-tolerance``:
+#: a phone's GNSS speed averaged over minutes is good to about 1 % (smartphone single-point
+#: positioning against a measuring wheel: errors under 0.65 m/min at 80-150 m/min; "Determination
+#: of Distance and Speed of Motion by the Standard Point Positioning based on Smartphone GNSS",
+#: 2023); 3 % leaves room for short rides and urban multipath (assumption). It is below the 5 % a
+#: speed error must reach to be named, so no speed error is sought on these rides: a wheel-size
+#: setting, the error the diagnosis's default 25 % stands for, does not touch a GNSS speed.
+GNSS_SPEED_TOLERANCE = 0.03
 #: Causes whose frequency scales with speed (compare their speed-free parameter instead;
 #: ``road_waviness`` has a frequency only in its long-wave break form, v·n_b).
 SPEED_SCALED = {"road_cutoff": "lambda_min_m", "periodic_excitation": None, "tire_enveloping": None,
@@ -120,16 +128,18 @@ def sidecar(acc: Path, gyro: Path | None, pressure: float, mass: float) -> str:
     return tomli_w.dumps(meta)
 
 
-def diagnose_cli(acc, gnss, meta, out: Path, wheel_tolerance=None, config=None):
+def diagnose_cli(acc, gnss, meta, out: Path, wheel_tolerance=None, config=None, speed_tolerance=None):
     """``freqscoot diagnose`` in a fresh process: (JSON dict or None, error line, seconds). ``acc``,
     ``gnss`` and ``meta`` are one ride's files, or lists of several rides' (the joint diagnosis);
-    ``gnss`` None: no speed trace (the sidecar's ``speed_kmh``)."""
+    ``gnss`` None: no speed trace (the sidecar's ``speed_kmh``). ``speed_tolerance`` is passed as
+    ``--speed-tolerance`` where a speed trace is given (it describes that trace)."""
     accs, gnsss, metas = ([x] if isinstance(x, (str, Path)) or x is None else list(x) for x in (acc, gnss, meta))
     cmd = [sys.executable, "-m", "freqscoot", "diagnose", *map(str, accs)]
     for m, g in zip(metas, gnsss * len(metas) if gnsss == [None] else gnsss):
         cmd += ["--meta", str(m)] + ([] if g is None else ["--speed", str(g)])
     cmd += ["--json", str(out)] + ([] if wheel_tolerance is None else ["--wheel-tolerance", str(wheel_tolerance)]) \
-        + ([] if config is None else ["--config", str(config)])
+        + ([] if config is None else ["--config", str(config)]) \
+        + ([] if speed_tolerance is None or gnsss == [None] else ["--speed-tolerance", str(speed_tolerance)])
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True)
     dt = time.perf_counter() - t0
@@ -304,7 +314,8 @@ def run_all(args) -> dict:
                 r["data"] = data_checks(acc, gnss, meta, pitch)
             except Exception as exc:        # a reader failure is itself a result (and a bug to fix)
                 r["read_error"] = " ".join(str(exc).split())
-            d, err, dt = diagnose_cli(acc, gnss, meta, tmp / f"{name}.json", args.wheel_tolerance, args.config)
+            d, err, dt = diagnose_cli(acc, gnss, meta, tmp / f"{name}.json", args.wheel_tolerance, args.config,
+                                      args.speed_tolerance)
             r["seconds"] = dt
             if d is None:
                 r["error"] = err
@@ -320,7 +331,7 @@ def run_all(args) -> dict:
         if args.joint and len(ok) > 1:
             files = [next(s for s in found if s[0] == n) for n in ok]
             d, err, dt = diagnose_cli([f[1] for f in files], [f[2] for f in files], [tmp / f"{n}.toml" for n in ok],
-                                      tmp / "joint.json", args.wheel_tolerance, args.config)
+                                      tmp / "joint.json", args.wheel_tolerance, args.config, args.speed_tolerance)
             joint = {"error": err, "seconds": dt} if d is None else {**d, "seconds": dt}
             print(f"  joint diagnosis of {len(ok)} rides in {dt:.1f} s" + (f": {err}" if d is None else ""),
                   file=sys.stderr)
@@ -333,7 +344,7 @@ def run_all(args) -> dict:
                 meta = tmp / f"{name}_{what}{value:g}.toml"
                 meta.write_text(sidecar(acc, gyro, p, m))
                 d, err, dt = diagnose_cli(acc, gnss, meta, tmp / f"{name}_{what}{value:g}.json", args.wheel_tolerance,
-                                          args.config)
+                                          args.config, args.speed_tolerance)
                 sens[name][f"{what}={value:g}"] = ({"error": err} if d is None else
                                                   {"road": d["road"], "error_db": d["error_db"],
                                                    "findings": findings_of(d)})
@@ -757,6 +768,10 @@ def main(argv=None) -> int:
                     help="passed to `freqscoot diagnose --wheel-tolerance`: the set does not say which scooter, so "
                     "its wheel size is not known (e-scooter wheels of 8-10 inch differ by 25 %%; default: the "
                     "diagnosis's 0.06)")
+    ap.add_argument("--speed-tolerance", type=float, default=GNSS_SPEED_TOLERANCE,
+                    help="passed to `freqscoot diagnose --speed-tolerance` with each GNSS trace (default %(default)g: "
+                    "a phone's GNSS speed averaged over a ride; 0.25 searches for a speedometer's wheel-size error "
+                    "as a ride without a trace would)")
     args = ap.parse_args(argv)
     if not args.data.is_dir():
         print(f"skip: {args.data} not found (the escooter_pavements data are not shipped; see the docstring)")

@@ -36,7 +36,9 @@ class Record:
     (n,) [m/s]: the speed at every sample, from a speed trace (None: one steady speed),
     for the line test's order tracking; ``wheel_tolerance`` [-]: the relative uncertainty
     of the true wheel rotation frequency about v/(πD) the line test searches (None: the
-    default of :data:`freqscoot.diagnosis.causes.lines.WHEEL_UNCERTAINTY`)."""
+    default of :data:`freqscoot.diagnosis.causes.lines.WHEEL_UNCERTAINTY`); ``speed_tolerance`` [-]:
+    the relative error the logged speed may have, which the speed scan covers (None: a
+    speedometer's, :data:`freqscoot.diagnosis.causes.calibration.SPEED_RANGE`)."""
 
     channels: dict
     sample_rate_hz: float
@@ -44,6 +46,7 @@ class Record:
     segments: tuple = ()
     speed_m_s: np.ndarray | None = None
     wheel_tolerance: float | None = None
+    speed_tolerance: float | None = None
 
     @property
     def segment_ranges(self) -> tuple:
@@ -95,7 +98,8 @@ def halves(run, band, resolution_hz, cache, speed_bins=None, fraction: float = 0
     speed = getattr(run, "speed_m_s", None)
     parts = [Record({c: x[sl] for c, x in run.channels.items()}, run.sample_rate_hz,
                     {c: x[sl] for c, x in axes.items()}, tuple(seg), None if speed is None else speed[sl],
-                    getattr(run, "wheel_tolerance", None)) for sl, seg in cuts]
+                    getattr(run, "wheel_tolerance", None), getattr(run, "speed_tolerance", None))
+             for sl, seg in cuts]
     try:
         return tuple(Context(measured_spectra(p.channels, p.sample_rate_hz, band=band, resolution_hz=resolution_hz,
                                               segments=p.segments), cache, p, _half_ratios(p, speed, ratios))

@@ -23,6 +23,9 @@ def cmd_diagnose(args) -> None:
     """Handler: read the run, diagnose, write JSON (and the PDF)."""
     if args.wheel_tolerance is not None:           # before any run is read
         check_range("--wheel-tolerance", args.wheel_tolerance, 0.01, 0.3)
+    if args.speed_tolerance is not None:
+        from .causes.calibration import SPEED_TOLERANCE_MAX
+        check_range("--speed-tolerance", args.speed_tolerance, 0.0, SPEED_TOLERANCE_MAX)
     if len(args.run) > 1:
         return cmd_diagnose_rides(args)
     args.run, args.meta, args.speed = args.run[0], _one(args.meta, "--meta"), _one(args.speed, "--speed")
@@ -48,7 +51,8 @@ def cmd_diagnose(args) -> None:
     for note in getattr(run, "notes", ()):
         print(f"note: {note}", file=sys.stderr, flush=True)
     _progress(f"diagnosing {len(run.channels)} channel(s), {run.duration_s:.0f} s at {run.sample_rate_hz:.4g} Hz")
-    d = diagnose(run, args.config, band=band, resolution_hz=resolution, wheel_tolerance=args.wheel_tolerance)
+    d = diagnose(run, args.config, band=band, resolution_hz=resolution, wheel_tolerance=args.wheel_tolerance,
+                 speed_tolerance=args.speed_tolerance)
     result = d.to_dict()
     if args.json:
         write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
@@ -222,7 +226,8 @@ def cmd_diagnose_rides(args) -> None:
                              "--fmax at most that, or leave --fmin out (the default band is capped per ride)")
     band = capped.pop()
     j = diagnose_rides(rides, args.config, names=[str(r) for r in runs], band=band, resolution_hz=resolution,
-                       wheel_tolerance=args.wheel_tolerance, progress=_progress)
+                       wheel_tolerance=args.wheel_tolerance, speed_tolerance=args.speed_tolerance,
+                       progress=_progress)
     result = j.to_dict()
     if args.json:
         write_text(args.json, json.dumps(result, indent=2) + "\n", field="--json")
@@ -279,5 +284,9 @@ def add_parser(subparsers):
     p.add_argument("--wheel-tolerance", type=float, metavar="FRACTION",
                    help="relative uncertainty of the wheel rotation frequency about v/(πD) searched for wheel lines "
                    "(default 0.06: speed and wheel size known; up to 0.3 when the wheel size is not known)")
+    p.add_argument("--speed-tolerance", type=float, metavar="FRACTION",
+                   help="relative error the logged speed may have, searched for a speed error (default 0.25: a "
+                   "speedometer set for the wrong wheel size; about 0.03 for a GNSS speed, below the 5 %% "
+                   "named: no speed error is then sought)")
     p.set_defaults(func=cmd_diagnose)
     return p

@@ -34,7 +34,8 @@ from ..errors import FreqscootError, check_range
 from ..measured.notes import as_records
 from .acceptance import OTHER_SPLITS, Record, best_candidate, halves, split_robustness
 from .causes import CAUSES, DESCRIPTIONS
-from .causes.calibration import CALIBRATION_CAUSES, refit_calibrations
+from .causes.calibration import (CALIBRATION_CAUSES, SPEED_TOLERANCE_MAX, refit_calibrations,
+                                 speed_tolerance_of)
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
 from .significance import NARROW_CAUSES, estimator_floor_db
@@ -104,6 +105,7 @@ class Diagnosis:
             "operating_point": {"speed_kmh": float(self.state_before.config["speed_kmh"]),
                                 "tire_pressure_bar": float(self.state_before.config["tire_pressure_bar"]),
                                 "rider_mass_kg": float(self.state_before.config["rider_mass_kg"]),
+                                "speed_tolerance": speed_tolerance_of(self.context.record),
                                 **({"speed_distribution": self.speed_distribution} if self.speed_distribution
                                    else {})},
         })
@@ -127,7 +129,8 @@ def _jsonable(x):
 
 def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, causes=None,
              max_rounds: int = 8, holdout: bool = True, axes: dict | None = None,
-             intervals: bool = True, broad_first: bool = False, wheel_tolerance: float | None = None) -> Diagnosis:
+             intervals: bool = True, broad_first: bool = False, wheel_tolerance: float | None = None,
+             speed_tolerance: float | None = None) -> Diagnosis:
     """Diagnose what the model gets wrong on a measured run (module docstring).
 
     Parameters
@@ -162,10 +165,19 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         :data:`~freqscoot.diagnosis.causes.lines.WHEEL_UNCERTAINTY` (0.06: speed and
         rolling radius known). Give more (at most 0.3) when the wheel's size is not known:
         the test then spends its false-alarm rate over the wider windows.
+    speed_tolerance : float, optional
+        Relative error [-] the logged speed may have: the speed scan (``speed_mismatch``) covers
+        true/logged ratios of 1 ± this. Default 0.25, a speedometer set for the wrong wheel size
+        (:data:`~freqscoot.diagnosis.causes.calibration.SPEED_RANGE`). A GNSS speed is good to
+        about ±3 %: below :data:`~freqscoot.diagnosis.causes.calibration.SPEED_TOLERANCE` (5 %),
+        the smallest speed error named, no speed error is sought and the wheelbase ripple's
+        misfit is left to the frame's calibration (``frame_mismatch``: wheelbase).
     """
     names = list(CAUSES) if causes is None else list(causes)
     if wheel_tolerance is not None:
         wheel_tolerance = check_range("wheel_tolerance", wheel_tolerance, 0.01, 0.3)
+    if speed_tolerance is not None:
+        speed_tolerance = check_range("speed_tolerance", speed_tolerance, 0.0, SPEED_TOLERANCE_MAX)
     for c in names:
         if c not in CAUSES:
             raise FreqscootError("causes", c, f"must be among {', '.join(CAUSES)}")
@@ -174,7 +186,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     notes = tuple(getattr(run, "notes", ()))
     source = run
     rec = Record(run.channels, float(run.sample_rate_hz), axes, tuple(getattr(run, "segment_ranges", ())),
-                 getattr(run, "speed_samples_m_s", None), wheel_tolerance)
+                 getattr(run, "speed_samples_m_s", None), wheel_tolerance, speed_tolerance)
     cache: dict = {}
     ctx = Context(measured_spectra(rec.channels, rec.sample_rate_hz, band=band, resolution_hz=resolution_hz,
                                    segments=rec.segment_ranges), cache, rec, speed_ratios(source))

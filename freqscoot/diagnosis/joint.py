@@ -69,7 +69,7 @@ from ..errors import FreqscootError
 from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, SPEED_RANGE, band_frequency, calibrated_mode,
+from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, speed_range,
                                  scan_parameter, speed_scaled)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
@@ -179,8 +179,11 @@ def _shared_calibration(cause, ctxs, states, starts):
 
 
 def _shared_speed(ctxs, states, starts):
+    rng = speed_range(ctxs[0].record)          # one speed log for the rides (diagnose_rides' speed_tolerance)
+    if rng is None:
+        return None
     pooled = _Pooled(ctxs, states)
-    grid = np.linspace(SPEED_RANGE[0], SPEED_RANGE[1], 51)
+    grid = np.linspace(rng[0], rng[1], 51)
     chi = pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=grid))[1]
     i = int(np.argmin(chi))
     if i in (0, grid.size - 1):
@@ -441,7 +444,7 @@ def _ride_specific(d: Diagnosis) -> list:
 
 
 def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz=RESOLUTION_HZ,
-                   causes=None, wheel_tolerance=None, progress=None) -> JointDiagnosis:
+                   causes=None, wheel_tolerance=None, speed_tolerance=None, progress=None) -> JointDiagnosis:
     """Diagnose several rides of one scooter and rider jointly (module docstring).
 
     Parameters
@@ -454,7 +457,7 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
         ride); each ride's speed, pressure and rider mass are its own.
     names : sequence of str, optional
         Names for the JSON (default ``ride1``, ``ride2``, …).
-    band, resolution_hz, causes, wheel_tolerance
+    band, resolution_hz, causes, wheel_tolerance, speed_tolerance
         As :func:`~freqscoot.diagnosis.diagnose.diagnose`, for each ride's own diagnosis (whose
         line findings start the shared wheel diameter's fit).
     progress : callable, optional
@@ -469,7 +472,7 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
     for i, r in enumerate(runs, 1):
         say(f"diagnosing ride {i} of {len(runs)} alone")
         alone.append(diagnose(r, config, band=band, resolution_hz=resolution_hz, causes=causes,
-                              wheel_tolerance=wheel_tolerance))
+                              wheel_tolerance=wheel_tolerance, speed_tolerance=speed_tolerance))
     alone = tuple(alone)
     say(f"fitting the shared extensions over the {len(runs)} rides")
     ctxs = [d.context for d in alone]

@@ -242,6 +242,24 @@ SPEED_RANGE = (0.75, 1.25)
 #: reads within ±3 % and the wheelbase is known to ±2 % (both move the ripple v/p alike);
 #: a smaller misfit of the ripple is a calibration (``frame_mismatch``: wheelbase).
 SPEED_TOLERANCE = 0.05
+#: Largest ``speed_tolerance`` [-] accepted: beyond ±40 % the run is mislabelled, not mis-measured.
+SPEED_TOLERANCE_MAX = 0.4
+
+
+def speed_tolerance_of(record) -> float:
+    """The relative error [-] the logged speed of ``record`` may have (its ``speed_tolerance``, e.g.
+    0.03 for a GNSS speed); default the half-width of :data:`SPEED_RANGE` (a speedometer's)."""
+    tol = getattr(record, "speed_tolerance", None)
+    return float(0.5 * (SPEED_RANGE[1] - SPEED_RANGE[0]) if tol is None else tol)
+
+
+def speed_range(record) -> tuple | None:
+    """``(lo, hi)`` true/logged speed ratios [-] the speed scan covers for ``record``: ``1 ±``
+    :func:`speed_tolerance_of`; None where that is below :data:`SPEED_TOLERANCE`, the smallest
+    speed error named (a speed known that well has no error worth naming: a ripple that wants
+    one is the wheelbase's calibration)."""
+    tol = speed_tolerance_of(record)
+    return None if tol < SPEED_TOLERANCE else (1.0 - tol, 1.0 + tol)
 
 
 def speed_scaled(ctx: Context, state: ModelState, x: float) -> ModelState:
@@ -268,6 +286,9 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     (the ripple phase 2πf·p/v changes by π over the band for a change of
     ``v/(2 p f_max)``).
     """
+    rng = speed_range(ctx.record)
+    if rng is None:
+        return None
     v0 = float(state.config["speed_kmh"])
     p = float(state.config["wheelbase_m"])
 
@@ -277,7 +298,7 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     def batch(xs):
         return ctx.chi2_level_batch(state, ctx.unit_batch(state, speed_scale=xs))
 
-    grid = np.linspace(SPEED_RANGE[0], SPEED_RANGE[1], 51)
+    grid = np.linspace(rng[0], rng[1], 51)
     _, chi = batch(grid)
     i = int(np.argmin(chi))
     if i in (0, grid.size - 1):
@@ -291,7 +312,7 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     chi0, chi1 = ctx.chi2(state), ctx.chi2(new)
     dispersion = quasi_dispersion(chi1, ctx.n_eff, 1)
     tau = p / (v0 / 3.6)
-    n_ind = max(1.0, 2 * ctx.f[-1] * tau * (1 / SPEED_RANGE[0] - 1 / SPEED_RANGE[1]))
+    n_ind = max(1.0, 2 * ctx.f[-1] * tau * (1 / rng[0] - 1 / rng[1]))
     thr = chi2_threshold(1, per_test_alpha("speed_mismatch", n_ind))
     lr = (chi0 - chi1) / dispersion
     if not lr > thr:
@@ -338,7 +359,8 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     return Candidate("speed_mismatch", "speed_estimate", new, {"speed_kmh": v0 * x, "logged_speed_kmh": v0},
                      ctx.channels, v0 * x / 3.6 / p, 1,
                      {"ripple_spacing_logged_hz": v0 / 3.6 / p, "ripple_spacing_fitted_hz": v0 * x / 3.6 / p,
-                      "speed_ratio": x, "likelihood_ratio": lr, "likelihood_ratio_threshold": thr,
+                      "speed_ratio": x, "speed_tolerance": speed_tolerance_of(ctx.record),
+                      "likelihood_ratio": lr, "likelihood_ratio_threshold": thr,
                       "dispersion": dispersion, "equivalent_wheelbase_m": wb,
                       "likelihood_ratio_over_equivalent_wheelbase": lr_wb,
                       "wheelbase_plausible_range_m": [wb_lo, wb_hi], "equivalent_wheelbase_plausible": inside,
