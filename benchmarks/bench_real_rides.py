@@ -323,6 +323,7 @@ def run_all(args) -> dict:
                 r.update(road=d["road"], error_db=d["error_db"], gain_db=d["gain_db"], band_hz=d["band_hz"],
                          config=d["config"] if isinstance(d["config"], str) else d["config"].get("name"),
                          speed=d["operating_point"].get("speed_distribution"), findings=findings_of(d),
+                         speed_tolerance=d["operating_point"].get("speed_tolerance"),
                          consistent=d.get("consistent_with_model", []))
             results[name] = r
             print(f"  diagnosed {name} in {dt:.1f} s" + (f": {err}" if d is None else ""), file=sys.stderr)

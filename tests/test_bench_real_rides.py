@@ -32,6 +32,8 @@ def test_runs_on_a_session_in_the_sets_layout(bench, tmp_path, capsys):
     assert abs(res["data"]["rate_hz"] - 197.8) < 0.5
     assert 30 < res["data"]["duration_s"] < 37
     assert abs(res["speed"]["mean_kmh"] - 23.0) < 0.5
+    # Its speed is the GNSS trace's, and the diagnosis was told how good that is.
+    assert res["speed_tolerance"] == pytest.approx(bench.GNSS_SPEED_TOLERANCE)
     assert "handlebar_gyro_x" in res["data"]["axes"]
     assert abs(res["data"]["tilt"][0] - rf_tilt()) < 0.3
     assert "Consistency over 1 rides" in out
