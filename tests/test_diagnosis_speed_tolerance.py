@@ -55,6 +55,10 @@ def test_a_gnss_speed_is_not_searched_for_a_speedometer_error(slow_run):
     gnss = diagnose(slow_run, CASE, intervals=False, speed_tolerance=0.03).to_dict()
     assert _speed_findings(gnss) == []
     assert gnss["operating_point"]["speed_tolerance"] == pytest.approx(0.03)
+    # The CLI's and the report's model line say it; at the default they say nothing more.
+    from freqscoot.diagnosis.report import operating_point_text
+    assert "known to ±3 %; no speed error sought" in operating_point_text(gnss)
+    assert "known to" not in operating_point_text(default)
     # A tolerance that does not reach the error leaves it unnamed too (the scan's minimum on its edge).
     narrow = diagnose(slow_run, CASE, intervals=False, speed_tolerance=0.08).to_dict()
     assert _speed_findings(narrow) == []

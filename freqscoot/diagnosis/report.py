@@ -138,12 +138,18 @@ def operating_point_text(result: dict) -> str:
     """The model case and the operating point it was run at, as ``CASE at 12 km/h, 2.5 bar, 75 kg``.
 
     The case's own name carries its design speed (``paper-2.5bar-23kmh``): said alone it reads as the
-    speed assumed. A speed trace's mean is no steady speed, so its 10-90 % range is given [km/h].
+    speed assumed. A speed trace's mean is no steady speed, so its 10-90 % range is given [km/h]. A
+    ``speed_tolerance`` other than the default (a speedometer's) is said with the speed.
     """
+    from .causes.calibration import SPEED_TOLERANCE, speed_tolerance_of
+
     op = result.get("operating_point", {})
     dist = op.get("speed_distribution")
     at = (f"a mean {op['speed_kmh']:.3g} km/h (speed trace, 10-90 % {dist['p10_kmh']:.3g}-{dist['p90_kmh']:.3g} km/h)"
           if dist else f"{op['speed_kmh']:g} km/h")
+    tol = op.get("speed_tolerance")
+    if tol is not None and tol != speed_tolerance_of(None):
+        at += (f" known to ±{100 * tol:.3g} %" + ("; no speed error sought" if tol < SPEED_TOLERANCE else ""))
     return f"{result.get('config', '?')} at {at}, {op['tire_pressure_bar']:g} bar, {op['rider_mass_kg']:g} kg"
 
 
