@@ -58,6 +58,10 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+# The sessions' speed is each phone's GNSS trace (a CSV, which the reader cannot tell from a
+# speedometer's log): passed as --speed-tolerance with the diagnosis's figure for a GNSS speed.
+from freqscoot.diagnosis.causes.calibration import GNSS_SPEED_TOLERANCE  # noqa: E402
+
 #: Accelerometer output noise density [m/s²/√Hz] by the part the file's preamble names.
 #: BMI160: 180 µg/√Hz (Bosch BST-BMI160-DS000, Table 2, normal mode); LSM6DSx class phones:
 #: 90-130 µg/√Hz (ST DS11036 LSM6DSL: 90 µg/√Hz at ±2 g). Unknown parts: the BMI160 figure.
@@ -69,14 +73,6 @@ FREQ_TOL = 0.05
 #: The sensitivity variants (assumption check): pressure [bar] within the tire law's measured
 #: range (1.5-2.5 bar, paper Table 1; the model refuses others without a [tires.law]), rider mass [kg].
 VARIANTS = (("pressure", 1.5), ("pressure", 2.0), ("mass", 60.0), ("mass", 90.0))
-#: Relative error [-] of a ride's speed from the phone's GNSS trace, passed as ``--speed-tolerance``:
-#: a phone's GNSS speed averaged over minutes is good to about 1 % (smartphone single-point
-#: positioning against a measuring wheel: errors under 0.65 m/min at 80-150 m/min; "Determination
-#: of Distance and Speed of Motion by the Standard Point Positioning based on Smartphone GNSS",
-#: 2023); 3 % leaves room for short rides and urban multipath (assumption). It is below the 5 % a
-#: speed error must reach to be named, so no speed error is sought on these rides: a wheel-size
-#: setting, the error the diagnosis's default 25 % stands for, does not touch a GNSS speed.
-GNSS_SPEED_TOLERANCE = 0.03
 #: Causes whose frequency scales with speed (compare their speed-free parameter instead;
 #: ``road_waviness`` has a frequency only in its long-wave break form, v·n_b).
 SPEED_SCALED = {"road_cutoff": "lambda_min_m", "periodic_excitation": None, "tire_enveloping": None,

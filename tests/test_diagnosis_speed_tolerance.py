@@ -76,3 +76,34 @@ def test_cli_speed_tolerance_refused_before_the_run_is_read(tmp_path, capsys):
     code = main(["diagnose", str(tmp_path / "RUN.csv"), "--speed-tolerance", "-0.1", "--json", str(tmp_path / "o.json")])
     err = capsys.readouterr().err
     assert code == 2 and "--speed-tolerance = -0.1: must be within [0, 0.4]" in err and "Traceback" not in err
+
+
+def test_a_gpx_track_is_a_gnss_speed_and_a_csv_is_not(tmp_path):
+    pytest.importorskip("gpxpy")
+    from freqscoot.measured import read_run
+    from test_measured_rides import _gpx, _run_with_trace
+
+    times = [f"2021-07-15T13:19:{s:02d}Z" for s in range(0, 8)]
+    run, trace = _run_with_trace(tmp_path, _gpx(times), ".gpx", {"start_time": "2021-07-15T13:19:02Z"})
+    assert read_run(run, speed=trace).speed_profile.gnss
+    (tmp_path / "csv").mkdir()
+    run, trace = _run_with_trace(tmp_path / "csv", "time [s],Speed [m/s]\n0,5\n1,5\n2,5\n3,5\n4,5\n")
+    assert not read_run(run, speed=trace).speed_profile.gnss
+
+
+def test_a_gnss_track_defaults_to_a_gnss_tolerance_and_says_so(slow_run):
+    import dataclasses
+
+    from freqscoot.measured.speed import SpeedProfile
+
+    t = np.array([0.0, 60.0])
+    v = np.full(2, slow_run.speed_kmh / 3.6)
+    gnss = dataclasses.replace(slow_run, speed_profile=SpeedProfile(t, v, "ride.gpx", gnss=True))
+    d = diagnose(gnss, CASE, intervals=False).to_dict()
+    assert _speed_findings(d) == [] and d["operating_point"]["speed_tolerance"] == pytest.approx(0.03)
+    (n,) = [r for r in d["data_note_kinds"] if r["kind"] == "speed"]
+    assert n["numbers"]["speed_tolerance"] == pytest.approx(0.03) and "ride.gpx" in n["text"]
+    # Told otherwise, the user is obeyed: a speedometer error is sought and found, and no note.
+    d = diagnose(gnss, CASE, intervals=False, speed_tolerance=0.25).to_dict()
+    assert len(_speed_findings(d)) == 1
+    assert not [r for r in d["data_note_kinds"] if r["kind"] == "speed"]

@@ -31,11 +31,11 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..errors import FreqscootError, check_range
-from ..measured.notes import as_records
+from ..measured.notes import as_records, note
 from .acceptance import OTHER_SPLITS, Record, best_candidate, halves, split_robustness
 from .causes import CAUSES, DESCRIPTIONS
-from .causes.calibration import (CALIBRATION_CAUSES, SPEED_TOLERANCE_MAX, refit_calibrations,
-                                 speed_tolerance_of)
+from .causes.calibration import (CALIBRATION_CAUSES, GNSS_SPEED_TOLERANCE, SPEED_TOLERANCE_MAX,
+                                 refit_calibrations, speed_tolerance_of)
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
 from .significance import NARROW_CAUSES, estimator_floor_db
@@ -171,7 +171,9 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         (:data:`~freqscoot.diagnosis.causes.calibration.SPEED_RANGE`). A GNSS speed is good to
         about ±3 %: below :data:`~freqscoot.diagnosis.causes.calibration.SPEED_TOLERANCE` (5 %),
         the smallest speed error named, no speed error is sought and the wheelbase ripple's
-        misfit is left to the frame's calibration (``frame_mismatch``: wheelbase).
+        misfit is left to the frame's calibration (``frame_mismatch``: wheelbase). A run whose
+        speed trace is a GPX track (``run.speed_profile.gnss``) defaults to
+        :data:`~freqscoot.diagnosis.causes.calibration.GNSS_SPEED_TOLERANCE`, with a data note.
     """
     names = list(CAUSES) if causes is None else list(causes)
     if wheel_tolerance is not None:
@@ -184,6 +186,12 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     cfg = operating_config(config, run)
     axes = dict(getattr(run, "axes", None) or {}) if axes is None else dict(axes)
     notes = tuple(getattr(run, "notes", ()))
+    if speed_tolerance is None and getattr(getattr(run, "speed_profile", None), "gnss", False):
+        # A GPX track's speed is satellite navigation's: no wheel-size error to look for.
+        speed_tolerance = GNSS_SPEED_TOLERANCE
+        notes += (note("speed", f"the speed trace is a GNSS track ({run.speed_profile.source}): known to "
+                       f"±{100 * GNSS_SPEED_TOLERANCE:g} %, so no speedometer error is sought (--speed-tolerance "
+                       "0.25 seeks one)", speed_tolerance=GNSS_SPEED_TOLERANCE),)
     source = run
     rec = Record(run.channels, float(run.sample_rate_hz), axes, tuple(getattr(run, "segment_ranges", ())),
                  getattr(run, "speed_samples_m_s", None), wheel_tolerance, speed_tolerance)

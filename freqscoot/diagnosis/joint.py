@@ -69,8 +69,8 @@ from ..errors import FreqscootError
 from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, speed_range,
-                                 scan_parameter, speed_scaled)
+from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, scan_parameter,
+                                 speed_range, speed_scaled, speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
@@ -179,7 +179,9 @@ def _shared_calibration(cause, ctxs, states, starts):
 
 
 def _shared_speed(ctxs, states, starts):
-    rng = speed_range(ctxs[0].record)          # one speed log for the rides (diagnose_rides' speed_tolerance)
+    # One speed error shared by the rides: searched only as far as the best-known ride's speed allows
+    # (a GPX ride's speed has no speedometer error to share).
+    rng = speed_range(min((c.record for c in ctxs), key=speed_tolerance_of))
     if rng is None:
         return None
     pooled = _Pooled(ctxs, states)

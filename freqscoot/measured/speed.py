@@ -54,12 +54,15 @@ _SPEED_NAMES = ("speed", "velocity", "speed_kmh", "speed_m_s", "v")
 class SpeedProfile:
     """A speed trace on the run's clock.
 
-    ``time_s`` (m,) [s] increasing, ``speed_m_s`` (m,) [m/s] finite and >= 0, ``source`` text.
+    ``time_s`` (m,) [s] increasing, ``speed_m_s`` (m,) [m/s] finite and >= 0, ``source`` text;
+    ``gnss`` True where the trace is known to come from satellite navigation (a GPX track), whose
+    speed has no wheel-size error (the diagnosis then seeks no speedometer error).
     """
 
     time_s: np.ndarray
     speed_m_s: np.ndarray
     source: str
+    gnss: bool = False
 
     def at(self, t) -> np.ndarray:
         """Speed [m/s] at run times ``t`` [s], linear between fixes, NaN outside the trace."""
@@ -68,10 +71,11 @@ class SpeedProfile:
         return np.where((t < self.time_s[0] - 1.0) | (t > self.time_s[-1] + 1.0), np.nan, v)
 
 
-def check_speed_trace(time_s, speed_m_s, source: str, field: str = "speed") -> SpeedProfile:
+def check_speed_trace(time_s, speed_m_s, source: str, field: str = "speed", gnss: bool = False) -> SpeedProfile:
     """A :class:`SpeedProfile` from raw samples, or one clear line saying what is wrong.
 
     NaN speeds (between fixes) are dropped; the rest must be >= 0 with increasing times.
+    ``gnss``: as :class:`SpeedProfile`.
     """
     t = np.asarray(time_s, dtype=float)
     v = np.asarray(speed_m_s, dtype=float)
@@ -104,7 +108,7 @@ def check_speed_trace(time_s, speed_m_s, source: str, field: str = "speed") -> S
                              "speed trace times must increase strictly")
     if t.size < 2:
         raise FreqscootError(field, source, "speed trace needs at least 2 fixes")
-    return SpeedProfile(t, v, source)
+    return SpeedProfile(t, v, source, gnss)
 
 
 def parse_start_time(value):
@@ -157,7 +161,8 @@ def _read_gpx(path: Path, start_time, relative: bool = False) -> SpeedProfile:
         d = np.array([pts[i].distance_2d(pts[i - 1]) or 0.0 for i in range(1, len(pts))])
         mid = d / np.diff(t)
         v = np.interp(t, 0.5 * (t[1:] + t[:-1]), mid)
-    return check_speed_trace(t, v, path.name, "--speed")
+    # GPX is the GPS exchange format: its speeds are satellite navigation's, never a speedometer's.
+    return check_speed_trace(t, v, path.name, "--speed", gnss=True)
 
 
 def _pick(names, wanted, what: str, path: Path, exclude=("acc",)) -> str:

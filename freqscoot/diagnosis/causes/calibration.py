@@ -244,6 +244,14 @@ SPEED_RANGE = (0.75, 1.25)
 SPEED_TOLERANCE = 0.05
 #: Largest ``speed_tolerance`` [-] accepted: beyond ±40 % the run is mislabelled, not mis-measured.
 SPEED_TOLERANCE_MAX = 0.4
+#: ``speed_tolerance`` [-] of a GNSS speed (a GPX track by default; ``--speed-tolerance`` for a CSV of
+#: one): a phone's GNSS speed averaged over minutes is good to about 1 % (smartphone single-point
+#: positioning against a measuring wheel: errors under 0.65 m/min at 80-150 m/min; "Determination of
+#: Distance and Speed of Motion by the Standard Point Positioning based on Smartphone GNSS", 2023);
+#: 3 % leaves room for short rides and urban multipath (assumption). It is below SPEED_TOLERANCE, so
+#: no speed error is sought: a wheel-size setting, the error the default 25 % stands for, does not
+#: touch a GNSS speed.
+GNSS_SPEED_TOLERANCE = 0.03
 
 
 def speed_tolerance_of(record) -> float:
