@@ -12,7 +12,8 @@ kind                 what was done or found
 ``gap``              NaN/Inf runs or time gaps split the run; segments dropped (durations [s])
 ``tilt``             triaxial sensor projected on the gravity direction (tilt [deg])
 ``orientation``      projection on a given ``[orientation]`` (linear-acceleration records)
-``speed``            speed trace read, slow stretches excluded (speeds [km/h], shares [-])
+``speed``            speed trace read, slow stretches excluded (speeds [km/h], shares [-]); a GNSS
+                     track's speed taken as known (``speed_tolerance`` [-], by the diagnosis)
 ``offset``           a DC offset (gravity, bias) removed [m/s²]
 ``ignored``          columns/variables not used
 ``band``             the diagnosable band limited by the sample rate [Hz]
