@@ -78,7 +78,7 @@ def test_cli_speed_tolerance_refused_before_the_run_is_read(tmp_path, capsys):
     assert code == 2 and "--speed-tolerance = -0.1: must be within [0, 0.4]" in err and "Traceback" not in err
 
 
-def test_a_gpx_track_is_a_gnss_speed_and_a_csv_is_not(tmp_path):
+def test_a_gpx_track_is_a_gnss_speed_and_a_csv_is_not(tmp_path, capsys):
     pytest.importorskip("gpxpy")
     from freqscoot.measured import read_run
     from test_measured_rides import _gpx, _run_with_trace
@@ -86,9 +86,14 @@ def test_a_gpx_track_is_a_gnss_speed_and_a_csv_is_not(tmp_path):
     times = [f"2021-07-15T13:19:{s:02d}Z" for s in range(0, 8)]
     run, trace = _run_with_trace(tmp_path, _gpx(times), ".gpx", {"start_time": "2021-07-15T13:19:02Z"})
     assert read_run(run, speed=trace).speed_profile.gnss
+    from freqscoot.cli import main
+    assert main(["inspect", str(run), "--speed", str(trace)]) in (0, None)
+    assert "a GNSS track: diagnose takes it as known" in capsys.readouterr().out
     (tmp_path / "csv").mkdir()
     run, trace = _run_with_trace(tmp_path / "csv", "time [s],Speed [m/s]\n0,5\n1,5\n2,5\n3,5\n4,5\n")
     assert not read_run(run, speed=trace).speed_profile.gnss
+    main(["inspect", str(run), "--speed", str(trace)])
+    assert "GNSS track" not in capsys.readouterr().out
 
 
 def test_a_gnss_track_defaults_to_a_gnss_tolerance_and_says_so(slow_run):

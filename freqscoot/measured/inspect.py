@@ -97,8 +97,11 @@ def cmd_inspect(args) -> None:
           f"{len(ranges)} segment(s) (longest {max(b - a for a, b in ranges) / run.sample_rate_hz:.4g} s)")
     dist = run.speed_distribution
     if dist:
+        gnss = getattr(run.speed_profile, "gnss", False)
         print(f"speed: mean {dist['mean_kmh']:.1f} km/h, p10 {dist['p10_kmh']:.1f}, p90 {dist['p90_kmh']:.1f}, "
-              f"{dist['share_excluded']:.1%} excluded")
+              f"{dist['share_excluded']:.1%} excluded"
+              + ("; a GNSS track: diagnose takes it as known (no speedometer error sought; --speed-tolerance)"
+                 if gnss else ""))
     else:
         print(f"speed: {run.speed_kmh:g} km/h (sidecar)")
     print(f"operating point: {run.tire_pressure_bar:g} bar, {run.rider_mass_kg:g} kg")
