@@ -251,13 +251,14 @@ class Context:
         sizes += [len(roads)] if roads is not None else []
         B = max(sizes, default=1)
         x = np.ones(B) if speed_scale is None else np.broadcast_to(np.asarray(speed_scale, dtype=float), (B,))
-        if speed_scale is not None and model_of(self.flat(state.config)) == "enveloping":
+        flat = self.flat(state.config) if speed_scale is not None else None
+        if flat is not None and model_of(flat) == "enveloping":
             # The physical contact patches (short_wavelength = "enveloping") stay where the data put
             # them in frequency too: their lengths scale with the speed (the filter is in n = f/v),
             # as λ_min and the Gaussian patch do below. Unscaled, the patches' zeros moved with the
             # scanned speed and held it at the logged one (test bench, 18 km/h: a 20 % speed error
             # not found once the bench's patch was accepted).
-            s0 = overrides.get("enveloping_scale", self.flat(state.config).get("enveloping_scale", 1.0))
+            s0 = overrides.get("enveloping_scale", flat.get("enveloping_scale", 1.0))
             overrides = {**overrides, "enveloping_scale": np.asarray(s0, dtype=float) * x}
         v_member = np.broadcast_to(np.asarray(overrides.get("speed_kmh", state.speed_m_s * 3.6), dtype=float),
                                    (B,)) / 3.6 * x
