@@ -82,3 +82,27 @@ def test_clean_bench_run_at_12_kmh_gets_no_speed_error():
     # speed ratio 0.945 beat 0.802 m of geometry by a quasi-likelihood ratio of 96 against 15.8).
     g, res, _ = run_bench(214, (), intervals=False, speed_kmh=12.0)
     assert "speed_mismatch" not in [f["cause"] for f in res["findings"]], g["narrow_findings"]
+
+
+def test_the_rides_shared_speed_is_not_named_against_a_calibrated_wheelbase():
+    # The joint diagnosis's shared speed follows the single-run rule: two own-model rides 6 % slower
+    # than logged (seeds 0 and 1) share a speed ratio of 0.94 against the model's own wheelbase;
+    # with the wheelbase a calibration (0.79 m) the equivalent 0.84 m lies inside the given model's
+    # plausible range, and no shared speed error is fitted.
+    from freqscoot.diagnosis.acceptance import speed_ratios
+    from freqscoot.diagnosis.joint import _shared_speed
+    from freqscoot.diagnosis.road_level import Context, operating_config
+    from freqscoot.diagnosis.spectra import BAND_HZ, RESOLUTION_HZ, measured_spectra
+    from freqscoot.identification.synthetic import reference_run
+
+    case, ctxs, states = "paper-2.5bar-23kmh", [], []
+    for seed in (0, 1):
+        run = reference_run(case, {"speed_kmh": 23.0 * 0.94}, seed, 60.0, 1000.0)
+        ctx = Context(measured_spectra(run.channels, run.sample_rate_hz, band=BAND_HZ, resolution_hz=RESOLUTION_HZ),
+                      {}, run, speed_ratios(run))
+        ctxs.append(ctx)
+        states.append(ctx.fit_level(ctx.initial_state(operating_config(case, run))))
+    shared = _shared_speed(ctxs, states, [])
+    assert shared is not None and shared[1]["speed_ratio"] == pytest.approx(0.94, abs=0.01)
+    calibrated = [c.fit_level(s.with_(config=s.config.replace(wheelbase_m=0.79))) for c, s in zip(ctxs, states)]
+    assert _shared_speed(ctxs, calibrated, []) is None

@@ -70,7 +70,7 @@ from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, scan_parameter,
-                                 speed_range, speed_scaled, speed_tolerance_of)
+                                 speed_against_wheelbase, speed_range, speed_scaled, speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
@@ -78,6 +78,7 @@ from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
 from .expected import Lines, ModelState
 from .road_level import road_summary
+from .significance import chi2_threshold, per_test_alpha
 from .spectra import BAND_HZ, BIN_CORRELATION, RESOLUTION_HZ
 
 #: Largest relative spread [-] of the rides' frequencies about their median that counts as
@@ -193,6 +194,12 @@ def _shared_speed(ctxs, states, starts):
     fine = np.linspace(grid[i - 1], grid[i + 1], 9)
     x = float(fine[int(np.argmin(pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=fine))[1]))])
     new = [speed_scaled(c, s, x) for c, s in zip(ctxs, states)]
+    # Not the wheelbase (the single-run rule, pooled): the scan's independent speeds are the ride
+    # with the most ripple periods in its band.
+    n_ind = max(max(1.0, 2 * c.f[-1] * float(s.config["wheelbase_m"]) / s.speed_m_s * (1 / rng[0] - 1 / rng[1]))
+                for c, s in zip(ctxs, states))
+    if speed_against_wheelbase(ctxs, states, new, x, chi2_threshold(1, per_test_alpha("speed_mismatch", n_ind))) is None:
+        return None
     return new, {"speed_ratio": x}, 1, [s.speed_m_s / float(s.config["wheelbase_m"]) for s in new]
 
 
@@ -508,7 +515,9 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
         rides_found = sorted(found[cause])
         if res is None:
             not_shared.append({"cause": cause, "rides": rides_found,
-                               "reason": "the shared fit ends on the edge of the plausible range"})
+                               "reason": "the shared fit ends on the edge of the plausible range"
+                               + (", or a wheelbase inside its plausible range explains the ripple as well"
+                                  if cause == "speed_mismatch" else "")})
             continue
         sc = _score(ctxs, states, res, found[cause])
         worse = [i for i, x in enumerate(sc["delta_chi2_per_ride"]) if not x > 0]

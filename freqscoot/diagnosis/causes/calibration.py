@@ -325,39 +325,10 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     lr = (chi0 - chi1) / dispersion
     if not lr > thr:
         return None
-    # The ripple sees v/p only: the same spacing is the logged speed on a wheelbase p/x. Said in the
-    # finding, with the wheelbase's plausible range (frame_mismatch), so that a scooter whose wheelbase
-    # differs from the model's is not read as a wrong speed log without a word.
-    # The plausible range is the scooter's against the model as the user gave it, whatever a
-    # calibration has done to the wheelbase since.
-    base = ctx.base_config or state.config
-    wb_lo, wb_hi = (float(base["wheelbase_m"]) * r
-                    for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
-    wb = p / x
-    inside = wb_lo <= wb <= wb_hi
-    lr_wb = None
-    if inside and float(base["wheelbase_m"]) != p:
-        # The wheelbase is itself a calibration (frame_mismatch): the model's geometry is a fitted
-        # stand-in for the data's frame, so its dynamics cannot tell the ripple's delay from the
-        # speed. With the road's features held in frequency (λ_min, the patches, the long-wave
-        # break scale with the speed), the speed then differs from a plausible delay p/(x·v) only
-        # in the road's level, which is re-fitted: nothing but the spacing sees it. Clean test-bench
-        # run at 12 km/h (seed 214): the wheelbase calibrated to 0.758 m (bench 0.782) for the
-        # dynamics, then a speed ratio 0.945 (delay 0.802 m) beat the logged speed on 0.802 m of
-        # geometry by a quasi-likelihood ratio of 96 against 15.8: a speed error that was not there.
+    wbx = speed_against_wheelbase([ctx], [state], [new], x, thr)
+    if wbx is None:
         return None
-    if inside:
-        # A speed error is named only where the data show the speed, not just the ripple: beyond the
-        # spacing, the speed moves the road's level and its speed-scaled shape (G_d(f/v)/v). Where the
-        # logged speed on that plausible wheelbase explains the data about as well (quasi-likelihood
-        # ratio of the speed over it below the cause's own threshold), the ripple's misfit is the
-        # frame's calibration (frame_mismatch: wheelbase), not a narrow cause: 33 of 565 public phone
-        # rides with a GNSS speed (±3 %) named a speed error of median +6.5 %, a wheelbase of 0.751 m,
-        # where 92 others calibrated the wheelbase itself (docs/real-rides.md).
-        alt = ctx.fit_level(state.with_(config=state.config.replace(wheelbase_m=float(wb))))
-        lr_wb = (ctx.chi2(alt) - chi1) / dispersion
-        if not lr_wb > thr:
-            return None
+    wb, wb_lo, wb_hi, inside, lr_wb = wbx
     statement = (f"the wheelbase ripple's spacing v/p is {100 * (x - 1):+.1f} % off the model's: a speed of "
                  f"{v0 * x:.3g} km/h, not the logged {v0:.3g} km/h, or at the logged speed a wheelbase of "
                  f"{wb:.3f} m instead of {p:.3g} m (the ripple alone cannot tell them apart; "
@@ -373,6 +344,54 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
                       "likelihood_ratio_over_equivalent_wheelbase": lr_wb,
                       "wheelbase_plausible_range_m": [wb_lo, wb_hi], "equivalent_wheelbase_plausible": inside,
                       "statement": statement})
+
+
+def speed_against_wheelbase(ctxs, states, news, x: float, threshold: float):
+    """Whether a speed ratio ``x`` [-] (true/logged) fitted on the rides ``ctxs`` at ``states``
+    (``news``: those states at the fitted speed, road level refitted) is a speed error rather than
+    the wheelbase: ``(wb [m], plausible lo [m], hi [m], inside, quasi-likelihood ratio over wb or
+    None)``, or None where the wheelbase explains it. One run is a one-element list
+    (:func:`fit_speed_mismatch`); several rides of one scooter share the test
+    (:mod:`freqscoot.diagnosis.joint`), their misfits pooled.
+
+    The ripple sees v/p only: the same spacing is the logged speed on a wheelbase wb = p/x. The
+    plausible range of wb is the scooter's against the model as the user gave it
+    (``frame_mismatch``'s ±7 % of the given wheelbase), whatever a calibration has done to the
+    wheelbase since. Declined (None):
+
+    * where wb lies inside it and the wheelbase is already a calibration (the model's ≠ the given
+      one): the model's geometry is then a fitted stand-in for the data's frame, so its dynamics
+      cannot tell the ripple's delay from the speed. With the road's features held in frequency
+      (λ_min, the patches, the long-wave break scale with the speed), the speed then differs from
+      a plausible delay p/(x·v) only in the road's level, which is re-fitted: nothing but the
+      spacing sees it. Clean test-bench run at 12 km/h (seed 214): the wheelbase calibrated to
+      0.758 m (bench 0.782) for the dynamics, then a speed ratio 0.945 (delay 0.802 m) beat the
+      logged speed on 0.802 m of geometry by a quasi-likelihood ratio of 96 against 15.8: a speed
+      error that was not there;
+    * where wb lies inside it and the logged speed on that wheelbase explains the data about as
+      well (quasi-likelihood ratio of the speed over it, pooled over the rides, not above
+      ``threshold``): beyond the spacing, the speed moves the road's level and its speed-scaled
+      shape (G_d(f/v)/v), and only where the data show that is it the speed. Otherwise the
+      ripple's misfit is the frame's calibration (``frame_mismatch``: wheelbase), not a narrow
+      cause: 33 of 565 public phone rides with a GNSS speed (±3 %) named a speed error of median
+      +6.5 %, a wheelbase of 0.751 m, where 92 others calibrated the wheelbase itself
+      (docs/real-rides.md).
+    """
+    base = ctxs[0].base_config or states[0].config
+    p = float(states[0].config["wheelbase_m"])
+    wb_lo, wb_hi = (float(base["wheelbase_m"]) * r
+                    for r in next(rng for q, _, rng, _ in PARAMETERS["frame_mismatch"] if q == "wheelbase_m"))
+    wb = p / x
+    inside = wb_lo <= wb <= wb_hi
+    if not inside:
+        return wb, wb_lo, wb_hi, False, None
+    if any(float(s.config["wheelbase_m"]) != float(base["wheelbase_m"]) for s in states):
+        return None
+    chi1 = sum(c.chi2(n) for c, n in zip(ctxs, news))
+    dispersion = quasi_dispersion(chi1, sum(c.n_eff for c in ctxs), 1)
+    alt = sum(c.chi2(c.fit_level(s.with_(config=s.config.replace(wheelbase_m=float(wb))))) for c, s in zip(ctxs, states))
+    lr_wb = (alt - chi1) / dispersion
+    return (wb, wb_lo, wb_hi, True, lr_wb) if lr_wb > threshold else None
 
 
 #: Causes whose finding is a calibrated model parameter (they get an interval).
