@@ -518,3 +518,28 @@ def test_a_column_empty_in_every_row_is_named(tmp_path):
     p.write_text("time_s,speed_kmh\n" + "".join(f"{k},\n" for k in range(20)))
     with pytest.raises(FreqscootError, match="is the column 'speed_kmh' empty in every row"):
         read_text_table(p, what="speed", field="--speed")
+
+
+def test_a_declared_rate_off_the_clock_is_refused_with_a_fix_that_works(tmp_path):
+    # A phone's nominal rate is not its clock's (200 Hz declared, 197.8 Hz recorded): the error says
+    # what to do, and what it says is accepted.
+    path = write_run(tmp_path, sim_columns(), {**SIM_META, "sample_rate_hz": FS * 1.015})
+    with pytest.raises(FreqscootError) as err:
+        read_run(path)
+    assert err.value.field == "sample_rate_hz" and "leave" in str(err.value)
+    meta = dict(SIM_META)
+    del meta["sample_rate_hz"]
+    assert read_run(write_run(tmp_path, sim_columns(), meta, name="NORATE")).sample_rate_hz == pytest.approx(FS)
+
+
+def test_a_jittery_clock_off_its_declared_rate_is_refused_with_fixes_that_work(tmp_path):
+    # The jittery-clock path (a phone's): the rate it suggests for --fs is accepted.
+    cols = sim_columns()
+    cols["time_s"] = cols["time_s"] + np.random.default_rng(1).uniform(-2e-4, 2e-4, N)
+    path = write_run(tmp_path, cols, {**SIM_META, "sample_rate_hz": 1015.0})
+    with pytest.raises(FreqscootError) as err:
+        read_run(path)
+    msg = str(err.value)
+    assert err.value.field == "sample_rate_hz" and "leave it out" in msg
+    fs = float(msg.split("give --fs ")[1].split()[0])
+    assert read_run(path, fs=fs).sample_rate_hz == pytest.approx(fs)

@@ -272,7 +272,8 @@ def check_sample_rate(
             "sample_rate_hz",
             declared_hz,
             f"disagrees with the {name} column ({measured:.6g} Hz from {time_s.size} samples over "
-            f"{time_s[-1] - time_s[0]:.6g} s, {mismatch:.2%} off, allowed {tolerance:.0%}); fix the sidecar or the time column",
+            f"{time_s[-1] - time_s[0]:.6g} s, {mismatch:.2%} off, allowed {tolerance:.0%}); fix the time column or leave "
+            "sample_rate_hz out of the sidecar (the time column then gives the rate)",
         )
     return float(measured), [
         f"sample_rate_hz: sidecar says {declared_hz:g} Hz, {name} gives {measured:.6g} Hz ({mismatch:.2%}); using {name}"

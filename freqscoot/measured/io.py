@@ -954,7 +954,8 @@ def read_run(
             if mismatch > 0.01:
                 raise FreqscootError("sample_rate_hz", declared_rate,
                                      f"disagrees with the {time_label} column ({rate_in:.6g} Hz mean over the "
-                                     f"segments, {mismatch:.2%} off, allowed 1%); fix the sidecar or give --fs")
+                                     f"segments, {mismatch:.2%} off, allowed 1%); leave it out of the sidecar (the "
+                                     f"clock gives the rate) or give --fs {_round_up(rate_in, 4, down=True):g} or lower")
         for col in factors:
             sel = np.concatenate([raw[col][a:b] for a, b in segments])
             channel_notes += check_clipping(f"{labels[_loc_of(mapping, col)]}" if len(mapping[_loc_of(mapping, col)]) == 1
@@ -1070,11 +1071,12 @@ def read_run(
     return run
 
 
-def _round_up(x: float, digits: int = 3) -> float:
-    """``x`` > 0 rounded up to ``digits`` significant digits (a lower bound printed as it is met:
-    "at least 0.1 Hz" for 0.10001 Hz read as a rate that fails)."""
+def _round_up(x: float, digits: int = 3, *, down: bool = False) -> float:
+    """``x`` > 0 rounded up (``down``: down) to ``digits`` significant digits: a bound printed as
+    it is met ("at least 0.1 Hz" for 0.10001 Hz read as a rate that fails; "197.7 or lower" for a
+    clock of 197.767 Hz)."""
     scale = 10.0 ** (digits - 1 - math.floor(math.log10(x)))
-    return math.ceil(x * scale) / scale
+    return (math.floor if down else math.ceil)(x * scale) / scale
 
 
 def _slow_text(slow: np.ndarray, no_speed: np.ndarray, profile) -> str:
