@@ -218,3 +218,29 @@ def test_inspect_gives_a_header_less_column_the_sidecar_s_unit(tmp_path):
     (tmp_path / "imu.toml").write_text(tomli_w.dumps(meta))
     lines = "\n".join(_layout_lines(run))
     assert "column 'gz': unit rad/s ([gyro] default)" in lines and "column 'ax': unit m/s² (default)" in lines
+
+
+def test_inspect_names_the_time_column_and_the_units_the_reader_uses(tmp_path):
+    """``inspect`` showed ``unit -`` for a time column the sidecar's ``[units] time = "ms"`` reads in
+    ms, and the header's ``v`` for a channel the sidecar's ``[units] deck = "g"`` reads in g; and it
+    did not say which column is the clock."""
+    from freqscoot.measured import read_run
+    from freqscoot.measured.inspect import _layout_lines
+
+    run = tmp_path / "r.csv"
+    run.write_text("time,deck [V],handlebar\n" + "".join(f"{2 * k},{0.1 * (-1) ** k},{(-1) ** (k // 2)}\n"
+                                                        for k in range(600)))
+    meta = {"speed_kmh": 20.0, "tire_pressure_bar": 2.5, "rider_mass_kg": 75.0, "units": {"time": "ms", "deck": "g"}}
+    (tmp_path / "r.toml").write_text(tomli_w.dumps(meta))
+    lines = _layout_lines(run)
+    assert "  column 'time' (time column): unit ms (sidecar units.time), 0 .. 1198" in lines
+    assert any(ln.startswith("  column 'deck [V]': unit g (sidecar units.deck); the header's 'v' is not read")
+               for ln in lines)
+    assert "  column 'handlebar': unit m/s² (default), -1 .. 1" in lines
+    # What it says is what the reader does: the clock in ms (500 Hz), the deck in g.
+    r = read_run(run)
+    assert r.sample_rate_hz == pytest.approx(500.0)
+    assert np.max(np.abs(r.channels["deck"])) == pytest.approx(0.1 * 9.80665, rel=1e-6)
+    meta["units"].pop("time")
+    (tmp_path / "r.toml").write_text(tomli_w.dumps(meta))
+    assert "  column 'time' (time column): unit s (default), 0 .. 1198" in _layout_lines(run)

@@ -17,7 +17,7 @@ from ..files import missing_input
 
 
 def _layout_lines(path: Path, meta: str | None = None) -> list[str]:
-    from .formats import app_layout, header_unit, read_text_table
+    from .formats import app_layout, read_text_table
     from .io import NO_HEADER_HINT, read_sidecar
 
     if path.suffix.lower() not in (".csv", ".txt"):
@@ -34,12 +34,51 @@ def _layout_lines(path: Path, meta: str | None = None) -> list[str]:
     layout = app_layout(table.columns)
     if layout:
         lines.append(f"layout: {layout}")
+    time_name = _time_name(sidecar, table.columns, path)
     for name, col in table.columns.items():
-        unit = header_unit(name)
         finite = col[col == col] if col.dtype.kind == "f" else col
         rng = _range_text(float(finite.min()), float(finite.max())) if finite.size else "no finite value"
-        lines.append(f"  column {name!r}: unit {unit or _sidecar_unit(sidecar, meta_path, path, name)}, {rng}")
+        role = " (time column)" if name == time_name else ""
+        lines.append(f"  column {name!r}{role}: unit {_unit_text(sidecar, meta_path, path, name, bool(role))}, {rng}")
     return lines
+
+
+def _time_name(sidecar: dict, columns: dict, path: Path) -> str | None:
+    """The column the reader takes as the run's clock, or None (none, or one it refuses: reading
+    the run then says why)."""
+    from ..errors import FreqscootError
+    from .io import _time_column
+
+    try:
+        return _time_column(sidecar, columns, path.name)
+    except FreqscootError:
+        return None
+
+
+def _unit_text(sidecar: dict, meta_path: Path, path: Path, name: str, is_time: bool) -> str:
+    """The unit a column is read in, as the reader decides it, with where it comes from: the
+    header's; for the time column the sidecar's ``[units]`` entry or seconds (the default); for a
+    column whose header states no unit, or one that is no acceleration unit where the sidecar gives
+    the channel's (which the reader then uses), :func:`_sidecar_unit`."""
+    from .formats import acceleration_factor, base_name, header_unit, time_factor
+    from .io import _time_unit
+
+    stated = header_unit(name)
+    if is_time:
+        if time_factor(name) is not None:
+            return stated
+        spec = sidecar.get("units")
+        key = next((k for k in (name, base_name(name)) if isinstance(spec, dict) and k in spec), None)
+        if key is not None and _time_unit(sidecar, name) is not None:
+            return f"{spec[key]} (sidecar units.{key})"
+        return "s (default)"
+    if stated is None:
+        return _sidecar_unit(sidecar, meta_path, path, name)
+    if acceleration_factor(stated) is None:
+        given = _sidecar_unit(sidecar, meta_path, path, name)
+        if "(sidecar " in given:
+            return f"{given}; the header's {stated!r} is not read"
+    return stated
 
 
 def _sidecar_unit(sidecar: dict, meta_path: Path, path: Path, name: str) -> str:
