@@ -259,7 +259,9 @@ def test_samples_outside_a_short_speed_trace_are_not_called_slow(tmp_path):
     run = read_run(csv, speed=trace)
     (gap,) = [n for n in run.notes if n.kind == "gap"]
     assert "below 6 km/h" not in gap
-    assert "outside the speed trace's time span (0-4 s on the run's clock)" in gap
+    # The note says the 1 s the trace's end fix is held for, which the usable span shows.
+    assert ("more than 1 s outside the speed trace's time span (0-4 s on the run's clock; within 1 s of its ends "
+            "they take the end fix's speed)") in gap
     assert gap.numbers["usable_s"] == pytest.approx(5.0, abs=0.01)     # 0-4 s + 1 s of tolerance
     assert run.speed_stats["share_excluded"] == pytest.approx(0.5, abs=0.01)
 

@@ -745,7 +745,7 @@ def read_run(
     from freqscoot.measured.clocks import (GAP_INTERVALS, KEEP_RATE, MAX_STEPS_BACK, clock_statistics, find_segments,
                                            quantised_clock, resample_segments, steps_back)
     from freqscoot.measured.notes import Note, kind_of, note
-    from freqscoot.measured.speed import MIN_SPEED_KMH, speed_statistics
+    from freqscoot.measured.speed import MIN_SPEED_KMH, TRACE_HOLD_S, speed_statistics
     from freqscoot.measured.gyro import read_gyro
 
     data_path = Path(path)
@@ -871,14 +871,14 @@ def read_run(
         # The span of the samples with values: a last row cut off mid-write (a stamp of its first
         # digits, no values) made it "the run's 0--690217 s", and the trace another ride's.
         tt = time_s[valid] if valid.any() else time_s[finite_t]
-        if tt.size and (profile.time_s[-1] < tt.min() - 1.0 or profile.time_s[0] > tt.max() + 1.0):
+        if tt.size and (profile.time_s[-1] < tt.min() - TRACE_HOLD_S or profile.time_s[0] > tt.max() + TRACE_HOLD_S):
             # Not "nothing usable": the trace is of another ride or on another clock.
             raise FreqscootError("--speed" if speed is not None else "speed", profile.source,
                                  f"its time span {profile.time_s[0]:.6g}-{profile.time_s[-1]:.6g} s does not overlap "
                                  f"the run's {tt.min():.6g}-{tt.max():.6g} s (on the run's clock): a trace of another "
                                  "ride, or on another clock")
         v_raw = profile.at(np.where(finite_t, time_s, 0.0))
-        # Excluded: below walking pace, or without a speed (more than 1 s outside the trace's span);
+        # Excluded: below walking pace, or without a speed (more than TRACE_HOLD_S outside the trace's span);
         # the second were counted as "below 6 km/h" (a trace cut short).
         slow = valid & ~(v_raw >= MIN_SPEED_KMH / 3.6)
         no_speed = slow & np.isnan(v_raw)
@@ -1082,13 +1082,14 @@ def _round_up(x: float, digits: int = 3, *, down: bool = False) -> float:
 def _slow_text(slow: np.ndarray, no_speed: np.ndarray, profile) -> str:
     """The samples a speed trace excluded, as a note says them: below walking pace, and (apart)
     those without a speed, outside the trace's time span."""
-    from freqscoot.measured.speed import MIN_SPEED_KMH
+    from freqscoot.measured.speed import MIN_SPEED_KMH, TRACE_HOLD_S
 
     below = int(slow.sum() - no_speed.sum())
     parts = [f"{below} sample(s) below {MIN_SPEED_KMH:g} km/h"] if below or not no_speed.any() else []
     if no_speed.any():
-        parts.append(f"{int(no_speed.sum())} sample(s) outside the speed trace's time span "
-                     f"({profile.time_s[0]:.6g}-{profile.time_s[-1]:.6g} s on the run's clock)")
+        parts.append(f"{int(no_speed.sum())} sample(s) more than {TRACE_HOLD_S:g} s outside the speed trace's "
+                     f"time span ({profile.time_s[0]:.6g}-{profile.time_s[-1]:.6g} s on the run's clock; within "
+                     f"{TRACE_HOLD_S:g} s of its ends they take the end fix's speed)")
     return ", ".join(parts)
 
 

@@ -50,6 +50,11 @@ _TIME_NAMES = ("time", "time_s", "t", "seconds_elapsed", "timestamp")
 _SPEED_NAMES = ("speed", "velocity", "speed_kmh", "speed_m_s", "v")
 
 
+#: How far [s] beyond a speed trace's first and last fix a run sample still takes that fix's speed:
+#: one fix interval of a 1 Hz GNSS receiver, the common rate (a run starts and ends between fixes).
+TRACE_HOLD_S = 1.0
+
+
 @dataclass(frozen=True, eq=False)
 class SpeedProfile:
     """A speed trace on the run's clock.
@@ -65,10 +70,11 @@ class SpeedProfile:
     gnss: bool = False
 
     def at(self, t) -> np.ndarray:
-        """Speed [m/s] at run times ``t`` [s], linear between fixes, NaN outside the trace."""
+        """Speed [m/s] at run times ``t`` [s], linear between fixes, the end fix's within
+        :data:`TRACE_HOLD_S` beyond either end, NaN further out."""
         t = np.asarray(t, dtype=float)
         v = np.interp(t, self.time_s, self.speed_m_s)
-        return np.where((t < self.time_s[0] - 1.0) | (t > self.time_s[-1] + 1.0), np.nan, v)
+        return np.where((t < self.time_s[0] - TRACE_HOLD_S) | (t > self.time_s[-1] + TRACE_HOLD_S), np.nan, v)
 
 
 def check_speed_trace(time_s, speed_m_s, source: str, field: str = "speed", gnss: bool = False) -> SpeedProfile:
