@@ -336,8 +336,39 @@ def _warning_printer():
 _BAD_PATH_ERRNOS = (errno.ENAMETOOLONG, errno.ENOTDIR)
 
 
+def _subcommand_parser(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The (sub)parser of the subcommand ``args`` chose: ``freqscoot config show``'s, not the top one."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            name = getattr(args, action.dest, None)
+            if name in action.choices:
+                return _subcommand_parser(action.choices[name], args)
+    return parser
+
+
+def unrecognized_message(parser: argparse.ArgumentParser, extra) -> str:
+    """``unrecognized arguments: …`` with the nearest option of ``parser`` for each unknown one
+    (``--fmn`` → ``--fmin``), as the sidecar's unknown keys get one."""
+    import difflib
+
+    options = [o for a in parser._actions for o in a.option_strings if o.startswith("--")]
+    hints = []
+    for arg in extra:
+        if arg.startswith("--"):
+            near = difflib.get_close_matches(arg.split("=", 1)[0], options, n=1, cutoff=0.6)
+            if near:
+                hints.append(f"{near[0]} for {arg.split('=', 1)[0]}")
+    return f"unrecognized arguments: {' '.join(extra)}" + (f"; did you mean {', '.join(hints)}?" if hints else "")
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    ap = build_parser()
+    # An unknown option is reported by the subcommand it was given to (its name and its --help,
+    # with the nearest option it has), not by the top-level parser, whose help lists no options.
+    args, extra = ap.parse_known_args(argv)
+    if extra:
+        sub = _subcommand_parser(ap, args)
+        sub.error(unrecognized_message(sub, extra))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always", FreqscootWarning)

@@ -361,3 +361,18 @@ def test_calibrate_run_json_suffix_before_any_work(tmp_path):
             "--out", str(tmp_path / "new.toml"), "--json", str(tmp_path))
     assert r.returncode == 2 and "is a directory; give a file name" in r.stderr, r.stderr
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("args,prog,hint", [
+    (("psd", "--config", "paper-2.5bar-23kmh", "--csv", "x.csv", "--fmn", "3"), "freqscoot psd", "--fmin for --fmn"),
+    (("config", "show", "paper-2.5bar-23kmh", "--jsn"), "freqscoot config show", "--json for --jsn"),
+    (("modes", "--config", "paper-2.5bar-23kmh", "--bogus"), "freqscoot modes", None),
+])
+def test_an_unknown_option_is_the_subcommand_s_error_with_the_nearest_option(tmp_path, args, prog, hint):
+    # Reported by the top-level parser, it read "freqscoot: error: unrecognized arguments: --fmn 3
+    # (see `freqscoot --help`)", whose help lists no options, and offered no near option.
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2 and r.stdout == "" and not list(tmp_path.iterdir())
+    (line,) = r.stderr.splitlines()
+    assert line.startswith(f"{prog}: error: unrecognized arguments: ") and f"(see `{prog} --help`)" in line
+    assert (f"did you mean {hint}?" in line) if hint else "did you mean" not in line
