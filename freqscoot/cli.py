@@ -192,7 +192,7 @@ def _print_sensitivity(args) -> None:
 
 def cmd_calibrate(args) -> None:
     from .files import check_not_input, check_suffix, write_text
-    from .model.calibrate import calibrate, parse_free, parse_target
+    from .model.calibrate import TOLERANCE, calibrate, parse_free, parse_target
 
     # Both forms write a configuration: the same suffix check, before any work (the mode-target
     # form wrote TOML to any name, e.g. --out new.txt; --run checked it on its own).
@@ -210,10 +210,15 @@ def cmd_calibrate(args) -> None:
     write_text(args.out, res.config.to_toml(), field="--out")
     for label, f in targets.items():
         got = res.achieved[label]
-        print(f"{label:<12} target {f:8.3f} Hz  model {got:8.3f} Hz  {'met' if res.met[label] else 'NOT MET'}")
+        model = "model   absent" if got is None else f"model {got:8.3f} Hz ({100 * (got / f - 1):+.1f} %)"
+        print(f"{label:<12} target {f:8.3f} Hz  {model}  "
+              f"{'met' if res.met[label] else 'NOT MET'} (within {100 * TOLERANCE:g} %)")
     for p, v in res.free.items():
         lo, hi = res.bounds[p]
-        print(f"{p:<34} = {v:.6g}   (bounds {lo:g} .. {hi:g})")
+        # A parameter on a bound is where the fit stopped, not where the targets are best met.
+        edge = ("; at its lower bound" if v <= lo + 1e-3 * (hi - lo) else
+                "; at its upper bound" if v >= hi - 1e-3 * (hi - lo) else "")
+        print(f"{p:<34} = {v:.6g}   (bounds {lo:g} .. {hi:g}{edge})")
     print(f"{res.message}; wrote {args.out}", file=sys.stderr)
     if not res.success:
         sys.exit(1)

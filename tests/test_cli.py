@@ -376,3 +376,14 @@ def test_an_unknown_option_is_the_subcommand_s_error_with_the_nearest_option(tmp
     (line,) = r.stderr.splitlines()
     assert line.startswith(f"{prog}: error: unrecognized arguments: ") and f"(see `{prog} --help`)" in line
     assert (f"did you mean {hint}?" in line) if hint else "did you mean" not in line
+
+
+def test_calibrate_says_its_tolerance_and_a_parameter_stopped_on_its_bound(tmp_path):
+    # 4.565 Hz against a 4.5 Hz pitch target, the inertia on its 3 kg·m² bound, was printed as
+    # "met" with no tolerance and no word of the bound.
+    r = run("calibrate", "--config", "paper-2.5bar-23kmh", "--target", "pitch=4.5", "--free",
+            "frame.pitch_inertia_kgm2", "--out", str(tmp_path / "cal.toml"))
+    got = {m.label: m.frequency_hz for m in fs.modes(fs.load_config(tmp_path / "cal.toml"))}["pitch"]
+    assert abs(got / 4.5 - 1) > 0.005                      # the bound holds it off the target
+    assert r.returncode == 0 and "met (within 2 %)" in r.stdout and f"({100 * (got / 4.5 - 1):+.1f} %)" in r.stdout
+    assert "(bounds 0.3 .. 3; at its upper bound)" in r.stdout and "within 2 %" in r.stderr

@@ -139,7 +139,7 @@ def calibrate(config, targets: dict, free: dict) -> CalibrationResult:
     achieved = {k: got.get(k) for k in targets}
     met = {k: (v is not None and abs(v / targets[k] - 1) <= TOLERANCE) for k, v in achieved.items()}
     at_bound = [p for p, x in zip(paths, best.x) if x < 1e-6 or x > 1 - 1e-6]
-    msg = "all targets met" if all(met.values()) else (
+    msg = f"all targets met (within {100 * TOLERANCE:g} %)" if all(met.values()) else (
         "not met: " + ", ".join(f"{k} {achieved[k]:.2f} Hz vs {targets[k]:g} Hz" for k in targets if not met[k]))
     if at_bound:
         msg += "; at a bound: " + ", ".join(at_bound)
