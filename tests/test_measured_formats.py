@@ -144,7 +144,7 @@ def test_inspect_prints_what_would_be_read(tmp_path, capsys):
                    "channels": {"AccX": "deck", "AccY": "deck", "AccZ": "deck"}})
     assert main(["inspect", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "column 'TimestampAcc [ns]': unit ns" in out and "rate: 500 Hz" in out and "note [tilt]" in out
+    assert "column 'TimestampAcc [ns]' (time column): unit ns" in out and "rate: 500 Hz" in out and "note [tilt]" in out
 
 
 # --- fuzzing: any corruption ends in a one-line FreqscootError, never a traceback ---------------------

@@ -543,3 +543,28 @@ def test_a_jittery_clock_off_its_declared_rate_is_refused_with_fixes_that_work(t
     assert err.value.field == "sample_rate_hz" and "leave it out" in msg
     fs = float(msg.split("give --fs ")[1].split()[0])
     assert read_run(path, fs=fs).sample_rate_hz == pytest.approx(fs)
+
+
+@pytest.mark.parametrize("extra,needle", [
+    ('units = "g"\n[units]\ntime_s = "s"\n', "'units' is both a value and the table [units] on line"),
+    ("speed_kmh = 12.0\n", "speed_kmh is given twice (line"),
+])
+def test_a_key_given_twice_is_said_to_be(tmp_path, extra, needle):
+    # It read "invalid TOML (Cannot overwrite a value (at line 10, column 7))" and nothing more; the
+    # sidecar's comments offer both `units = "g"` and a [units] table.
+    data = write_run(tmp_path, sim_columns(), meta=None)
+    data.with_suffix(".toml").write_text(tomli_w.dumps(SIM_META) + extra)
+    with pytest.raises(FreqscootError, match="invalid TOML") as err:
+        read_run(data)
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_an_empty_gnss_log_points_to_the_sidecar_speed(tmp_path):
+    # A phone's GNSS log of a ride without a fix is a header alone; the ride reads with a speed_kmh.
+    data = write_run(tmp_path, sim_columns())
+    gnss = tmp_path / "S_GNSS.csv"
+    gnss.write_text("TimestampGNSS [ns];Speed [m/s];\n")
+    with pytest.raises(FreqscootError) as err:
+        read_run(data, speed=gnss)
+    assert err.value.field == "--speed" and "Give the speed as speed_kmh in the sidecar and leave --speed out" in str(err.value)
+    assert read_run(data).speed_kmh == SIM_META["speed_kmh"]

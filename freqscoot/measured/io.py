@@ -256,7 +256,7 @@ def read_sidecar(path: str | PathLike) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise FreqscootError("meta", str(path), f"invalid TOML ({' '.join(str(exc).split())})"
-                             f"{_bare_key_hint(text, str(exc))}") from None
+                             f"{_bare_key_hint(text, str(exc)) or _twice_hint(text, str(exc))}") from None
 
 
 def _bare_key_hint(text: str, message: str) -> str:
@@ -271,6 +271,25 @@ def _bare_key_hint(text: str, message: str) -> str:
         return ""
     return f'; a key that is more than letters, digits, _ and - (a column name): write it in quotes: ' \
         f'"{bare.group(1)}" ={bare.group(2)}'
+
+
+def _twice_hint(text: str, message: str) -> str:
+    """What to write when a TOML error is a key given twice, else "": a value and a table of one
+    name (``units = "g"`` and ``[units] time = "ms"``, as the sidecar's comments offer both) or two
+    values of one key."""
+    at = re.search(r"Cannot overwrite a value \(at line (\d+)", message)
+    lines = text.splitlines()
+    if at is None or not 0 < int(at.group(1)) <= len(lines):
+        return ""
+    line = lines[int(at.group(1)) - 1].strip()
+    table = re.fullmatch(r"\[\s*([A-Za-z0-9_-]+)\s*\]", line)
+    if table is not None:
+        name = table.group(1)
+        default = ' (for units: its default = "g" in the table)' if name == "units" else ""
+        return (f"; {name!r} is both a value and the table [{name}] on line {at.group(1)}: give it once, "
+                f"as the table{default}")
+    key = re.match(r"""^\s*("[^"]*"|'[^']*'|[A-Za-z0-9_.-]+)\s*=""", line)
+    return f"; {key.group(1)} is given twice (line {at.group(1)}): keep one" if key else ""
 
 
 def sidecar_inputs(meta: str | PathLike) -> list[Path]:
@@ -669,7 +688,15 @@ def _speed_trace(sidecar, columns, mapping, time_raw, origin_s, speed_file):
     from freqscoot.measured.speed import check_speed_trace, read_speed_file
 
     if speed_file is not None:
-        return read_speed_file(speed_file, clock_origin_s=origin_s, start_time=sidecar.get("start_time"))
+        try:
+            return read_speed_file(speed_file, clock_origin_s=origin_s, start_time=sidecar.get("start_time"))
+        except FreqscootError as exc:
+            if "no data rows" not in exc.allowed:
+                raise
+            # A phone's GNSS log of a ride without a fix is a header alone (24 of the public pavement
+            # set's 608 sessions); the ride can still be read at a speed the user knows.
+            raise FreqscootError(exc.field, exc.value, f"{exc.allowed}: a GNSS log with no fix? Give the speed "
+                                 "as speed_kmh in the sidecar and leave --speed out") from None
     if _SPEED in mapping:
         col = mapping[_SPEED][0]
         return check_speed_trace(time_raw, columns[col] * _speed_factor(sidecar, col), f"column {col!r}", "speed")
