@@ -366,7 +366,23 @@ def unrecognized_message(parser: argparse.ArgumentParser, extra) -> str:
     return f"unrecognized arguments: {' '.join(extra)}" + (f"; did you mean {', '.join(hints)}?" if hints else "")
 
 
+#: Library fields that a CLI option sets under another name: an error on one of them, where that
+#: option was given, names the option the user typed (``--duration``, not ``duration_s``).
+OPTION_FIELDS = {"duration_s": "--duration", "fs": "--fs", "lambda_min_m": "--lambda-min",
+                 "road_class": "--road-class", "fmin": "--fmin", "fmax": "--fmax", "df": "--df",
+                 "resolution_hz": "--resolution", "seed": "--seed"}
+
+
+def as_typed(exc: FreqscootError, argv) -> FreqscootError:
+    """``exc`` with its field named as the option in ``argv`` that set it (:data:`OPTION_FIELDS`)."""
+    option = OPTION_FIELDS.get(exc.field)
+    if option is None or not any(a == option or a.startswith(option + "=") for a in argv):
+        return exc
+    return FreqscootError(option, exc.value, exc.allowed)
+
+
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     ap = build_parser()
     # An unknown option is reported by the subcommand it was given to (its name and its --help,
     # with the nearest option it has), not by the top-level parser, whose help lists no options.
@@ -380,7 +396,7 @@ def main(argv=None) -> int:
             warnings.showwarning = _warning_printer()
             args.func(args)
     except FreqscootError as exc:
-        print(f"freqscoot: error: {exc}", file=sys.stderr)
+        print(f"freqscoot: error: {as_typed(exc, argv)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         # The reader went away (`| head`): nothing more to say. Python docs' recipe, so the

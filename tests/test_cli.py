@@ -387,3 +387,26 @@ def test_calibrate_says_its_tolerance_and_a_parameter_stopped_on_its_bound(tmp_p
     assert abs(got / 4.5 - 1) > 0.005                      # the bound holds it off the target
     assert r.returncode == 0 and "met (within 2 %)" in r.stdout and f"({100 * (got / 4.5 - 1):+.1f} %)" in r.stdout
     assert "(bounds 0.3 .. 3; at its upper bound)" in r.stdout and "within 2 %" in r.stderr
+
+
+@pytest.mark.parametrize("args,line", [
+    (("simulate", "--config", "paper-2.5bar-23kmh", "--duration", "-5", "--fs", "1000", "--seed", "1", "--out", "q.csv"),
+     "freqscoot: error: --duration = -5.0: must be > 0"),
+    (("psd", "--config", "paper-2.5bar-23kmh", "--csv", "p.csv", "--lambda-min", "-1"),
+     "freqscoot: error: --lambda-min = -1.0: must be > 0"),
+    (("psd", "--config", "paper-2.5bar-23kmh", "--csv", "p.csv", "--fmin=-1"),
+     "freqscoot: error: --fmin = -1.0: must be finite and > 0 Hz"),
+])
+def test_an_option_s_bad_value_is_named_as_the_option(tmp_path, args, line):
+    # The library's field names read "duration_s = -5.0", "lambda_min_m = -1.0", "fmin = -1.0" for
+    # options the user typed as --duration, --lambda-min, --fmin.
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.strip() == line and not list(tmp_path.iterdir())
+
+
+def test_a_field_the_user_did_not_type_keeps_its_name(tmp_path):
+    # The configuration's road_class is not the --road-class option where none was given.
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(fs.load_config("paper-2.5bar-23kmh").to_toml().replace('road_class = "', 'road_class = "Z'))
+    r = run("psd", "--config", str(cfg), "--csv", str(tmp_path / "p.csv"))
+    assert r.returncode == 2 and "road_class" in r.stderr and "--road-class" not in r.stderr
