@@ -95,3 +95,72 @@ def test_a_finding_with_an_empty_finding_band_says_why_it_has_no_band_gain():
                          "the measured spectrum's 95 % half-width)"), text
     fd["evidence"].update(gain_db_finding_band=0.25, finding_band_fraction=0.2)
     assert finding_summary(fd, ex).endswith("does not meet the gain criterion (0.25 dB over its band)")
+
+
+def test_accepted_lines_are_marked_at_their_orders_in_their_channel_s_colour():
+    """The stars sat at each line's frequency over the logged wheel frequency (orders 1, 2, 4 of a
+    ride drawn at 0.88, 1.76, 3.54) and all in one colour, whatever their channel."""
+    from matplotlib.colors import to_rgba
+
+    from freqscoot.diagnosis.report import channel_colour
+
+    sr = hidden_effect_run(0, "periodic_excitation")
+    d = diagnose(sr.run, sr.config, intervals=False)
+    k = next(i for i, f in enumerate(d.findings) if f["cause"] == "periodic_excitation")
+    det = d.findings[k]["evidence"]["line_statistic"]
+    fig = finding_figure(d, k)
+    assert texts_outside(fig) == []
+    stars = [ln for ln in fig.axes[1].get_lines() if ln.get_marker() == "*"]
+    for c in {x["channel"] for x in det}:
+        (star,) = [ln for ln in stars if ln.get_label().startswith(f"{c}: ")]
+        assert sorted(star.get_xdata()) == sorted(x["order"] for x in det if x["channel"] == c)
+        assert to_rgba(star.get_color()) == to_rgba(channel_colour(c))
+
+
+def test_a_channel_has_one_colour_on_every_page(mode_diagnosis):
+    from matplotlib.colors import to_rgba
+
+    from freqscoot.diagnosis.report import channel_colour
+
+    assert [channel_colour(c) for c in ("front_hub", "rear_hub", "deck", "handlebar")] == ["C0", "C1", "C2", "C3"]
+    d = mode_diagnosis
+    for k in range(len(d.findings)):
+        for ln in finding_figure(d, k).axes[0].get_lines():
+            c = ln.get_label().split(":")[0]
+            if c in d.context.channels:
+                assert to_rgba(ln.get_color(), 1) == to_rgba(channel_colour(c), 1)
+
+
+def test_the_words_of_a_finding_say_what_its_numbers_are():
+    from freqscoot.diagnosis.causes.rider import CUTOFF_RANGE, LEAK_MARGIN
+    from freqscoot.diagnosis.report import bound_lines, finding_summary, frequency_phrase
+
+    # A road cut-off the data do not show in the band is reported at the model's own cut-off.
+    cut = {"cause": "road_cutoff", "frequency_hz": 59.44, "evidence": {"data_cutoff_hz": None}}
+    assert frequency_phrase(cut) == " above the band (road content above the model's cut-off at 59.44 Hz)"
+    assert frequency_phrase({**cut, "evidence": {"data_cutoff_hz": 16.87}, "frequency_hz": 16.87}) == " at 16.87 Hz"
+    # A low-band term: one accepted force in the summary and on its page; a corner interval that is the
+    # whole search range is said to be.
+    ev = {"rider_force": {"handlebar": {"rms_N": 108.0, "at": "handlebar"}}, "rider_force_bound_N": 260.0,
+          "corner_interval_95_hz": {"handlebar": list(CUTOFF_RANGE)}}
+    fd = {"cause": "rider_input", "frequency_hz": 2.01, "evidence": ev, "description": ""}
+    text = finding_summary(fd, {"parameters": {"corner_hz": 2.01}})
+    accepted = f"{260.0 * LEAK_MARGIN ** 0.5:.0f} N"
+    assert f"at most {accepted} accepted" in text and any(f"accepted up to {accepted}" in b for b in bound_lines(ev))
+    assert "the data do not fix the corner" in text and "do not fix" in frequency_phrase(fd)
+
+
+def test_a_calibration_kept_where_its_misfit_falls_on_is_not_said_to_fit():
+    """A rear-tire damping kept at 491.3 N·s/m while the final model's misfit fell on toward the
+    plausible 1000 was stated as "491.3 fits the data"."""
+    from freqscoot.diagnosis.causes.calibration import _estimate_entries, consistent_record
+
+    args = ("damping_mismatch", "tires.damping_rear_Ns_m", "rear_wheel", 0.33, 100.0, 491.3)
+    kept = _estimate_entries(*args, toward=["upper", 1000.0])["statement"]
+    assert "fits the data" not in kept and "at least 80 % low" in kept and "upper end, 1000" in kept
+    assert "491.3 fits the data (×4.91 the model's)" in _estimate_entries(*args)["statement"]
+    ev = {"parameter": "tires.damping_rear_Ns_m", "interval_95": [60.0, 1000.0], "mode": "rear_wheel",
+          "misfit_toward_end": ["upper", 1000.0]}
+    rec = consistent_record({"cause": "damping_mismatch", "channels": ["deck"], "evidence": ev},
+                            {"parameters": {"tires.damping_rear_Ns_m": 491.3, "model_value": 100.0}})
+    assert "fits best" not in rec["statement"] and "toward the plausible range's upper end" in rec["statement"]

@@ -62,13 +62,13 @@ def cmd_diagnose(args) -> None:
         from .report import write_report
         _progress(f"writing {args.report}")
         write_report(d, args.report, run=run_path.name)
-    from .report import finding_summary, operating_point_text
+    from .report import finding_summary, frequency_phrase, operating_point_text
 
     # A speed trace's mean is no steady speed (it read "at 24.2707 km/h"): operating_point_text says so.
     print(f"model: {operating_point_text(result)}; "
           f"band {result['band_hz'][0]:.4g}-{result['band_hz'][1]:.4g} Hz", file=sys.stderr)
     for fd, ex in zip(result["findings"], result["extensions"]):
-        fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
+        fr = frequency_phrase(fd)
         print(f"{fd['cause']}{fr} ({', '.join(fd['channels'])}): {finding_summary(fd, ex, result['operating_point']['speed_kmh'])}",
               file=sys.stderr)
     for c in result["consistent_with_model"]:

@@ -23,6 +23,15 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: 
 from .spectra import CLIP_DB  # noqa: E402
 
 _A4 = (8.27, 11.69)
+
+
+def channel_colour(channel: str) -> str:
+    """One colour per location on every page (front hub C0, rear hub C1, deck C2, handlebar C3),
+    whichever channels a run has: by position among the channels present, the handlebar of a run
+    without a deck was drawn in the deck's green."""
+    from ..measured import LOCATIONS
+
+    return f"C{LOCATIONS.index(channel)}" if channel in LOCATIONS else "C7"
 _DB = 10.0 / np.log(10.0)
 
 
@@ -82,6 +91,38 @@ def channel_figure(diagnosis, channel: str, run: str | None = None):
     return fig
 
 
+def frequency_phrase(fd: dict) -> str:
+    """`` at 16.87 Hz`` for a finding's frequency, "" without one; for a road cut-off the data do not
+    show inside the band (``data_cutoff_hz`` None) the frequency is the model's own ``v/λ_min``, above
+    which the data hold road content: said as such, not as the data's cut-off."""
+    if fd["frequency_hz"] is None:
+        return ""
+    ev = fd.get("evidence", {})
+    if fd["cause"] == "road_cutoff" and "data_cutoff_hz" in ev and ev["data_cutoff_hz"] is None:
+        return f" above the band (road content above the model's cut-off at {fd['frequency_hz']:.2f} Hz)"
+    corners = (ev.get("corner_interval_95_hz") or {}).values()
+    if corners and all("whole search range" in corner_interval_text(iv) for iv in corners):
+        return f" at {fd['frequency_hz']:.2f} Hz (a corner the data do not fix)"
+    return f" at {fd['frequency_hz']:.2f} Hz"
+
+
+def accepted_rider_force_n(evidence: dict) -> float:
+    """The largest rms rider force [N] a low-band term may need to be accepted: the bound
+    (``rider_force_bound_N``, 0.35·m·g) with the 3 dB power margin (``causes.rider.LEAK_MARGIN``)."""
+    from .causes.rider import LEAK_MARGIN
+
+    return evidence["rider_force_bound_N"] * LEAK_MARGIN ** 0.5
+
+
+def corner_interval_text(iv) -> str:
+    """A low-band corner's 95 % interval [Hz], said to fill the search range where it does
+    (``causes.rider.CUTOFF_RANGE``): the data then do not fix the corner."""
+    from .causes.rider import CUTOFF_RANGE
+
+    fills = iv[0] <= CUTOFF_RANGE[0] * (1 + 1e-6) and iv[1] >= CUTOFF_RANGE[1] * (1 - 1e-6)
+    return f"{iv[0]:.2f}-{iv[1]:.2f} Hz" + (" (the whole search range: the data do not fix the corner)" if fills else "")
+
+
 def _value(v) -> str:
     """A parameter value for a sentence: a number, or per channel ``a (ch1), b (ch2)``."""
     if isinstance(v, dict):
@@ -113,10 +154,10 @@ def finding_summary(fd: dict, ex: dict, speed_kmh: float | None = None) -> str:
         what = "; ".join(f"{p} = {_value(v)}" for p, v in ex["parameters"].items()
                          if not p.startswith("model_") and not isinstance(v, bool) and v is not None)
         for c, iv in (ev.get("corner_interval_95_hz") or {}).items():
-            what += f"; corner 95 % interval {iv[0]:.2f}-{iv[1]:.2f} Hz ({c})"
+            what += f"; corner 95 % interval {corner_interval_text(iv)} ({c})"
         for c, rf in (ev.get("rider_force") or {}).items():
             what += (f"; the {c} term needs a rider force of {rf['rms_N']:.0f} N rms at the {rf['at']} (at most "
-                     f"{ev['rider_force_bound_N']:.0f} N accepted)")
+                     f"{accepted_rider_force_n(ev):.0f} N accepted)")
         if fd["cause"] == "periodic_excitation" and speed_kmh:
             what += f"; at {speed_kmh:.3g} km/h a rolling diameter v/(π f_w) = " \
                     f"{speed_kmh / 3.6 / (np.pi * ex['parameters']['fundamental_hz']):.3f} m"
@@ -173,8 +214,9 @@ def findings_text(result: dict) -> str:
     out.append(f"{'#':<3}{'cause':<22}{'frequency [Hz]':>15}  {'band gain [dB]':>14}  {'criterion':<9}  "
                f"{'split':<8}  channels")
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
-        fr = "–" if fd["frequency_hz"] is None else f"{fd['frequency_hz']:.2f}"
         ev = fd["evidence"]
+        fr = "–" if fd["frequency_hz"] is None else (
+            "above band" if fd["cause"] == "road_cutoff" and ev.get("data_cutoff_hz", 0) is None else f"{fd['frequency_hz']:.2f}")
         g = ev.get("gain_db_finding_band")
         crit = {True: "met", False: "not met", None: "–"}[ev.get("gain_criterion_met")]
         split = {True: "robust", False: "marginal", None: "–"}[ev.get("split_robust")]
@@ -195,6 +237,8 @@ def findings_text(result: dict) -> str:
             f" Where it changes the model ({ev['finding_band_fraction']:.0%} of the channel-bins) the error went"
             f" from {ev['finding_band_error_before_db']:.2f} to {ev['finding_band_error_after_db']:.2f} dB.")
         text = f"{k}. {fd['cause']}: {fd['description']}. Extension {ex['name']}" + (f" ({params})" if params else "") + \
+            (" (the road level G_d(n0) as fitted with it; the Road line gives the final model's)"
+             if "gd_n0_m3" in ex["parameters"] else "") + \
             f"; Δχ² = {ev['delta_chi2']:.0f}, BIC gain {ev['bic_gain']:.0f}." + band + \
             f" In short: {finding_summary(fd, ex, result.get('operating_point', {}).get('speed_kmh'))}."
         out += textwrap.wrap(text, 95) + [""]
@@ -269,8 +313,6 @@ def bound_lines(evidence: dict) -> list:
     """The physical bounds a low-band finding was held to, in words (for its evidence page): the
     gyro's bound on gravity leakage, the rider force the term needs against the rider's bound, and
     the corner's 95 % interval."""
-    from .causes.rider import LEAK_MARGIN
-
     out = []
     for c, g in (evidence.get("gyro_leak_bound") or {}).items():
         if g.get("term_over_gyro_bound") is not None:
@@ -279,9 +321,9 @@ def bound_lines(evidence: dict) -> list:
     bound = evidence.get("rider_force_bound_N")
     for c, f in (evidence.get("rider_force") or {}).items():
         out.append(f"{c}: needs a rider force of {f['rms_N']:.0f} N rms at the {f['at']} (accepted up to "
-                   f"{bound * LEAK_MARGIN ** 0.5:.0f} N: {bound:.0f} N with the 3 dB margin)")
+                   f"{accepted_rider_force_n(evidence):.0f} N: the bound {bound:.0f} N, 0.35·m·g, with its 3 dB margin)")
     for c, iv in (evidence.get("corner_interval_95_hz") or {}).items():
-        out.append(f"{c}: corner 95 % profile interval {iv[0]:.2f}-{iv[1]:.2f} Hz")
+        out.append(f"{c}: corner 95 % profile interval {corner_interval_text(iv)}")
     return out
 
 
@@ -331,18 +373,27 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
     ax = axes[0, 0]
     rb = _DB * ctx.residual(before)
     ra = _DB * ctx.residual(after)
-    for j, c in enumerate(cand.channels):
+    shown = []
+    for c in cand.channels:
         i = ctx.channels.index(c)
-        col = f"C{j}"
-        ax.semilogx(ctx.f, rb[i], color=col, lw=0.6, alpha=0.5, label=f"{c}: before")
-        ax.semilogx(ctx.f, ra[i], color=col, lw=1.0, label=f"{c}: after")
-        ax.fill_between(ctx.f, -30, 30, where=mask[i], color=col, alpha=0.08, step="mid", lw=0)
+        col = channel_colour(c)
+        for r, lw, alpha, when in ((rb, 0.6, 0.5, "before"), (ra, 1.0, 1.0, "after")):
+            # Clipped at ±30 dB as the error figure is, and said where it is (a model with no road above its cut-off).
+            out = int(np.sum(np.abs(r[i]) > CLIP_DB))
+            ax.semilogx(ctx.f, np.clip(r[i], -CLIP_DB, CLIP_DB), color=col, lw=lw, alpha=alpha,
+                        label=f"{c}: {when}" + (f" ({out} bins beyond ±30 dB, clipped)" if out else ""))
+            shown.append(np.clip(r[i], -CLIP_DB, CLIP_DB))
+        ax.fill_between(ctx.f, -CLIP_DB, CLIP_DB, where=mask[i], color=col, alpha=0.08, step="mid", lw=0,
+                        label=f"{c}: finding band")
     ax.axhline(0, color="k", lw=0.5)
-    ax.set_ylim(max(-30, np.nanmin(ra) - 3), min(30, np.nanmax(rb) + 3))
-    ax.set_xlabel("frequency [Hz]")
+    lo, hi = float(np.nanmin(shown)), float(np.nanmax(shown))
+    ax.set_ylim(max(-CLIP_DB - 1, lo - 3), min(CLIP_DB + 1, hi + 3))
+    ax.set_xlabel("frequency [Hz]\nbefore / after: the model just before and just after this finding was accepted;\n"
+                  "the channel pages' final model also holds the later findings and the calibrations set apart",
+                  fontsize=8)
     ax.set_ylabel("residual 10·log10(Ŝ/S) [dB]")
-    fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
-    ax.set_title(_titled(run, f"{k + 1}. {fd['cause']}{fr}: residual, finding band shaded"), fontsize=10)
+    ax.set_title("\n".join(textwrap.wrap(_titled(run, f"{k + 1}. {fd['cause']}{frequency_phrase(fd)}: residual, "
+                                                       "finding band shaded"), 95)), fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
     frequency_axis(ax)
@@ -352,18 +403,21 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
             wm = ev["window_max_statistic"]
             orders = sorted(int(o) for o in wm)
             for j, c in enumerate(ctx.channels):
-                ax2.plot(orders, [wm[str(o)][j] for o in orders], "o-", ms=3, lw=0.7, label=c)
-            # The accepted detections at their window position (frequency over the logged wheel frequency).
-            det = ev.get("line_statistic") or []
-            f_w0 = ev.get("wheel_frequency_logged_hz")
-            if det and f_w0:
-                ax2.plot([d["frequency_hz"] / f_w0 for d in det], [d["statistic"] for d in det], "*", color="C3",
-                         ms=9, label="lines accepted")
+                ax2.plot(orders, [wm[str(o)][j] for o in orders], "o-", ms=3, lw=0.7, color=channel_colour(c),
+                         label=f"{c}: max in the order's window")
+            # The accepted detections at their order, in their channel's colour. A window's maximum can be
+            # a neighbouring order's line where the windows (± the wheel tolerance) overlap.
+            for c in ctx.channels:
+                det = [d for d in ev.get("line_statistic") or [] if d["channel"] == c]
+                if det:
+                    ax2.plot([d["order"] for d in det], [d["statistic"] for d in det], "*", color=channel_colour(c),
+                             mec="k", mew=0.5, ms=11, label=f"{c}: lines accepted (order k, at k·f_w)")
             ax2.axhline(ev["line_threshold"], color="k", ls="--", lw=1,
                         label=f"threshold (α = {ev['line_test_alpha']:.1e} per test, {ev.get('line_segment_s', 0):g} s "
                               "segments)")
             ax2.set_yscale("log")
-            ax2.set_xlabel("harmonic order k of v/(πD)")
+            ax2.set_xlabel("harmonic order k of the wheel frequency (windows about k·v/(πD);\n"
+                           "where they overlap, a window's maximum can be its neighbour's line)", fontsize=8)
             ax2.set_ylabel("Fisher-combined F statistic, max in window")
             ax2.legend(fontsize=7)
         elif "parameter" not in ev:
@@ -382,7 +436,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
             iv = ev.get("interval_95")
             ax2.plot([v], [0.6], "o", color="C3", label="fitted by the diagnosis (final model)"
                      if ev.get("identifiable") is not False else "held by the final model: not identified, no estimate")
-            if ev.get("estimate_at_acceptance", v) != v:
+            if not np.isclose(ev.get("estimate_at_acceptance", v), v, rtol=1e-6):
                 ax2.plot([ev["estimate_at_acceptance"]], [0.6], "o", mfc="none", color="C3", label="when accepted")
             if iv is not None:
                 ax2.plot(iv, [0.4, 0.4], "-|", color="C2", lw=2, ms=12, label="95 % interval (final model)")

@@ -191,20 +191,25 @@ _QUANTITY = {"stiffness_mismatch": "stiffness", "damping_mismatch": "damping", "
 
 
 def _estimate_entries(cause: str, path: str, label, share0: float, v0: float, val: float,
-                      identifiable: bool = True) -> dict:
+                      identifiable: bool = True, toward=None) -> dict:
     """The evidence entries that state a calibration's value ``val`` against the model's ``v0``.
 
     ``identifiable`` False (the final model's profile does not fix the value,
     :func:`refit_calibration`): the statement gives no number for it (issue #8 item 4: a
     parameter the data cannot identify is said to be so, not given a number) and ``estimate``
     is None; ``model_error_pct`` and the ratio then describe the value the final model holds,
-    not an estimate."""
+    not an estimate. ``toward`` ``[end, value]``: the final model's misfit falls on toward that end
+    of the plausible range (:func:`refit_calibration`), so ``val`` is the value accepted, not a best
+    fit, and the model's error is at least ``pct``."""
     pct = 100.0 * (v0 / val - 1.0)
     mode = f"{label.replace('_', ' ') if label else '?'} mode"
     energy = f"{share0:.0%} of its {'kinetic' if cause == 'frame_mismatch' else 'strain'} energy"
     if identifiable:
-        statement = (f"the model's {path} ({mode}, {energy}) is {abs(pct):.0f} % "
-                     f"{'high' if pct > 0 else 'low'}: {v0:.4g} in the model, {val:.4g} fits the data")
+        size = f"{'at least ' if toward else ''}{abs(pct):.0f} % {'high' if pct > 0 else 'low'}"
+        statement = (f"the model's {path} ({mode}, {energy}) is {size}: {v0:.4g} in the model"
+                     + (f"; {val:.4g} (×{val / v0:.3g} the model's) is the value accepted, and the misfit falls on "
+                        f"toward the plausible range's {toward[0]} end, {toward[1]:.4g}" if toward else
+                        f", {val:.4g} fits the data (×{val / v0:.3g} the model's)"))
         if path == "wheelbase_m":
             # The wheelbase ripple's spacing is v/p: the other reading of it (fit_speed_mismatch names
             # it only where the data tell the two apart).
@@ -609,9 +614,10 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
         x_hat = float(grid[i])
     else:
         x_hat = x0
-        if not interior:
-            note.append(f"in the final model the misfit falls toward the plausible range's "
-                        f"{'lower' if i == 0 else 'upper'} end; the value accepted stays in the final model")
+    # Where the misfit falls on toward an end of the range, the value kept is no best fit: the
+    # statement says so (a rear-tire damping "491.3 fits the data" whose misfit fell on to 1000).
+    entries["misfit_toward_end"] = (None if interior else
+                                    ["lower" if i == 0 else "upper", float(np.exp(grid[0 if i == 0 else -1]))])
     new = state if x_hat == x0 else ctx.fit_level(
         state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     entries["interval_covers_range"] = bool(iv.covers_box)
@@ -644,7 +650,8 @@ def refit_calibrations(ctx: Context, state: ModelState, findings, extensions, in
         ev["estimate_at_acceptance"] = e["parameters"][path]
         e["parameters"] = {**e["parameters"], path: val}
         ev.update(_estimate_entries(f["cause"], path, ev["mode"], ev["energy_share"], v0, val,
-                                    identifiable=not intervals or entries["identifiable"]))
+                                    identifiable=not intervals or entries["identifiable"],
+                                    toward=entries.get("misfit_toward_end")))
         if intervals:
             ev.update(entries)
     return state
@@ -671,10 +678,13 @@ def consistent_record(finding: dict, extension: dict) -> dict:
     val, iv = extension["parameters"][path], ev.get("interval_95")
     held = (f"95 % interval {iv[0]:.4g}-{iv[1]:.4g}" if iv is not None
             else "95 % profile interval covering its plausible range")
+    toward = ev.get("misfit_toward_end")
+    best = (f"{val:.4g} is kept (the final model keeps the value accepted; its misfit falls on toward the plausible "
+            f"range's {toward[0]} end, {toward[1]:.4g})" if toward else f"{val:.4g} fits best (the final model keeps it)")
     mode = f"{ev['mode'].replace('_', ' ')} mode" if ev.get("mode") else "its mode"
     return {"cause": finding["cause"], "parameter": path, "model_value": v0, "best_value": val, "interval_95": iv,
             "mode": ev.get("mode"), "channels": list(finding["channels"]),
             "delta_chi2_at_acceptance": ev.get("delta_chi2"), "interval_scale": ev.get("interval_scale"),
             "interval_note": ev.get("interval_note"),
-            "statement": (f"{path} ({mode}): {val:.4g} fits best (the final model keeps it), but its {held} "
+            "statement": (f"{path} ({mode}): {best}, but its {held} "
                           f"holds the model's {v0:.4g}: the data do not show a difference, so it is not a finding")}
