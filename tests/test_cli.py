@@ -152,22 +152,22 @@ def _sha(p):
 
 @pytest.mark.parametrize("args,field", [
     (["modes", "--config", "nosuch"], "config"),
-    (["psd", "--config", "paper-2.5bar-23kmh", "--fmin", "5", "--fmax", "2", "--csv", "x.csv"], "fmax"),
-    (["psd", "--config", "paper-2.5bar-23kmh", "--df", "0", "--csv", "x.csv"], "df"),
-    (["psd", "--config", "paper-2.5bar-23kmh", "--road-class", "Z", "--csv", "x.csv"], "road_class"),
-    (["psd", "--config", "paper-2.5bar-23kmh", "--lambda-min", "500", "--csv", "x.csv"], "lambda_min_m"),
+    (["psd", "--config", "paper-2.5bar-23kmh", "--fmin", "5", "--fmax", "2", "--csv", "x.csv"], "--fmax = "),
+    (["psd", "--config", "paper-2.5bar-23kmh", "--df", "0", "--csv", "x.csv"], "--df = "),
+    (["psd", "--config", "paper-2.5bar-23kmh", "--road-class", "Z", "--csv", "x.csv"], "--road-class = "),
+    (["psd", "--config", "paper-2.5bar-23kmh", "--lambda-min", "500", "--csv", "x.csv"], "--lambda-min = "),
     (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "-1", "--fs", "1000", "--seed", "1",
-      "--out", "r.csv"], "duration_s"),
+      "--out", "r.csv"], "--duration = "),
     (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "1", "--fs", "1000", "--seed", "1",
       "--out", "r.txt"], "--out"),
     (["calibrate", "--config", "paper-2.5bar-23kmh", "--target", "nope=3", "--free", "frame.cg_x_m",
       "--out", "c.toml"], "target"),
     # A duration under two samples wrote a header-only run, exit 0 (session 14).
     (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "0.001", "--fs", "400", "--seed", "1",
-      "--out", "r.csv"], "duration_s"),
+      "--out", "r.csv"], "--duration = "),
     # OverflowError: cannot convert float infinity to integer, a traceback (session 14).
     (["simulate", "--config", "paper-2.5bar-23kmh", "--duration", "1e308", "--fs", "400", "--seed", "1",
-      "--out", "r.csv"], "duration_s"),
+      "--out", "r.csv"], "--duration = "),
     # --chunk-size 0 was taken as "not given" (the default 4096), silently (session 14).
     (["sweep", "--config", "paper-2.5bar-23kmh", "--grid", "speed_kmh=10:20:2", "--chunk-size", "0",
       "--no-progress", "--out", "s.csv"], "chunk_size"),
