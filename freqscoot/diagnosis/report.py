@@ -23,16 +23,16 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: 
 from .spectra import CLIP_DB  # noqa: E402
 
 _A4 = (8.27, 11.69)
+_DB = 10.0 / np.log(10.0)
 
 
 def channel_colour(channel: str) -> str:
     """One colour per location on every page (front hub C0, rear hub C1, deck C2, handlebar C3),
-    whichever channels a run has: by position among the channels present, the handlebar of a run
-    without a deck was drawn in the deck's green."""
+    whichever channels a run has (coloured by position among the channels present, a run without a
+    deck had its handlebar drawn in the deck's green)."""
     from ..measured import LOCATIONS
 
     return f"C{LOCATIONS.index(channel)}" if channel in LOCATIONS else "C7"
-_DB = 10.0 / np.log(10.0)
 
 
 def frequency_axis(ax) -> None:
@@ -97,13 +97,25 @@ def frequency_phrase(fd: dict) -> str:
     which the data hold road content: said as such, not as the data's cut-off."""
     if fd["frequency_hz"] is None:
         return ""
-    ev = fd.get("evidence", {})
-    if fd["cause"] == "road_cutoff" and "data_cutoff_hz" in ev and ev["data_cutoff_hz"] is None:
+    if cutoff_above_band(fd):
         return f" above the band (road content above the model's cut-off at {fd['frequency_hz']:.2f} Hz)"
-    corners = (ev.get("corner_interval_95_hz") or {}).values()
-    if corners and all("whole search range" in corner_interval_text(iv) for iv in corners):
+    corners = (fd.get("evidence", {}).get("corner_interval_95_hz") or {}).values()
+    if corners and all(_fills_search_range(iv) for iv in corners):
         return f" at {fd['frequency_hz']:.2f} Hz (a corner the data do not fix)"
     return f" at {fd['frequency_hz']:.2f} Hz"
+
+
+def cutoff_above_band(fd: dict) -> bool:
+    """Whether ``fd`` is a road cut-off the data do not show in the band (``data_cutoff_hz`` None):
+    its ``frequency_hz`` is then the model's own cut-off (:func:`~freqscoot.diagnosis.causes.road.fit_road_cutoff`)."""
+    ev = fd.get("evidence", {})
+    return fd["cause"] == "road_cutoff" and "data_cutoff_hz" in ev and ev["data_cutoff_hz"] is None
+
+
+def _fills_search_range(iv) -> bool:
+    from .causes.rider import CUTOFF_RANGE
+
+    return iv[0] <= CUTOFF_RANGE[0] * (1 + 1e-6) and iv[1] >= CUTOFF_RANGE[1] * (1 - 1e-6)
 
 
 def accepted_rider_force_n(evidence: dict) -> float:
@@ -117,10 +129,8 @@ def accepted_rider_force_n(evidence: dict) -> float:
 def corner_interval_text(iv) -> str:
     """A low-band corner's 95 % interval [Hz], said to fill the search range where it does
     (``causes.rider.CUTOFF_RANGE``): the data then do not fix the corner."""
-    from .causes.rider import CUTOFF_RANGE
-
-    fills = iv[0] <= CUTOFF_RANGE[0] * (1 + 1e-6) and iv[1] >= CUTOFF_RANGE[1] * (1 - 1e-6)
-    return f"{iv[0]:.2f}-{iv[1]:.2f} Hz" + (" (the whole search range: the data do not fix the corner)" if fills else "")
+    return f"{iv[0]:.2f}-{iv[1]:.2f} Hz" + (" (the whole search range: the data do not fix the corner)"
+                                          if _fills_search_range(iv) else "")
 
 
 def _value(v) -> str:
@@ -215,8 +225,7 @@ def findings_text(result: dict) -> str:
                f"{'split':<8}  channels")
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
         ev = fd["evidence"]
-        fr = "–" if fd["frequency_hz"] is None else (
-            "above band" if fd["cause"] == "road_cutoff" and ev.get("data_cutoff_hz", 0) is None else f"{fd['frequency_hz']:.2f}")
+        fr = "–" if fd["frequency_hz"] is None else "above band" if cutoff_above_band(fd) else f"{fd['frequency_hz']:.2f}"
         g = ev.get("gain_db_finding_band")
         crit = {True: "met", False: "not met", None: "–"}[ev.get("gain_criterion_met")]
         split = {True: "robust", False: "marginal", None: "–"}[ev.get("split_robust")]
