@@ -164,3 +164,25 @@ def test_a_calibration_kept_where_its_misfit_falls_on_is_not_said_to_fit():
     rec = consistent_record({"cause": "damping_mismatch", "channels": ["deck"], "evidence": ev},
                             {"parameters": {"tires.damping_rear_Ns_m": 491.3, "model_value": 100.0}})
     assert "fits best" not in rec["statement"] and "toward the plausible range's upper end" in rec["statement"]
+
+
+def test_the_calibration_panel_does_not_call_a_kept_value_fitted():
+    """The panel's marker read "fitted by the diagnosis (final model)" for a value kept where the
+    misfit falls on toward the range's end (the oakwood street session's rear-tire damping)."""
+    from types import SimpleNamespace
+
+    from freqscoot.diagnosis.report import finding_figure as figure
+
+    ev = {"parameter": "tires.damping_rear_Ns_m", "plausible_range": [10.0, 1000.0], "interval_95": [109.0, 1000.0],
+          "identifiable": True, "misfit_toward_end": ["upper", 1000.0], "estimate_at_acceptance": 491.3,
+          "statement": "kept", "interval_method": "profile"}
+    sr = hidden_effect_run(0, "damping_mismatch")
+    d = diagnose(sr.run, sr.config, intervals=False)
+    k = next(i for i, f in enumerate(d.findings) if f["cause"] == "damping_mismatch")
+    d.findings[k]["evidence"] = {**d.findings[k]["evidence"], **ev}
+    d.extensions[k]["parameters"] = {"tires.damping_rear_Ns_m": 491.3, "model_value": 100.0}
+    cand, err = d.steps[k]
+    d.steps[k] = (SimpleNamespace(**{**vars(cand), "parameters": {"model_value": 100.0}}), err)
+    labels = [ln.get_label() for ln in figure(d, k).axes[1].get_lines()]
+    assert any(lb.startswith("value accepted, kept by the final model") for lb in labels)
+    assert not any(lb.startswith("fitted by the diagnosis") for lb in labels)

@@ -443,8 +443,11 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
             ax2.axvspan(lo, hi, color="0.9", label="plausible range")
             ax2.axvline(cand.parameters["model_value"], color="C0", ls="--", label="model value")
             iv = ev.get("interval_95")
-            ax2.plot([v], [0.6], "o", color="C3", label="fitted by the diagnosis (final model)"
-                     if ev.get("identifiable") is not False else "held by the final model: not identified, no estimate")
+            toward = ev.get("misfit_toward_end")
+            ax2.plot([v], [0.6], "o", color="C3", label=(
+                "held by the final model: not identified, no estimate" if ev.get("identifiable") is False else
+                f"value accepted, kept by the final model (its misfit falls on toward the {toward[0]} end)" if toward
+                else "fitted by the diagnosis (final model)"))
             if not np.isclose(ev.get("estimate_at_acceptance", v), v, rtol=1e-6):
                 ax2.plot([ev["estimate_at_acceptance"]], [0.6], "o", mfc="none", color="C3", label="when accepted")
             if iv is not None:
