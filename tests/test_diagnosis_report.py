@@ -186,3 +186,23 @@ def test_the_calibration_panel_does_not_call_a_kept_value_fitted():
     labels = [ln.get_label() for ln in figure(d, k).axes[1].get_lines()]
     assert any(lb.startswith("value accepted, kept by the final model") for lb in labels)
     assert not any(lb.startswith("fitted by the diagnosis") for lb in labels)
+
+
+def test_a_long_summary_goes_on_over_pages_instead_of_off_the_page(tmp_path):
+    # Many data notes and findings ran the summary text off the page's foot.
+    import matplotlib.pyplot as plt
+    from pypdf import PdfReader
+
+    from freqscoot.diagnosis.report import text_pages, write_pages
+
+    text = "\n".join(f"line {i}: " + "x" * 80 for i in range(300))
+    chunks = text_pages(text, 2, 7.5)
+    assert len(chunks) == 4 and "\n".join(chunks) == text
+    fig = plt.figure(figsize=(8.27, 11.69))       # the first page as write_pages lays it out
+    fig.text(0.06, 0.96, "heading\nsecond line", fontsize=14, va="top")
+    fig.text(0.06, 0.95 - 0.025 * 2, chunks[0], family="monospace", fontsize=7.5, va="top")
+    assert texts_outside(fig) == []
+    plt.close(fig)
+    out = tmp_path / "long.pdf"
+    write_pages(out, "t", "a heading", text, [])
+    assert len(PdfReader(out).pages) == len(text_pages(text, 1, 7.5))

@@ -35,9 +35,10 @@ def channel_colour(channel: str) -> str:
     return f"C{LOCATIONS.index(channel)}" if channel in LOCATIONS else "C7"
 
 
-def frequency_axis(ax) -> None:
-    """Label a log frequency axis at 1, 2 and 5 per decade, as plain numbers (1, 2, 5, 10, 20,
-    50, 100 Hz): with the default labels at 10¹ and 10² alone a peak at 21 Hz cannot be read off."""
+def log_axis_125(ax) -> None:
+    """Label a log x axis at 1, 2 and 5 per decade, as plain numbers (1, 2, 5, 10, 20, 50, 100 Hz):
+    with the default labels at 10¹ and 10² alone a peak at 21 Hz cannot be read off, nor a
+    calibration factor of 2 written "2×10⁰"."""
     ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
     ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
     ax.xaxis.set_minor_locator(LogLocator(base=10.0, subs=(3.0, 4.0, 6.0, 7.0, 8.0, 9.0)))
@@ -85,8 +86,8 @@ def channel_figure(diagnosis, channel: str, run: str | None = None):
     ax2.set_ylabel("residual 10·log10(Ŝ/S) [dB]")
     ax2.legend()
     ax2.grid(True, which="both", alpha=0.3)
-    frequency_axis(ax)
-    frequency_axis(ax2)
+    log_axis_125(ax)
+    log_axis_125(ax2)
     fig.tight_layout()
     return fig
 
@@ -239,6 +240,13 @@ def findings_text(result: dict) -> str:
                              subsequent_indent="   ")
     if result.get("consistent_with_model"):
         out.append("")
+    if result["findings"]:
+        out += textwrap.wrap("Terms: Δχ² is the drop of the misfit (the chi-square of the log Welch spectra) the "
+                             "extension brings; BIC gain is that drop less the information criterion's price of its "
+                             "parameters (positive: worth them); the band gain is the drop of the mean |dB| error "
+                             "where the extension changes the model; the criterion is issue #8's (a 3 dB gain, or "
+                             "the error brought to the estimator's floor); split: whether the finding also holds "
+                             "when the record is split at 40 % and 60 %.", 95) + [""]
     for k, (fd, ex) in enumerate(zip(result["findings"], result["extensions"]), 1):
         params = ", ".join(f"{p} = {v:.4g}" for p, v in ex["parameters"].items() if isinstance(v, (int, float)))
         ev = fd["evidence"]
@@ -254,6 +262,22 @@ def findings_text(result: dict) -> str:
     return "\n".join(out)
 
 
+def text_pages(text: str, heading_lines: int, fontsize: float) -> list[str]:
+    """``text`` cut into A4 pages at line ends: as many lines as fit below a heading of
+    ``heading_lines`` lines on the first page (:func:`write_pages`' layout) and below the top margin
+    on the others, at ``fontsize`` [pt] and matplotlib's line spacing of 1.2. A long summary (many
+    data notes and findings) ran off the page's foot."""
+    line = 1.2 * fontsize / 72.0 / _A4[1]                  # one line as a fraction of the page height
+    first = int((0.95 - 0.025 * heading_lines - 0.03) / line)
+    rest = int((0.96 - 0.03) / line)
+    lines, out = text.split("\n"), []
+    while lines:
+        n = first if not out else rest
+        out.append("\n".join(lines[:n]))
+        lines = lines[n:]
+    return out or [""]
+
+
 def write_pages(path, title: str, heading: str, text: str, figures, fontsize: float = 7.5) -> None:
     """A PDF written atomically to ``path`` with a bookmark outline: a text page (``heading``, then
     ``text`` monospaced, bookmarked "Summary"), then one page per ``(figure, (section, item))`` of
@@ -263,13 +287,17 @@ def write_pages(path, title: str, heading: str, text: str, figures, fontsize: fl
     from ..report.pdf import _version
 
     def pages():
-        fig = plt.figure(figsize=_A4)
         # A long run name would run off the page: the heading wraps (and the text moves down).
-        lines = textwrap.wrap(heading, 70)
-        fig.text(0.06, 0.96, "\n".join(lines), fontsize=14, va="top")
-        fig.text(0.06, 0.95 - 0.025 * len(lines), text, family="monospace", fontsize=fontsize, va="top")
-        yield FigurePage(fig, ("Summary", ""))
-        plt.close(fig)                     # resumed once the page is saved
+        head = textwrap.wrap(heading, 70)
+        for i, chunk in enumerate(text_pages(text, len(head), fontsize)):
+            fig = plt.figure(figsize=_A4)
+            top = 0.96
+            if i == 0:
+                fig.text(0.06, top, "\n".join(head), fontsize=14, va="top")
+                top = 0.95 - 0.025 * len(head)
+            fig.text(0.06, top, chunk, family="monospace", fontsize=fontsize, va="top")
+            yield FigurePage(fig, ("Summary", "") if i == 0 else ("Summary", f"continued ({i + 1})"))
+            plt.close(fig)                 # resumed once the page is saved
         for fig, mark in figures:
             yield FigurePage(fig, mark)
             plt.close(fig)
@@ -405,7 +433,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                                                        "finding band shaded"), 95)), fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
-    frequency_axis(ax)
+    log_axis_125(ax)
     if extra:
         ax2 = axes[1, 0]
         if "line_statistic" in ev:
@@ -457,6 +485,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                                                        else "not computed"), transform=ax2.transAxes, fontsize=8)
             ax2.set_ylim(0, 1)
             ax2.set_xscale("log")
+            log_axis_125(ax2)
             ax2.set_yticks([])
             ax2.set_xlabel(p)
             ax2.set_title("\n".join(textwrap.wrap(ev.get("statement", ""), 110)), fontsize=8)
