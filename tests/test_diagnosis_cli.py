@@ -217,7 +217,7 @@ def test_bound_lines_state_the_low_band_bounds():
           "rider_force": {"handlebar": {"rms_N": 150.0, "at": "handlebar"}}, "rider_force_bound_N": 260.0,
           "corner_interval_95_hz": {"handlebar": [1.19, 4.0]}}
     lines = bound_lines(ev)
-    assert len(lines) == 3 and "403" in lines[0] and "150 N rms at the handlebar" in lines[1]
+    assert len(lines) == 3 and "403× the most gravity could leak" in lines[0] and "150 N rms at the handlebar" in lines[1]
     assert "accepted up to 368 N" in lines[1] and "1.19-4.00 Hz" in lines[2]
     assert bound_lines({}) == []
 

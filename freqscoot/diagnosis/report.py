@@ -353,8 +353,8 @@ def bound_lines(evidence: dict) -> list:
     out = []
     for c, g in (evidence.get("gyro_leak_bound") or {}).items():
         if g.get("term_over_gyro_bound") is not None:
-            out.append(f"{c}: fitted term / gyro leak bound = {g['term_over_gyro_bound']:.3g} (gravity can leak at most "
-                       f"{g['margin']:g}× the bound)")
+            out.append(f"{c}: the fitted term is {g['term_over_gyro_bound']:.3g}× the most gravity could leak at the "
+                       f"rotation the gyro measured (a leak is accepted up to {g['margin']:g}× it)")
     bound = evidence.get("rider_force_bound_N")
     for c, f in (evidence.get("rider_force") or {}).items():
         out.append(f"{c}: needs a rider force of {f['rms_N']:.0f} N rms at the {f['at']} (accepted up to "
