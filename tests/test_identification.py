@@ -466,6 +466,11 @@ def test_a_fit_that_worsens_the_error_figure_says_so():
     assert note is not None and "4.26" in note and "4.90" in note and "-1100.0" in note
     assert error_worse_note(4.26, 3.10, -1200.0, -1100.0) is None
     assert error_worse_note(4.26, 4.26, -1200.0, -1100.0) is None
+    # A rise the two printed decimals do not show is none ("rose from 0.19 to 0.19 dB"); a likelihood
+    # that fell is not said to have risen.
+    assert error_worse_note(0.1901, 0.1949, 4074.3, 4074.6) is None
+    fell = error_worse_note(0.19, 0.41, 4029.2, 3729.8)
+    assert fell is not None and "fell from 4029.2 to 3729.8" in fell and "although" not in fell
 
 
 def test_default_bounds_are_the_diagnosis_ranges_where_it_scans_the_parameter():
@@ -481,3 +486,15 @@ def test_default_bounds_are_the_diagnosis_ranges_where_it_scans_the_parameter():
     assert default_bounds("rider.ankle_damping_Nms_rad", cfg) == pytest.approx(
         (ranges["rider.ankle_damping_Nms_rad"][0] * v, ranges["rider.ankle_damping_Nms_rad"][1] * v))
     assert default_bounds("tires.damping_front_Ns_m", cfg) == (20.0, 500.0)      # PLAUSIBLE still first
+
+
+def test_a_parameter_held_outside_its_bounds_is_held_at_the_value_written(short_run):
+    # Bounds of 100-150 kg exclude both the run's 70 kg and the model's 80 kg: the mass is held "at the
+    # model value 80 kg" (as NEW.toml keeps it), but the damping was fitted with it on the 100 kg bound.
+    both = identify(short_run, CASE, ["tires.damping_front_Ns_m", "rider_mass_kg=100:150"])
+    m = both.parameters["rider_mass_kg"]
+    assert not m.identifiable and m.model_value == 80.0 and both.config["rider_mass_kg"] == 80.0
+    alone = identify(short_run, CASE, ["tires.damping_front_Ns_m"])
+    d_both, d_alone = both.parameters["tires.damping_front_Ns_m"], alone.parameters["tires.damping_front_Ns_m"]
+    assert d_both.estimate == pytest.approx(d_alone.estimate, rel=1e-3)
+    assert both.error_db_after == pytest.approx(alone.error_db_after, abs=0.01)

@@ -133,10 +133,14 @@ def error_worse_note(before_db: float, after_db: float, loglik_before: float, lo
     two can disagree where the model cannot follow the data (a structural misfit), and the
     user should not read the written configuration as an improvement of the figure shown.
     """
-    if not after_db > before_db:
+    # A rise the printed figures (two decimals) do not show is none: "rose from 0.19 to 0.19 dB".
+    if not round(after_db, 2) > round(before_db, 2):
         return None
-    return (f"the mean |dB| error rose from {before_db:.2f} to {after_db:.2f} dB although the likelihood the fit "
-            f"maximises went from {loglik_before:.1f} to {loglik_after:.1f}: the two weigh the bins differently, and "
+    lik = (f"although the likelihood the fit maximises rose from {loglik_before:.1f} to {loglik_after:.1f}: the two "
+           "weigh the bins differently, and " if loglik_after >= loglik_before else
+           f"and the likelihood the fit maximises fell from {loglik_before:.1f} to {loglik_after:.1f} (parameters held "
+           "at the model's values or on their bounds): ")
+    return (f"the mean |dB| error rose from {before_db:.2f} to {after_db:.2f} dB {lik}"
             "the model cannot follow the data with these free parameters; check the per-channel errors and the "
             "intervals before using the written configuration")
 
@@ -255,7 +259,10 @@ def identify_spectra(data: WelchData, config, free, *, nuisance=(), additive=Non
     # Fit; hold what has no information or is confounded and refit; then profile, and
     # hold (and refit) what the profile finds covering its whole box; until stable.
     for _ in range(2 * len(params) + 2):
-        prob = Problem(model, lo, hi, fixed, np.clip(theta0, lo, hi))
+        # A held parameter stays at the model's value, the one NEW.toml keeps, even where the bounds
+        # given exclude it: clipped to them, the others were refitted with it on a bound (a rider mass
+        # "kept at model value 80 kg" while the damping was fitted at its 85 kg bound).
+        prob = Problem(model, lo, hi, fixed, np.where(fixed, theta0, np.clip(theta0, lo, hi)))
         res = maximise(prob, seed=seed)
         unc = uncertainty(data, res.jacobian, res.S, res.u, paths, fixed, discrepancy=discrepancy)
         # A nuisance parameter is held only where it has no information at all: held at the
