@@ -312,3 +312,16 @@ def test_a_shared_calibration_is_found_alone_only_on_its_own_parameter():
     assert other_parameter_clause({"cause": "road_cutoff"}, str) == ""
     # a cause with one parameter set: every ride that found it
     assert found_alone("road_cutoff", {"lambda_min_m": 0.05}, {1: {"lambda_min_m": 0.04}, 4: {}}) == ([1, 4], [])
+
+
+def test_a_road_end_above_a_ride_s_band_has_no_frequency_in_the_consistency_table():
+    # A ride whose data hold road content through its band reports the model's own cut-off as the
+    # finding's frequency (63.89 Hz beside a λ_min of 0.0525 m, whose v/λ_min is 122 Hz at 23 km/h).
+    from freqscoot.diagnosis.joint import consistency_table
+
+    def cut(lam, f, data_hz):
+        return ("road_cutoff", {"lambda_min_m": lam}, {"data_cutoff_hz": data_hz}, f)
+
+    (row,) = consistency_table([_ride(6.39, cut(0.0525, 63.89, None)), _ride(4.17, cut(0.05, 83.4, 83.4))], ["a", "b"])
+    assert [p["frequency_hz"] for p in row["rides"]] == [None, 83.4]
+    assert [p["value"] for p in row["rides"]] == [0.0525, 0.05]

@@ -252,7 +252,8 @@ def cmd_diagnose_rides(args) -> None:
         print(f"shared: {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}; found alone in "
               f"{len(fd['rides_found_alone'])} of {len(result['rides'])} rides"
               f"{other_parameter_clause(fd, lambda r: ', '.join(Path(result['rides'][i]['run']).name for i in r))}; "
-              f"error gain per ride {gains} dB",
+              f"mean |dB| error gain per ride {gains} dB (accepted on the chi-square, which it lowers in every "
+              "ride; the |dB| error weighs the bins otherwise and can rise a little)",
               file=sys.stderr)
     for ns in result["not_shared"]:
         print(f"not shared: {ns['cause']} (rides {', '.join(str(i + 1) for i in ns['rides'])}): {ns['reason']}",

@@ -72,7 +72,7 @@ from .causes.base import _scan
 from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, scan_parameter,
                                  speed_against_wheelbase, speed_range, speed_scaled, speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
-from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
+from .causes.road import (CUTOFF_GRID_POINTS, cutoff_above_band, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
                           cutoff_chi2, sensor_floors)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
@@ -667,7 +667,10 @@ def consistency_table(alone, names) -> list:
                             "interval_95": None})
                 continue
             q, val = _quantity(cause, e["parameters"], f, d.state_before.speed_m_s)
-            per.append({"run": str(n), "found": True, "value": val, "frequency_hz": f["frequency_hz"],
+            # A road cut-off the ride's data do not show in its band carries the model's own cut-off
+            # as its frequency (causes.road.fit_road_cutoff), not v/λ_min of the value compared.
+            per.append({"run": str(n), "found": True, "value": val,
+                        "frequency_hz": None if cutoff_above_band(f) else f["frequency_hz"],
                         "interval_95": _interval(f["evidence"]), "quantity": q})
         got = [p for p in per if p["found"] and isinstance(p["value"], float)]
         qs = {p["quantity"] for p in per if p["found"]}

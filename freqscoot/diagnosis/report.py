@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
+from .causes.road import cutoff_above_band  # noqa: E402
 from .spectra import CLIP_DB  # noqa: E402
 
 _A4 = (8.27, 11.69)
@@ -104,13 +105,6 @@ def frequency_phrase(fd: dict) -> str:
     if corners and all(_fills_search_range(iv) for iv in corners):
         return f" at {fd['frequency_hz']:.2f} Hz (a corner the data do not fix)"
     return f" at {fd['frequency_hz']:.2f} Hz"
-
-
-def cutoff_above_band(fd: dict) -> bool:
-    """Whether ``fd`` is a road cut-off the data do not show in the band (``data_cutoff_hz`` None):
-    its ``frequency_hz`` is then the model's own cut-off (:func:`~freqscoot.diagnosis.causes.road.fit_road_cutoff`)."""
-    ev = fd.get("evidence", {})
-    return fd["cause"] == "road_cutoff" and "data_cutoff_hz" in ev and ev["data_cutoff_hz"] is None
 
 
 def _fills_search_range(iv) -> bool:

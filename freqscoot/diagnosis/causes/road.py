@@ -275,6 +275,14 @@ def fit_road_cutoff(ctx: Context, state: ModelState) -> Candidate | None:
                       "excess_above_cutoff_db": excess})
 
 
+def cutoff_above_band(finding: dict) -> bool:
+    """Whether a finding (its JSON form) is a road cut-off the data do not show in the band
+    (``data_cutoff_hz`` None): its ``frequency_hz`` is then the model's own cut-off
+    (:func:`fit_road_cutoff`), above which the data hold road content, not the data's."""
+    ev = finding.get("evidence", {})
+    return finding["cause"] == "road_cutoff" and "data_cutoff_hz" in ev and ev["data_cutoff_hz"] is None
+
+
 #: Contact-length scales [-] the physical patch fit scans (× the model's own lengths from its
 #: static deflections): 0.5-2, the spread of tire contact lengths at a given load between a
 #: hard and a soft tire (assumption: the model's lengths are right to a factor 2).
