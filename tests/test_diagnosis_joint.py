@@ -325,3 +325,13 @@ def test_a_road_end_above_a_ride_s_band_has_no_frequency_in_the_consistency_tabl
     (row,) = consistency_table([_ride(6.39, cut(0.0525, 63.89, None)), _ride(4.17, cut(0.05, 83.4, 83.4))], ["a", "b"])
     assert [p["frequency_hz"] for p in row["rides"]] == [None, 83.4]
     assert [p["value"] for p in row["rides"]] == [0.0525, 0.05]
+
+
+def test_a_mixed_consistency_row_gives_every_value_its_unit():
+    # "contact_length_front_m 0.07336 , patch_sigma_m 0.02086": the fitted quantities that are no
+    # configuration path had no unit.
+    from freqscoot.diagnosis.joint import _unit_of
+
+    assert [_unit_of(q) for q in ("contact_length_front_m", "patch_sigma_m", "corner_hz", "level_m2_s4_per_hz",
+                                  "tires.damping_rear_Ns_m", "tires.stiffness_scale_front")] == \
+        ["m", "m", "Hz", "(m/s²)²/Hz", "N·s/m", "-"]

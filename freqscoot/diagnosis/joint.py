@@ -771,12 +771,20 @@ def joint_text(result: dict) -> str:
     return "\n".join(out)
 
 
+#: Units [SI] of the fitted quantities the consistency table compares that are no configuration
+#: path, by their names' suffix (``contact_length_front_m``, ``patch_sigma_m``, ``corner_hz``).
+_SUFFIX_UNITS = (("_m2_s4_per_hz", "(m/s²)²/Hz"), ("_hz", "Hz"), ("_m", "m"))
+
+
 def _unit_of(path: str) -> str:
-    """A model parameter's unit (the config schema's; '-' for a factor), or '' for another quantity."""
+    """A model parameter's unit (the config schema's; '-' for a factor), else the unit its name's
+    suffix states (:data:`_SUFFIX_UNITS`), else ''."""
     from freqscoot.config import SCHEMA
 
     spec = SCHEMA.get(path)
-    return "" if spec is None else spec.unit
+    if spec is not None:
+        return spec.unit
+    return next((u for suffix, u in _SUFFIX_UNITS if path.endswith(suffix)), "")
 
 
 def write_joint_report(joint: JointDiagnosis, path) -> None:
