@@ -70,15 +70,15 @@ from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
 from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, scan_parameter,
-                                 speed_against_wheelbase, speed_range, speed_scaled, speed_tolerance_of)
+                                 speed_against_wheelbase, speed_range, speed_scaled, speed_threshold,
+                                 speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
-from .causes.road import (CUTOFF_GRID_POINTS, cutoff_above_band, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES,
+from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES, cutoff_above_band,
                           cutoff_chi2, sensor_floors)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
 from .expected import Lines, ModelState
 from .road_level import road_summary
-from .significance import chi2_threshold, per_test_alpha
 from .spectra import BAND_HZ, BIN_CORRELATION, RESOLUTION_HZ
 
 #: Largest relative spread [-] of the rides' frequencies about their median that counts as
@@ -194,11 +194,8 @@ def _shared_speed(ctxs, states, starts):
     fine = np.linspace(grid[i - 1], grid[i + 1], 9)
     x = float(fine[int(np.argmin(pooled.chi2_level_batch(None, pooled.unit_batch(None, speed_scale=fine))[1]))])
     new = [speed_scaled(c, s, x) for c, s in zip(ctxs, states)]
-    # Not the wheelbase (the single-run rule, pooled): the scan's independent speeds are the ride
-    # with the most ripple periods in its band.
-    n_ind = max(max(1.0, 2 * c.f[-1] * float(s.config["wheelbase_m"]) / s.speed_m_s * (1 / rng[0] - 1 / rng[1]))
-                for c, s in zip(ctxs, states))
-    if speed_against_wheelbase(ctxs, states, new, x, chi2_threshold(1, per_test_alpha("speed_mismatch", n_ind))) is None:
+    # Not the wheelbase (the single-run rule, pooled).
+    if speed_against_wheelbase(ctxs, states, new, x, speed_threshold(ctxs, states, rng)) is None:
         return None
     return new, {"speed_ratio": x}, 1, [s.speed_m_s / float(s.config["wheelbase_m"]) for s in new]
 

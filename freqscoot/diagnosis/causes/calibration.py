@@ -324,9 +324,7 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
     new = speed_scaled(ctx, state, x)
     chi0, chi1 = ctx.chi2(state), ctx.chi2(new)
     dispersion = quasi_dispersion(chi1, ctx.n_eff, 1)
-    tau = p / (v0 / 3.6)
-    n_ind = max(1.0, 2 * ctx.f[-1] * tau * (1 / rng[0] - 1 / rng[1]))
-    thr = chi2_threshold(1, per_test_alpha("speed_mismatch", n_ind))
+    thr = speed_threshold([ctx], [state], rng)
     lr = (chi0 - chi1) / dispersion
     if not lr > thr:
         return None
@@ -349,6 +347,16 @@ def fit_speed_mismatch(ctx: Context, state: ModelState) -> Candidate | None:
                       "likelihood_ratio_over_equivalent_wheelbase": lr_wb,
                       "wheelbase_plausible_range_m": [wb_lo, wb_hi], "equivalent_wheelbase_plausible": inside,
                       "statement": statement})
+
+
+def speed_threshold(ctxs, states, rng) -> float:
+    """The speed scan's χ²₁ point: the cause's share of the false-alarm rate over the independent
+    speeds of a scan over true/logged ratios ``rng`` (the ripple phase 2πf·p/v changes by π over
+    the band for a change of ``v/(2 p f_max)``), counted on the ride with the most (one run: a
+    one-element list)."""
+    n_ind = max(max(1.0, 2 * c.f[-1] * float(s.config["wheelbase_m"]) / s.speed_m_s * (1 / rng[0] - 1 / rng[1]))
+                for c, s in zip(ctxs, states))
+    return chi2_threshold(1, per_test_alpha("speed_mismatch", n_ind))
 
 
 def speed_against_wheelbase(ctxs, states, news, x: float, threshold: float):
