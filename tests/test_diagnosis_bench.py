@@ -60,7 +60,9 @@ def _known(criterion, causes):
 
 @pytest.fixture(scope="module")
 def clean():
-    return {"road": [run_bench(s, (), intervals=False)[0] for s in CLEAN_SEEDS],
+    # The road runs with the final model's intervals (the road exponent's set-apart is tested on them).
+    road = [run_bench(s, ())[:2] for s in CLEAN_SEEDS]
+    return {"road": [g for g, _ in road], "road_results": [r for _, r in road],
             "quiet": [run_bench(s, (), intervals=False, **QUIET)[0] for s in CLEAN_SEEDS]}
 
 
@@ -74,6 +76,26 @@ def named():
 def test_no_named_effect_at_most_one_run_with_a_narrow_finding(clean, condition):
     runs = [g["narrow_findings"] for g in clean[condition]]
     assert sum(bool(r) for r in runs) <= 1, runs
+
+
+def test_a_road_exponent_the_data_do_not_tell_from_the_models_is_no_finding(clean):
+    """The bench's road has ISO 8608's w = 2 exactly (its scooter differs from the model, its road
+    does not). Where the final model's 95 % interval of the fitted w holds 2, the exponent is set
+    apart as consistent with the model (``causes.road.refit_waviness``), so at a nominal coverage of
+    95 % at most ``len(CLEAN_SEEDS) − COVERAGE_PASS`` runs name it (binomial, 1 %). Until
+    2026-12-25 the information criterion alone named it in 18 of 20 runs, at w = 1.70-2.76.
+    The long-wave break form has no interval and counts as named."""
+    from scipy.stats import binom
+
+    n = len(CLEAN_SEEDS)
+    coverage_pass = max(k for k in range(n + 1) if binom.cdf(k - 1, n, 0.95) <= 0.01)
+    named = [[e["name"] for e in r["extensions"] if e["cause"] == "road_waviness"] for r in clean["road_results"]]
+    assert sum(bool(x) for x in named) <= n - coverage_pass, named
+    for r in clean["road_results"]:
+        for c in r["consistent_with_model"]:
+            if c["cause"] == "road_waviness":
+                assert c["model_value"] == 2.0 and (c["interval_95"] is None or c["interval_95"][0] <= 2.0
+                                                    <= c["interval_95"][1])
 
 
 @pytest.mark.parametrize("cause", _known("hit", EFFECTS))

@@ -36,6 +36,7 @@ from .acceptance import OTHER_SPLITS, Record, best_candidate, halves, split_robu
 from .causes import CAUSES, DESCRIPTIONS
 from .causes.calibration import (CALIBRATION_CAUSES, GNSS_SPEED_TOLERANCE, SPEED_TOLERANCE_MAX,
                                  refit_calibrations, speed_tolerance_of)
+from .causes.road import refit_waviness
 from .expected import ModelState
 from .gain import affected_band_gain_db, finding_band_gain, full_band_independent_bins
 from .significance import NARROW_CAUSES, estimator_floor_db
@@ -253,6 +254,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     # The calibrations re-fitted in the final model, with their intervals (accepted earlier,
     # a value may have moved as later extensions came in).
     refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
+    if intervals:
+        refitted = refit_waviness(ctx, refitted, findings, extensions)
     consistent = _set_apart_consistent(findings, extensions, steps) if intervals else []
     if refitted is not state:
         state, err = refitted, ctx.error_db(refitted)
@@ -263,7 +266,8 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
 
 
 def _set_apart_consistent(findings, extensions, steps) -> list:
-    """Calibration findings whose 95 % interval in the final model holds the model's own value
+    """Calibration findings, and the road exponent's (:func:`~freqscoot.diagnosis.causes.road.refit_waviness`),
+    whose 95 % interval in the final model holds the model's own value
     (:func:`~freqscoot.diagnosis.causes.calibration.holds_model_value`) set apart: taken out of
     ``findings``, ``extensions`` and ``steps`` (in place) and returned as the records of
     :func:`~freqscoot.diagnosis.causes.calibration.consistent_record`, in acceptance order. The
@@ -280,10 +284,10 @@ def _set_apart_consistent(findings, extensions, steps) -> list:
     that trade against each other went together although jointly needed: the second scooter's
     error after rose from 3.8 to 5.7 dB and its road classes moved (docs/diagnosis.md).
     """
-    from .causes.calibration import consistent_record, holds_model_value
+    from .causes.calibration import consistent_record, holds_model_value, profiled_value
 
     out = [i for i, (f, e) in enumerate(zip(findings, extensions))
-           if f["cause"] in CALIBRATION_CAUSES and holds_model_value(f["evidence"], e["parameters"]["model_value"])]
+           if (pv := profiled_value(f, e)) is not None and holds_model_value(f["evidence"], pv[1])]
     records = [consistent_record(findings[i], extensions[i]) for i in out]
     for i in reversed(out):
         for lst in (findings, extensions, steps):

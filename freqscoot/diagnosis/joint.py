@@ -74,7 +74,7 @@ from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency,
                                  speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES, cutoff_above_band,
-                          cutoff_chi2, sensor_floors)
+                          cutoff_chi2, sensor_floors, WAVINESS_GRID_POINTS, WAVINESS_RANGE)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose
 from .expected import Lines, ModelState
@@ -210,7 +210,7 @@ def _shared_scalar(field, grid, ctxs, states):
 
 def _shared_road(cause, ctxs, states, starts):
     if cause == "road_waviness":
-        new, w = _shared_scalar("waviness", np.linspace(0.8, 3.8, 31), ctxs, states)
+        new, w = _shared_scalar("waviness", np.linspace(*WAVINESS_RANGE, WAVINESS_GRID_POINTS), ctxs, states)
         return new, {"waviness": w}, 1, [None] * len(new)
     if cause == "tire_enveloping":
         new, a = _shared_scalar("envelope_m", np.linspace(0.0, 0.08, 41), ctxs, states)

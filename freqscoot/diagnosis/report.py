@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
+from .causes.calibration import profiled_value  # noqa: E402
 from .causes.road import cutoff_above_band  # noqa: E402
 from .spectra import CLIP_DB  # noqa: E402
 
@@ -451,7 +452,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                            "where they overlap, a window's maximum can be its neighbour's line)", fontsize=8)
             ax2.set_ylabel("Fisher-combined F statistic, max in window")
             ax2.legend(fontsize=7)
-        elif "parameter" not in ev:
+        elif profiled_value(fd, diagnosis.extensions[k]) is None:
             _statistics_panel(ax2, stats)
             bounds = bound_lines(ev)
             if bounds:
@@ -459,11 +460,10 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                 ax2.text(0.98, 0.03, "\n".join(bounds), transform=ax2.transAxes, va="bottom", ha="right",
                          fontsize=7, bbox={"facecolor": "white", "edgecolor": "0.7", "alpha": 0.9})
         else:
-            p = ev["parameter"]
-            lo, hi = ev["plausible_range"]
-            v = diagnosis.extensions[k]["parameters"][p]          # re-fitted in the final model
+            p, v0, v = profiled_value(fd, diagnosis.extensions[k])     # v re-fitted in the final model
+            lo, hi = ev.get("plausible_range") or ev["waviness_range"]
             ax2.axvspan(lo, hi, color="0.9", label="plausible range")
-            ax2.axvline(cand.parameters["model_value"], color="C0", ls="--", label="model value")
+            ax2.axvline(v0, color="C0", ls="--", label="model value")
             iv = ev.get("interval_95")
             toward = ev.get("misfit_toward_end")
             ax2.plot([v], [0.6], "o", color="C3", label=(
@@ -478,8 +478,9 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                 ax2.text(0.02, 0.2, "no interval: " + ("unidentifiable" if ev.get("identifiable") is False
                                                        else "not computed"), transform=ax2.transAxes, fontsize=8)
             ax2.set_ylim(0, 1)
-            ax2.set_xscale("log")
-            log_axis_125(ax2)
+            if p != "road_waviness":          # a scale factor or a physical value; an exponent is linear
+                ax2.set_xscale("log")
+                log_axis_125(ax2)
             ax2.set_yticks([])
             ax2.set_xlabel(p)
             ax2.set_title("\n".join(textwrap.wrap(ev.get("statement", ""), 110)), fontsize=8)

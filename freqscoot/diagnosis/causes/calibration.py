@@ -568,21 +568,40 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
         ``interval_note``, ``interval_scale`` (λ), ``interval_nuisance`` (labels), and, where the
         profile was traced, ``interval_covers_range``.
     """
+    path = evidence["parameter"]
+    lo, hi = np.log(evidence["plausible_range"])
+    x0 = float(np.log(float(state.config[path])))
+    J, S, labels = _jacobian(ctx, state, paths)
+
+    def chi_at(x):
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(x)}))[1]
+
+    x_hat, entries = _profile_refit(ctx, J, S, labels, x0, lo, hi, chi_at, np.exp)
+    new = state if x_hat == x0 else ctx.fit_level(
+        state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
+    return new, float(np.exp(x_hat)), entries
+
+
+def _profile_refit(ctx: Context, J, S, labels, x0: float, lo: float, hi: float, chi_at, to_value) -> tuple:
+    """The profile re-fit and interval of :func:`refit_calibration`, in the profiled coordinate
+    ``x`` (ln θ for a configuration path; the road exponent w itself, :func:`refit_waviness`).
+
+    ``J, S, labels`` as :func:`_jacobian` returns them, the profiled parameter's column first
+    (its derivative in ``x``); ``x0`` the value accepted, ``[lo, hi]`` the plausible range in
+    ``x``; ``chi_at(x)`` the misfit χ² (road level re-fitted) at an array of ``x`` in one batch;
+    ``to_value(x)`` the parameter's value [its unit] at ``x``. Returns ``(x_hat, entries)``, the
+    evidence entries of :func:`refit_calibration` with values in the parameter's unit."""
     from ...identification import WelchData
     from ...identification.fit import information
     from ...identification.intervals import CHI2_95, PROFILE_OFFSETS, profile_hull, uncertainty
 
-    path = evidence["parameter"]
-    lo, hi = np.log(evidence["plausible_range"])
-    x0 = float(np.log(float(state.config[path])))
     data = WelchData(ctx.channels, ctx.f, ctx.spectra.psd, ctx.spectra.dof, ctx.weight)
-    J, S, labels = _jacobian(ctx, state, paths)
     q = J.shape[-1] - 1
     unc = uncertainty(data, J, S, np.zeros(q), labels, np.zeros(q, bool))
     entries = {"interval_method": INTERVAL_METHOD, "interval_nuisance": labels[1:] + ["road level G_d(n0)"]}
     if not unc.identifiable[0]:
-        return state, float(np.exp(x0)), {**entries, "interval_95": None, "identifiable": False,
-                                            "interval_scale": None, "interval_note": unc.reasons[0]}
+        return x0, {**entries, "interval_95": None, "identifiable": False, "interval_scale": None,
+                    "interval_note": unc.reasons[0]}
     sigma = float(unc.sigma_u[0])
     I_cond = information(data, J[..., [0, q]])
     var_cond = float(np.linalg.pinv(I_cond, hermitian=True)[0, 0]) * 0.5 * ctx.spectra.dof * ctx.var
@@ -592,7 +611,7 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     # profile of a poorly resolved one, whose σ-grid collapses onto the range's ends).
     grid = np.unique(np.clip(np.concatenate([np.linspace(lo, hi, _PROFILE_SPAN_POINTS), x0 - offs, [x0], x0 + offs]),
                              lo, hi))
-    _, chi = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(grid)}))
+    chi = chi_at(grid)
     chi = np.where(np.isfinite(chi), chi, np.inf)
     # The re-fit starts from the value accepted and goes downhill (a local re-fit, as an
     # optimiser started there): the profile across the range of a poorly resolved parameter
@@ -607,7 +626,7 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     if interior:
         xv = _parabola_vertex(grid, chi, i)
         if xv != grid[i]:
-            _, cv = ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp([xv])}))
+            cv = chi_at(np.array([xv]))
             k = int(np.searchsorted(grid, xv))
             if cv[0] < chi[i]:
                 grid, chi = np.insert(grid, k, xv), np.insert(chi, k, cv[0])
@@ -618,29 +637,23 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     # The value moves to the profile's minimum only where that is inside the plausible range
     # and the data resolve it: on a flat or range-bound profile (other calibrations trading
     # against this one) the minimum is a ridge's end, not an estimate; the accepted value stays.
-    if interior and not iv.covers_box:
-        x_hat = float(grid[i])
-    else:
-        x_hat = x0
+    x_hat = float(grid[i]) if interior and not iv.covers_box else x0
     # Where the misfit falls on toward an end of the range, the value kept is no best fit: the
     # statement says so (a rear-tire damping "491.3 fits the data" whose misfit fell on to 1000).
     entries["misfit_toward_end"] = (None if interior else
-                                    ["lower" if i == 0 else "upper", float(np.exp(grid[0 if i == 0 else -1]))])
-    new = state if x_hat == x0 else ctx.fit_level(
-        state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
+                                    ["lower" if i == 0 else "upper", float(to_value(grid[0 if i == 0 else -1]))])
     entries["interval_covers_range"] = bool(iv.covers_box)
     if iv.covers_box:
         note.append("its 95 % profile interval covers the plausible range "
                     "(the curvature is below what the data resolve)")
-        return new, float(np.exp(x_hat)), {**entries, "interval_95": None, "identifiable": False,
-                                            "interval_note": "; ".join(note)}
+        return x_hat, {**entries, "interval_95": None, "identifiable": False, "interval_note": "; ".join(note)}
     if iv.at_lower_bound or iv.at_upper_bound:
         note.append(f"the interval reaches the plausible range's {'lower' if iv.at_lower_bound else 'upper'} end")
     if not iv.lo <= x_hat <= iv.hi:
         note.append("the value lies outside the final model's interval (its profile is lower elsewhere in the "
                     "plausible range)")
-    return new, float(np.exp(x_hat)), {**entries, "interval_95": [float(np.exp(iv.lo)), float(np.exp(iv.hi))],
-                                        "identifiable": True, "interval_note": "; ".join(note)}
+    return x_hat, {**entries, "interval_95": [float(to_value(iv.lo)), float(to_value(iv.hi))],
+                   "identifiable": True, "interval_note": "; ".join(note)}
 
 
 def refit_calibrations(ctx: Context, state: ModelState, findings, extensions, intervals: bool = True) -> ModelState:
@@ -676,20 +689,33 @@ def holds_model_value(evidence: dict, model_value: float) -> bool:
     return bool(evidence.get("interval_covers_range")) or (iv is not None and iv[0] <= model_value <= iv[1])
 
 
+def profiled_value(finding: dict, extension: dict):
+    """``(name, model value, value in the final model)`` of a finding whose parameter has a profile
+    interval in the final model: a calibration's configuration path (:func:`refit_calibration`), or
+    the road exponent ``road_waviness`` [-] (:func:`~.road.refit_waviness`); None for any other."""
+    ev = finding["evidence"]
+    if finding["cause"] in CALIBRATION_CAUSES:
+        return ev["parameter"], extension["parameters"]["model_value"], extension["parameters"][ev["parameter"]]
+    if finding["cause"] == "road_waviness" and "model_waviness" in ev:
+        return "road_waviness", ev["model_waviness"], extension["parameters"]["waviness"]
+    return None
+
+
 def consistent_record(finding: dict, extension: dict) -> dict:
     """A calibration finding set apart as consistent with the model (:func:`holds_model_value`), as
     the diagnosis reports it (``consistent_with_model``): cause, parameter, model value, best value
     (the one the final model keeps), interval (None where it covers the plausible range) with its
     deviance scale λ and note, the mode and a statement."""
     ev = finding["evidence"]
-    path, v0 = ev["parameter"], extension["parameters"]["model_value"]
-    val, iv = extension["parameters"][path], ev.get("interval_95")
+    path, v0, val = profiled_value(finding, extension)
+    iv = ev.get("interval_95")
     held = (f"95 % interval {iv[0]:.4g}-{iv[1]:.4g}" if iv is not None
             else "95 % profile interval covering its plausible range")
     toward = ev.get("misfit_toward_end")
     best = (f"{val:.4g} is kept (the final model keeps the value accepted; its misfit falls on toward the plausible "
             f"range's {toward[0]} end, {toward[1]:.4g})" if toward else f"{val:.4g} fits best (the final model keeps it)")
-    mode = f"{ev['mode'].replace('_', ' ')} mode" if ev.get("mode") else "its mode"
+    mode = (f"{ev['mode'].replace('_', ' ')} mode" if ev.get("mode") else
+            "the road's PSD exponent" if finding["cause"] == "road_waviness" else "its mode")
     return {"cause": finding["cause"], "parameter": path, "model_value": v0, "best_value": val, "interval_95": iv,
             "mode": ev.get("mode"), "channels": list(finding["channels"]),
             "delta_chi2_at_acceptance": ev.get("delta_chi2"), "interval_scale": ev.get("interval_scale"),

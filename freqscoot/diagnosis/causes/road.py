@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...road import N0
 from ..expected import ModelState
 from ..road_level import Context
 from .base import _DB, Candidate, _helped
@@ -79,6 +80,14 @@ def _longwave_break(ctx: Context, state: ModelState) -> ModelState | None:
     return ctx.fit_level(state.with_(longwave_break_n=n_b, longwave_slope=slope))
 
 
+#: Road exponents w [-] the exponent scan covers, and the profile of its interval in the final
+#: model (:func:`refit_waviness`): measured roads span 1.5-3.5 (Andrén 2006, Int. J. Vehicle
+#: Design 40:2-14); assumption: 0.7 beyond either end, so an exponent just outside that span is
+#: fitted (and said) rather than stopped on the range's edge.
+WAVINESS_RANGE = (0.8, 3.8)
+WAVINESS_GRID_POINTS = 31
+
+
 def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
     """Road exponent w: the residual tilts in log-log (ISO 8608 ``(n/n0)^(−w)``); or the road
     steeper at long wavelengths, a two-slope road (``road_exponent_break``).
@@ -92,7 +101,7 @@ def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
     the low-frequency terms of ``rider_input`` and ``orientation_leak`` for the same excess.
     The break's finding frequency is ``v·n_b`` [Hz].
     """
-    w = _road_shape_scan(ctx, state, "waviness", np.linspace(0.8, 3.8, 31))
+    w = _road_shape_scan(ctx, state, "waviness", np.linspace(*WAVINESS_RANGE, WAVINESS_GRID_POINTS))
     new = ctx.fit_level(state.with_(waviness=w))
     # Detector evidence: the slope of the mean residual against log10 f [dB/decade].
     r = ctx.residual(state).mean(axis=0) * _DB
@@ -116,6 +125,85 @@ def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
             {"residual_slope_db_per_decade": slope, "break_wavelength_m": 1.0 / brk.longwave_break_n,
              "exponent_fitted": k == 3})))
     return min(forms, key=lambda x: x[0])[1]
+
+
+def refit_waviness(ctx: Context, state: ModelState, findings, extensions) -> ModelState:
+    """The single road exponent's finding (``road_exponent``) re-fitted in the final model, with
+    its 95 % interval, as the calibrations are (:func:`~.calibration.refit_calibration`): the
+    profile of the misfit over w [-] (road level re-fitted at each w, the other extensions
+    held), deviance scaled to the sandwich variance with the calibrated configuration paths,
+    the other fitted parameters and the road level as nuisances, on
+    :data:`WAVINESS_RANGE`. A finding whose interval holds the model's own exponent is then set
+    apart as consistent with the model (:func:`~.calibration.holds_model_value`).
+
+    Why: the acceptance's information criterion counts the chi-square drop in
+    Welch-independent bins, and a model that misses the data elsewhere (a scooter that is not
+    the model) leaves a tilt the exponent takes up: 19 of 20 test-bench runs without a named
+    effect, whose road has w = 2 exactly, named ``road_waviness`` at w = 1.70-2.76
+    (docs/diagnosis.md). The interval, widened for residuals correlated along frequency and
+    across channels, says whether the data tell that w from the model's.
+
+    The finding's evidence gains the interval entries of
+    :func:`~.calibration.refit_calibration` and ``waviness_at_acceptance``, ``model_waviness``
+    and ``waviness_range``; its extension's ``waviness`` is the re-fitted value. The long-wave
+    break form is left as accepted (its extra exponent's model value, 0, is its range's end).
+    Findings and extensions are updated in place; returns the final state.
+    """
+    from .calibration import CALIBRATION_CAUSES, LOG_STEP, _jacobian, _profile_refit
+
+    for f, e in zip(findings, extensions):
+        if e["name"] != "road_exponent":
+            continue
+        paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
+        J, S, labels = _jacobian(ctx, state, paths)
+        w0 = float(state.waviness)
+
+        def lnS(w):
+            return np.log(np.maximum(ctx.evaluate(state.with_(waviness=w)), 1e-300))
+
+        # The exponent's own column first, in place of its nuisance column: ∂ln S/∂w with the road
+        # level held at the band's centre n_c (geometric mean of its spatial frequencies) rather
+        # than at ISO 8608's n0 = 0.1 cycles/m, below most bands. The pivot moves neither w's
+        # variance nor the profile (the level is re-fitted at each w); it keeps the level-w
+        # correlation a property of the data rather than of where n0 lies (at n0 it read 0.99,
+        # "confounded", on test-bench runs whose profile is well curved).
+        keep = [i for i, n in enumerate(labels) if n != "road waviness"]
+        n_c = float(np.sqrt(ctx.f[0] * ctx.f[-1])) / state.speed_m_s
+        col = ((lnS(w0 + LOG_STEP) - lnS(w0 - LOG_STEP)) / (2 * LOG_STEP)
+               + np.log(n_c / N0) * J[..., -1])
+        J = np.concatenate([col[..., None], J[..., keep], J[..., -1:]], axis=-1)
+        labels = ["road waviness"] + [labels[i] for i in keep]
+
+        def chi_at(x):
+            roads = [state.with_(waviness=float(v)) for v in x]
+            return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
+
+        w, entries = _profile_refit(ctx, J, S, labels, w0, *WAVINESS_RANGE, chi_at, float)
+        if w != w0:
+            state = ctx.fit_level(state.with_(waviness=w))
+        model_w = float(ctx.base_config["road_waviness"])
+        f["evidence"].update({**entries, "waviness_at_acceptance": float(e["parameters"]["waviness"]),
+                              "model_waviness": model_w, "waviness_range": list(WAVINESS_RANGE),
+                              "statement": waviness_statement(w, model_w, entries["identifiable"],
+                                                              entries.get("misfit_toward_end"))})
+        e["parameters"] = {**e["parameters"], "waviness": float(w)}
+    return state
+
+
+def waviness_statement(w: float, model_w: float, identifiable: bool, toward=None) -> str:
+    """The road exponent's finding in words: the fitted w [-] against the model's (ISO 8608 Eq. 2,
+    ``G_d(n) = G_d(n0)·(n/n0)^(−w)``), or, where the final model does not identify it, no number
+    (issue #8 item 4). ``toward`` as :func:`~.calibration.refit_calibration`'s ``misfit_toward_end``."""
+    if not identifiable:
+        return (f"the road's PSD exponent differs from the model's w = {model_w:g} and fitting it lowers the "
+                "misfit, but the final model does not identify its value: no estimate")
+    steeper = w > model_w
+    text = (f"the road's PSD exponent is w = {w:.3g}, not the model's {model_w:g} (ISO 8608 Eq. 2): its PSD falls "
+            f"{'faster' if steeper else 'more slowly'} with spatial frequency, relatively more "
+            f"{'long' if steeper else 'short'}-wave content than the model's road")
+    if toward:
+        text += f"; the misfit falls on toward the plausible range's {toward[0]} end, {toward[1]:.3g}"
+    return text
 
 
 #: Longest road cut-off wavelength λ_c [m] the scan tries: 1/2.83 m, the short end of the
