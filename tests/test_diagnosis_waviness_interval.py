@@ -50,7 +50,7 @@ def test_named_with_its_interval_holding_the_estimate(runs):
         w = e["parameters"]["waviness"]
         assert w == pytest.approx(float(d.state_after.waviness), rel=1e-12)     # the final model's value
         assert d.to_dict()["road"]["waviness"] == pytest.approx(w, rel=1e-12)
-        assert ev["identifiable"] is True, ev["interval_note"]
+        assert ev["identifiable"] is True and ev["estimate"] == w, ev["interval_note"]
         lo, hi = ev["interval_95"]
         assert lo < w < hi
         assert not holds_model_value(ev, ev["model_waviness"])                   # so it stays a finding

@@ -145,7 +145,8 @@ def refit_waviness(ctx: Context, state: ModelState, findings, extensions) -> Mod
 
     The finding's evidence gains the interval entries of
     :func:`~.calibration.refit_calibration` and ``waviness_at_acceptance``, ``model_waviness``
-    and ``waviness_range``; its extension's ``waviness`` is the re-fitted value. The long-wave
+    and ``waviness_range``, ``estimate`` (None where the final model does not identify w) and a
+    ``statement`` (:func:`waviness_statement`); its extension's ``waviness`` is the re-fitted value. The long-wave
     break form is left as accepted (its extra exponent's model value, 0, is its range's end).
     Findings and extensions are updated in place; returns the final state.
     """
@@ -184,6 +185,7 @@ def refit_waviness(ctx: Context, state: ModelState, findings, extensions) -> Mod
         model_w = float(ctx.base_config["road_waviness"])
         f["evidence"].update({**entries, "waviness_at_acceptance": float(e["parameters"]["waviness"]),
                               "model_waviness": model_w, "waviness_range": list(WAVINESS_RANGE),
+                              "estimate": float(w) if entries["identifiable"] else None,
                               "statement": waviness_statement(w, model_w, entries["identifiable"],
                                                               entries.get("misfit_toward_end"))})
         e["parameters"] = {**e["parameters"], "waviness": float(w)}
