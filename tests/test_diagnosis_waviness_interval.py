@@ -53,8 +53,9 @@ def test_named_with_its_interval_holding_the_estimate(runs):
         assert ev["identifiable"] is True and ev["estimate"] == w, ev["interval_note"]
         lo, hi = ev["interval_95"]
         assert lo < w < hi
-        assert not holds_model_value(ev, ev["model_waviness"])                   # so it stays a finding
-        assert ev["model_waviness"] == 2.0 and f"w = {w:.3g}" in ev["statement"]
+        assert not holds_model_value(ev, ev["road_parameter_model_value"])      # so it stays a finding
+        assert ev["road_parameter"] == "waviness" and ev["road_parameter_model_value"] == 2.0
+        assert f"w = {w:.3g}" in ev["statement"]
         assert "road roll-off" not in ev["interval_nuisance"] or np.isfinite(d.state_after.cutoff_slope)
 
 
@@ -88,15 +89,26 @@ def test_an_exponent_whose_interval_holds_the_models_is_set_apart():
     """The record the diagnosis reports under ``consistent_with_model`` for a road exponent: the
     value the final model keeps, the interval and the model's w in words."""
     f = {"cause": "road_waviness", "channels": ["deck"], "evidence": {
-        "model_waviness": 2.0, "interval_95": [1.49, 3.73], "interval_scale": 812.0, "interval_note": "",
-        "delta_chi2": 2900.0}}
+        "road_parameter": "waviness", "road_parameter_model_value": 2.0, "interval_95": [1.49, 3.73],
+        "interval_scale": 812.0, "interval_note": "", "delta_chi2": 2900.0}}
     e = {"name": "road_exponent", "parameters": {"waviness": 2.61, "gd_n0_m3": 3e-5}}
     assert profiled_value(f, e) == ("road_waviness", 2.0, 2.61)
     assert holds_model_value(f["evidence"], 2.0)
     rec = consistent_record(f, e)
     assert (rec["parameter"], rec["model_value"], rec["best_value"]) == ("road_waviness", 2.0, 2.61)
     assert "the road's PSD exponent" in rec["statement"] and "1.49-3.73" in rec["statement"]
-    # The long-wave break form has no interval (its extra exponent's model value is its range's end).
+    # A long-wave break: its extra exponent Δw_L, whose model value 0 is its range's end. With the
+    # exponent fitted beside it (k = 3), it is consistent with the model only where w's interval holds 2 too.
+    ev = {"road_parameter": "longwave_slope", "road_parameter_model_value": 0.0, "interval_95": [0.0, 0.9],
+          "interval_note": "the interval reaches the plausible range's lower end"}
+    e = {"name": "road_exponent_break", "parameters": {"waviness": 1.8, "longwave_slope": 0.28, "break_n_cycles_m": 0.9}}
+    assert profiled_value({"cause": "road_waviness", "evidence": ev}, e) == ("longwave_slope", 0.0, 0.28)
+    assert holds_model_value(ev, 0.0)
+    assert holds_model_value({**ev, "waviness_check": {"model_value": 2.0, "interval_95": [1.5, 2.2]}}, 0.0)
+    assert not holds_model_value({**ev, "waviness_check": {"model_value": 2.0, "interval_95": [1.5, 1.9]}}, 0.0)
+    assert "long-wave break" in consistent_record({"cause": "road_waviness", "channels": [], "evidence": ev},
+                                                  e)["statement"]
+    # No profiled road parameter (an older diagnosis, or one run without intervals): not profiled.
     assert profiled_value({"cause": "road_waviness", "evidence": {}}, {"parameters": {"waviness": 2.0}}) is None
 
 

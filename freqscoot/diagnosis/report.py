@@ -461,7 +461,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                          fontsize=7, bbox={"facecolor": "white", "edgecolor": "0.7", "alpha": 0.9})
         else:
             p, v0, v = profiled_value(fd, diagnosis.extensions[k])     # v re-fitted in the final model
-            lo, hi = ev.get("plausible_range") or ev["waviness_range"]
+            lo, hi = ev.get("plausible_range") or ev["road_parameter_range"]
             ax2.axvspan(lo, hi, color="0.9", label="plausible range")
             ax2.axvline(v0, color="C0", ls="--", label="model value")
             iv = ev.get("interval_95")
@@ -478,7 +478,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                 ax2.text(0.02, 0.2, "no interval: " + ("unidentifiable" if ev.get("identifiable") is False
                                                        else "not computed"), transform=ax2.transAxes, fontsize=8)
             ax2.set_ylim(0, 1)
-            if p != "road_waviness":          # a scale factor or a physical value; an exponent is linear
+            if fd["cause"] != "road_waviness":     # a scale factor or a physical value; an exponent is linear
                 ax2.set_xscale("log")
                 log_axis_125(ax2)
             ax2.set_yticks([])

@@ -686,18 +686,23 @@ def holds_model_value(evidence: dict, model_value: float) -> bool:
     counts the chi-square in Welch-independent bins; the interval is widened for residuals
     correlated along frequency and across channels, as a misfitting model's are)."""
     iv = evidence.get("interval_95")
-    return bool(evidence.get("interval_covers_range")) or (iv is not None and iv[0] <= model_value <= iv[1])
+    check = evidence.get("waviness_check")      # a break whose exponent was fitted too: both must hold
+    return ((bool(evidence.get("interval_covers_range")) or (iv is not None and iv[0] <= model_value <= iv[1]))
+            and (check is None or holds_model_value(check, check["model_value"])))
 
 
 def profiled_value(finding: dict, extension: dict):
     """``(name, model value, value in the final model)`` of a finding whose parameter has a profile
     interval in the final model: a calibration's configuration path (:func:`refit_calibration`), or
-    the road exponent ``road_waviness`` [-] (:func:`~.road.refit_waviness`); None for any other."""
+    the road exponent ``road_waviness`` [-] or a long-wave break's ``longwave_slope`` Δw_L [-]
+    (:func:`~.road.refit_waviness`); None for any other."""
     ev = finding["evidence"]
     if finding["cause"] in CALIBRATION_CAUSES:
         return ev["parameter"], extension["parameters"]["model_value"], extension["parameters"][ev["parameter"]]
-    if finding["cause"] == "road_waviness" and "model_waviness" in ev:
-        return "road_waviness", ev["model_waviness"], extension["parameters"]["waviness"]
+    if finding["cause"] == "road_waviness" and "road_parameter" in ev:
+        name = ev["road_parameter"]
+        return ("road_waviness" if name == "waviness" else name), ev["road_parameter_model_value"], \
+            extension["parameters"][name]
     return None
 
 
@@ -715,6 +720,7 @@ def consistent_record(finding: dict, extension: dict) -> dict:
     best = (f"{val:.4g} is kept (the final model keeps the value accepted; its misfit falls on toward the plausible "
             f"range's {toward[0]} end, {toward[1]:.4g})" if toward else f"{val:.4g} fits best (the final model keeps it)")
     mode = (f"{ev['mode'].replace('_', ' ')} mode" if ev.get("mode") else
+            "the road's long-wave break" if path == "longwave_slope" else
             "the road's PSD exponent" if finding["cause"] == "road_waviness" else "its mode")
     return {"cause": finding["cause"], "parameter": path, "model_value": v0, "best_value": val, "interval_95": iv,
             "mode": ev.get("mode"), "channels": list(finding["channels"]),

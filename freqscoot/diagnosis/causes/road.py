@@ -128,81 +128,129 @@ def fit_road_waviness(ctx: Context, state: ModelState) -> Candidate | None:
 
 
 def refit_waviness(ctx: Context, state: ModelState, findings, extensions) -> ModelState:
-    """The single road exponent's finding (``road_exponent``) re-fitted in the final model, with
-    its 95 % interval, as the calibrations are (:func:`~.calibration.refit_calibration`): the
-    profile of the misfit over w [-] (road level re-fitted at each w, the other extensions
-    held), deviance scaled to the sandwich variance with the calibrated configuration paths,
-    the other fitted parameters and the road level as nuisances, on
-    :data:`WAVINESS_RANGE`. A finding whose interval holds the model's own exponent is then set
-    apart as consistent with the model (:func:`~.calibration.holds_model_value`).
+    """The road exponent's finding re-fitted in the final model, with its 95 % interval, as the
+    calibrations are (:func:`~.calibration.refit_calibration`): the profile of the misfit over
+    the parameter that makes the road differ from the model's — the single exponent w [-]
+    (``road_exponent``, on :data:`WAVINESS_RANGE`) or the long-wave break's extra exponent
+    Δw_L [-] (``road_exponent_break``, on [0, :data:`LONGWAVE_WAVINESS_MAX` − w]; the model's
+    value 0 is that range's end, where the break vanishes whatever n_b) — with the road level
+    re-fitted at each value and the other extensions held, deviance scaled to the sandwich
+    variance with the calibrated configuration paths, the other fitted parameters (n_b, and
+    a fitted w beside a break) and the road level as nuisances. A finding whose interval holds
+    the model's value is then set apart as consistent with the model
+    (:func:`~.calibration.holds_model_value`); a break whose exponent was fitted too (k = 3) only
+    where the interval of its w, profiled the same way, holds the model's w as well.
 
     Why: the acceptance's information criterion counts the chi-square drop in
     Welch-independent bins, and a model that misses the data elsewhere (a scooter that is not
     the model) leaves a tilt the exponent takes up: 19 of 20 test-bench runs without a named
     effect, whose road has w = 2 exactly, named ``road_waviness`` at w = 1.70-2.76
     (docs/diagnosis.md). The interval, widened for residuals correlated along frequency and
-    across channels, says whether the data tell that w from the model's.
+    across channels, says whether the data tell that road from the model's.
 
     The finding's evidence gains the interval entries of
-    :func:`~.calibration.refit_calibration` and ``waviness_at_acceptance``, ``model_waviness``
-    and ``waviness_range``, ``estimate`` (None where the final model does not identify w) and a
-    ``statement`` (:func:`waviness_statement`); its extension's ``waviness`` is the re-fitted value. The long-wave
-    break form is left as accepted (its extra exponent's model value, 0, is its range's end).
+    :func:`~.calibration.refit_calibration` for the profiled parameter, ``road_parameter`` (its
+    name: ``waviness`` or ``longwave_slope``), ``road_parameter_model_value``,
+    ``road_parameter_range``, ``estimate_at_acceptance``, ``estimate`` (None where the
+    final model does not identify it) and a ``statement`` (:func:`waviness_statement`); a k = 3
+    break also ``waviness_check`` (its w's ``model_value``, ``interval_95``,
+    ``interval_covers_range``, ``interval_note``). Its extension's parameter is the re-fitted value.
     Findings and extensions are updated in place; returns the final state.
     """
-    from .calibration import CALIBRATION_CAUSES, LOG_STEP, _jacobian, _profile_refit
-
+    model_w = float(ctx.base_config["road_waviness"])
     for f, e in zip(findings, extensions):
-        if e["name"] != "road_exponent":
+        if e["name"] == "road_exponent":
+            state, entries = _refit_road_parameter(ctx, state, findings, "waviness", *WAVINESS_RANGE)
+            model_value = model_w
+        elif e["name"] == "road_exponent_break":
+            state, entries = _refit_road_parameter(ctx, state, findings, "longwave_slope", 0.0,
+                                                   LONGWAVE_WAVINESS_MAX - float(state.waviness))
+            model_value = 0.0
+            if float(state.waviness) != model_w:
+                # The exponent fitted beside the break: consistent with the model only if it is too.
+                _, w_entries = _refit_road_parameter(ctx, state, findings, "waviness", *WAVINESS_RANGE, move=False)
+                entries["waviness_check"] = {"model_value": model_w, "interval_95": w_entries["interval_95"],
+                                             "interval_covers_range": bool(w_entries.get("interval_covers_range")),
+                                             "interval_note": w_entries["interval_note"]}
+        else:
             continue
-        paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
-        J, S, labels = _jacobian(ctx, state, paths)
-        w0 = float(state.waviness)
-
-        def lnS(w):
-            return np.log(np.maximum(ctx.evaluate(state.with_(waviness=w)), 1e-300))
-
-        # The exponent's own column first, in place of its nuisance column: ∂ln S/∂w with the road
-        # level held at the band's centre n_c (geometric mean of its spatial frequencies) rather
-        # than at ISO 8608's n0 = 0.1 cycles/m, below most bands. The pivot moves neither w's
-        # variance nor the profile (the level is re-fitted at each w); it keeps the level-w
-        # correlation a property of the data rather than of where n0 lies (at n0 it read 0.99,
-        # "confounded", on test-bench runs whose profile is well curved).
-        keep = [i for i, n in enumerate(labels) if n != "road waviness"]
-        n_c = float(np.sqrt(ctx.f[0] * ctx.f[-1])) / state.speed_m_s
-        col = ((lnS(w0 + LOG_STEP) - lnS(w0 - LOG_STEP)) / (2 * LOG_STEP)
-               + np.log(n_c / N0) * J[..., -1])
-        J = np.concatenate([col[..., None], J[..., keep], J[..., -1:]], axis=-1)
-        labels = ["road waviness"] + [labels[i] for i in keep]
-
-        def chi_at(x):
-            roads = [state.with_(waviness=float(v)) for v in x]
-            return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
-
-        w, entries = _profile_refit(ctx, J, S, labels, w0, *WAVINESS_RANGE, chi_at, float)
-        if w != w0:
-            state = ctx.fit_level(state.with_(waviness=w))
-        model_w = float(ctx.base_config["road_waviness"])
-        f["evidence"].update({**entries, "waviness_at_acceptance": float(e["parameters"]["waviness"]),
-                              "model_waviness": model_w, "waviness_range": list(WAVINESS_RANGE),
-                              "estimate": float(w) if entries["identifiable"] else None,
-                              "statement": waviness_statement(w, model_w, entries["identifiable"],
-                                                              entries.get("misfit_toward_end"))})
-        e["parameters"] = {**e["parameters"], "waviness": float(w)}
+        name = entries.pop("road_parameter")
+        val = float(getattr(state, name))
+        f["evidence"].update({**entries, "road_parameter": name, "road_parameter_model_value": model_value,
+                              "estimate_at_acceptance": float(e["parameters"][name]),
+                              "estimate": val if entries["identifiable"] else None})
+        e["parameters"] = {**e["parameters"], name: val}
+        if name == "longwave_slope":
+            e["parameters"]["longwave_waviness"] = float(state.waviness) + val
+        f["evidence"]["statement"] = waviness_statement(e, f["evidence"], model_w)
     return state
 
 
-def waviness_statement(w: float, model_w: float, identifiable: bool, toward=None) -> str:
+def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, lo: float, hi: float,
+                          move: bool = True) -> tuple:
+    """Profile and interval of the road-shape field ``name`` of ``state`` (``waviness`` or
+    ``longwave_slope`` [-], absolute) on ``[lo, hi]`` (:func:`~.calibration._profile_refit`), the
+    calibrated paths of ``findings`` and the final model's other fitted parameters as nuisances.
+    Returns ``(state with the re-fitted value, or unchanged without move, evidence entries)``."""
+    from .calibration import CALIBRATION_CAUSES, LOG_STEP, _jacobian, _profile_refit
+
+    paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
+    J, S, labels = _jacobian(ctx, state, paths)
+    x0 = float(getattr(state, name))
+
+    def lnS(x):
+        return np.log(np.maximum(ctx.evaluate(state.with_(**{name: x})), 1e-300))
+
+    own = {"waviness": "road waviness", "longwave_slope": "road long-wave slope"}[name]
+    keep = [i for i, n in enumerate(labels) if n != own]
+    col = (lnS(x0 + LOG_STEP) - lnS(x0 - LOG_STEP)) / (2 * LOG_STEP)
+    if name == "waviness":
+        # ∂ln S/∂w with the road level held at the band's centre n_c (geometric mean of its
+        # spatial frequencies) rather than at ISO 8608's n0 = 0.1 cycles/m, below most bands. The
+        # pivot moves neither w's variance nor the profile (the level is re-fitted at each w); it
+        # keeps the level-w correlation a property of the data rather than of where n0 lies (at n0
+        # it read 0.99, "confounded", on test-bench runs whose profile is well curved). The
+        # break's Δw_L needs none: its factor is 1 at short wavelengths, where the level is read.
+        n_c = float(np.sqrt(ctx.f[0] * ctx.f[-1])) / state.speed_m_s
+        col = col + np.log(n_c / N0) * J[..., -1]
+    J = np.concatenate([col[..., None], J[..., keep], J[..., -1:]], axis=-1)
+    labels = [own] + [labels[i] for i in keep]
+
+    def chi_at(x):
+        roads = [state.with_(**{name: float(v)}) for v in x]
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
+
+    x, entries = _profile_refit(ctx, J, S, labels, x0, lo, hi, chi_at, float)
+    if move and x != x0:
+        state = ctx.fit_level(state.with_(**{name: x}))
+    return state, {**entries, "road_parameter": name, "road_parameter_range": [float(lo), float(hi)]}
+
+
+def waviness_statement(extension: dict, evidence: dict, model_w: float) -> str:
     """The road exponent's finding in words: the fitted w [-] against the model's (ISO 8608 Eq. 2,
-    ``G_d(n) = G_d(n0)·(n/n0)^(−w)``), or, where the final model does not identify it, no number
-    (issue #8 item 4). ``toward`` as :func:`~.calibration.refit_calibration`'s ``misfit_toward_end``."""
-    if not identifiable:
-        return (f"the road's PSD exponent differs from the model's w = {model_w:g} and fitting it lowers the "
-                "misfit, but the final model does not identify its value: no estimate")
-    steeper = w > model_w
-    text = (f"the road's PSD exponent is w = {w:.3g}, not the model's {model_w:g} (ISO 8608 Eq. 2): its PSD falls "
-            f"{'faster' if steeper else 'more slowly'} with spatial frequency, relatively more "
-            f"{'long' if steeper else 'short'}-wave content than the model's road")
+    ``G_d(n) = G_d(n0)·(n/n0)^(−w)``), or the long-wave break's exponent below n_b
+    (:func:`~freqscoot.diagnosis.expected.longwave_factor`); where the final model does not
+    identify the profiled parameter, no number for it (issue #8 item 4). Numbers from the
+    extension's ``parameters``; ``evidence`` as :func:`refit_waviness` leaves it."""
+    p = extension["parameters"]
+    toward = evidence.get("misfit_toward_end")
+    if extension["name"] == "road_exponent_break":
+        n_b = float(p["break_n_cycles_m"])
+        what = (f"the road is steeper at long wavelengths than the model's single exponent w = {model_w:g}: "
+                f"a break at n_b = {n_b:.3g} cycles/m (wavelengths above {1 / n_b:.3g} m)")
+        if not evidence["identifiable"]:
+            return what + ", but the final model does not identify its long-wave exponent: no estimate"
+        text = (what + f", below which the exponent is {p['longwave_waviness']:.3g} (w = {p['waviness']:.3g} "
+                f"above, Δw_L = {p['longwave_slope']:.3g})")
+    else:
+        w = float(p["waviness"])
+        if not evidence["identifiable"]:
+            return (f"the road's PSD exponent differs from the model's w = {model_w:g} and fitting it lowers the "
+                    "misfit, but the final model does not identify its value: no estimate")
+        steeper = w > model_w
+        text = (f"the road's PSD exponent is w = {w:.3g}, not the model's {model_w:g} (ISO 8608 Eq. 2): its PSD "
+                f"falls {'faster' if steeper else 'more slowly'} with spatial frequency, relatively more "
+                f"{'long' if steeper else 'short'}-wave content than the model's road")
     if toward:
         text += f"; the misfit falls on toward the plausible range's {toward[0]} end, {toward[1]:.3g}"
     return text
