@@ -11,8 +11,8 @@ hidden road exponent (:func:`freqscoot.diagnosis.generator.hidden_effect_run`, s
 1 kHz). Each is diagnosed with the final model's intervals. *Named before* counts the runs whose
 exponent the information criterion accepted (named now, or set apart: the set-apart rule acts after
 the acceptance loop, so that is what the diagnosis named before it); *named now* those still named;
-the true w (the bench's exponent above its break, the generator's w) beside the fitted one and its
-95 % interval. ``--jobs`` processes (1: in this one).
+the true w (the bench's exponent above its break, the generator's w) beside the fitted profiled
+parameter (w, or a long-wave break's extra exponent Δw_L) and its 95 % interval. ``--jobs`` processes (1: in this one).
 """
 
 import os
@@ -50,12 +50,16 @@ def one_run(kind: str, seed: int, duration_s: float, fs: float) -> dict:
     apart = [c for c in d["consistent_with_model"] if c["cause"] == "road_waviness"]
     if named:
         f, e = named[0]
-        out.update(fate="named", form=e["name"], w=e["parameters"]["waviness"],
-                   interval_95=f["evidence"].get("interval_95"), interval_scale=f["evidence"].get("interval_scale"))
+        name = f["evidence"].get("road_parameter", "waviness")
+        out.update(fate="named", form=e["name"], parameter=name, value=e["parameters"][name],
+                   w=e["parameters"]["waviness"], interval_95=f["evidence"].get("interval_95"),
+                   interval_scale=f["evidence"].get("interval_scale"))
     elif apart:
         c = apart[0]
-        out.update(fate="set apart", form="road_exponent", w=c["best_value"], interval_95=c["interval_95"],
-                   interval_scale=c["interval_scale"])
+        brk = c["parameter"] == "longwave_slope"
+        out.update(fate="set apart", form="road_exponent_break" if brk else "road_exponent",
+                   parameter="longwave_slope" if brk else "waviness", value=c["best_value"],
+                   interval_95=c["interval_95"], interval_scale=c["interval_scale"])
     else:
         out.update(fate="none")
     return out
@@ -79,18 +83,18 @@ def main(argv=None) -> int:
             rows = list(ex.map(one_run, *zip(*args)))
     else:
         rows = [one_run(*x) for x in args]
-    print("| run | seed | true w | fate | form | fitted w | 95 % interval | λ |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| run | seed | true w | fate | form | parameter | fitted | 95 % interval | λ |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if "skipped" in r:
-            print(f"| {r['kind']} | {r['seed']} | – | skipped: {r['skipped']} | | | | |")
+            print(f"| {r['kind']} | {r['seed']} | – | skipped: {r['skipped']} | | | | | |")
             continue
         iv = r.get("interval_95")
         ivt = "–" if r["fate"] == "none" else ("covers the range / none" if iv is None else f"{iv[0]:.3f}-{iv[1]:.3f}")
         lam = r.get("interval_scale")
         print(f"| {r['kind']} | {r['seed']} | {r['true_w']:.3f} | {r['fate']} | {r.get('form', '–')} | "
-              f"{r['w']:.3f} | {ivt} | {'–' if lam is None else f'{lam:.3g}'} |" if r["fate"] != "none" else
-              f"| {r['kind']} | {r['seed']} | {r['true_w']:.3f} | none | – | – | – | – |")
+              f"{r['parameter']} | {r['value']:.3f} | {ivt} | {'–' if lam is None else f'{lam:.3g}'} |"
+              if r["fate"] != "none" else f"| {r['kind']} | {r['seed']} | {r['true_w']:.3f} | none | – | – | – | – | – |")
     print()
     for kind in ("clean", "bench_waviness", "own"):
         sel = [r for r in rows if r["kind"] == kind and "skipped" not in r]
@@ -98,7 +102,7 @@ def main(argv=None) -> int:
             continue
         now = sum(r["fate"] == "named" for r in sel)
         before = now + sum(r["fate"] == "set apart" for r in sel)
-        cov = [r for r in sel if r["fate"] == "named" and r.get("interval_95")]
+        cov = [r for r in sel if r["fate"] == "named" and r.get("interval_95") and r["parameter"] == "waviness"]
         held = sum(r["interval_95"][0] <= r["true_w"] <= r["interval_95"][1] for r in cov)
         print(f"{kind}: named before {before}/{len(sel)}, named now {now}/{len(sel)}, set apart "
               f"{before - now}; named with an interval holding the true w: {held}/{len(cov)}")
