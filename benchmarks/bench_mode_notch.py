@@ -50,6 +50,15 @@ def dip_statistic(seed: int, effects) -> dict:
     return out
 
 
+def map_jobs(fn, args, jobs: int) -> list:
+    """``[fn(*a) for a in args]``, in ``jobs`` processes where ``jobs`` > 1 (each diagnosis is
+    single-threaded: BLAS on one thread above), in this one otherwise."""
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as ex:
+            return list(ex.map(fn, *zip(*args)))
+    return [fn(*a) for a in args]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
@@ -58,11 +67,7 @@ def main(argv=None):
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     jobs = [(s, ("unmodelled_mode",)) for s in range(a.seeds)] + [(100 + s, ()) for s in range(a.clean_seeds)]
-    if a.jobs > 1:
-        with ProcessPoolExecutor(a.jobs) as ex:
-            rows = list(ex.map(dip_statistic, *zip(*jobs)))
-    else:
-        rows = [dip_statistic(*j) for j in jobs]
+    rows = map_jobs(dip_statistic, jobs, a.jobs)
     print("| run | seed | most negative z | at [Hz] | channel | pack mount / coupled [Hz] |")
     print("|---|---|---|---|---|---|")
     for r in rows:

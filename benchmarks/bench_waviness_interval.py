@@ -22,7 +22,11 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_mode_notch import map_jobs  # noqa: E402
 
 
 def one_run(kind: str, seed: int, duration_s: float, fs: float) -> dict:
@@ -77,12 +81,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     jobs = ([("clean", 100 + s) for s in range(a.clean_seeds)] + [("bench_waviness", 1 + s) for s in range(a.bench_seeds)]
             + [("own", s) for s in range(a.own_seeds)])
-    args = [(k, s, a.duration, a.fs) for k, s in jobs]
-    if a.jobs > 1:
-        with ProcessPoolExecutor(a.jobs) as ex:
-            rows = list(ex.map(one_run, *zip(*args)))
-    else:
-        rows = [one_run(*x) for x in args]
+    rows = map_jobs(one_run, [(k, s, a.duration, a.fs) for k, s in jobs], a.jobs)
     print("| run | seed | true w | fate | form | parameter | fitted | 95 % interval | λ |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:

@@ -83,8 +83,8 @@ def test_a_road_exponent_the_data_do_not_tell_from_the_models_is_no_finding(clea
     does not). Where the final model's 95 % interval of the fitted w holds 2, the exponent is set
     apart as consistent with the model (``causes.road.refit_waviness``), so at a nominal coverage of
     95 % at most ``len(CLEAN_SEEDS) − COVERAGE_PASS`` runs name it (binomial, 1 %). Until
-    2026-12-25 the information criterion alone named it in 18 of 20 runs, at w = 1.70-2.76.
-    The long-wave break form has no interval and counts as named."""
+    2026-12-25 the information criterion alone named it in 18 of 20 runs, at w = 1.70-2.76. A
+    long-wave break is judged by its extra exponent Δw_L, whose model value is 0."""
     from scipy.stats import binom
 
     n = len(CLEAN_SEEDS)
@@ -94,8 +94,8 @@ def test_a_road_exponent_the_data_do_not_tell_from_the_models_is_no_finding(clea
     for r in clean["road_results"]:
         for c in r["consistent_with_model"]:
             if c["cause"] == "road_waviness":
-                assert c["model_value"] == 2.0 and (c["interval_95"] is None or c["interval_95"][0] <= 2.0
-                                                    <= c["interval_95"][1])
+                assert c["model_value"] == {"road_waviness": 2.0, "longwave_slope": 0.0}[c["parameter"]]
+                assert c["interval_95"] is None or c["interval_95"][0] <= c["model_value"] <= c["interval_95"][1]
 
 
 @pytest.mark.parametrize("cause", _known("hit", EFFECTS))

@@ -155,11 +155,13 @@ def test_a_calibration_whose_interval_holds_the_model_value_is_no_finding(runs):
         for f, e in _calibrations(d):
             assert not holds_model_value(f["evidence"], e["parameters"]["model_value"]), f["evidence"]["statement"]
         for c in res["consistent_with_model"]:
-            set_apart += 1
             iv = c["interval_95"]
             assert iv is None or iv[0] <= c["model_value"] <= iv[1], c
+            assert "holds the model's" in c["statement"]
+            if c["cause"] not in CALIBRATION_CAUSES:       # a road exponent (tests/test_diagnosis_waviness_interval.py)
+                continue
+            set_apart += 1
             assert c["parameter"] not in named
             # the final model keeps the value it fitted (the record's best value), not the model's
             assert float(d.state_after.config[c["parameter"]]) == pytest.approx(c["best_value"], rel=1e-12)
-            assert "holds the model's" in c["statement"]
     assert set_apart >= 1, "no run where a calibration was set apart: the test does not test it"
