@@ -452,7 +452,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                            "where they overlap, a window's maximum can be its neighbour's line)", fontsize=8)
             ax2.set_ylabel("Fisher-combined F statistic, max in window")
             ax2.legend(fontsize=7)
-        elif profiled_value(fd, diagnosis.extensions[k]) is None:
+        elif (profiled := profiled_value(fd, diagnosis.extensions[k])) is None:
             _statistics_panel(ax2, stats)
             bounds = bound_lines(ev)
             if bounds:
@@ -460,7 +460,7 @@ def finding_figure(diagnosis, k: int, run: str | None = None):
                 ax2.text(0.98, 0.03, "\n".join(bounds), transform=ax2.transAxes, va="bottom", ha="right",
                          fontsize=7, bbox={"facecolor": "white", "edgecolor": "0.7", "alpha": 0.9})
         else:
-            p, v0, v = profiled_value(fd, diagnosis.extensions[k])     # v re-fitted in the final model
+            p, v0, v = profiled                                        # v re-fitted in the final model
             lo, hi = ev.get("plausible_range") or ev["road_parameter_range"]
             ax2.axvspan(lo, hi, color="0.9", label="plausible range")
             ax2.axvline(v0, color="C0", ls="--", label="model value")

@@ -192,18 +192,18 @@ def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, 
     ``longwave_slope`` [-], absolute) on ``[lo, hi]`` (:func:`~.calibration._profile_refit`), the
     calibrated paths of ``findings`` and the final model's other fitted parameters as nuisances.
     Returns ``(state with the re-fitted value, or unchanged without move, evidence entries)``."""
-    from .calibration import CALIBRATION_CAUSES, LOG_STEP, _jacobian, _profile_refit
+    from .calibration import CALIBRATION_CAUSES, _jacobian, _profile_refit
 
     paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
     J, S, labels = _jacobian(ctx, state, paths)
     x0 = float(getattr(state, name))
-
-    def lnS(x):
-        return np.log(np.maximum(ctx.evaluate(state.with_(**{name: x})), 1e-300))
-
+    # The field's own column is among the Jacobian's nuisances (a road exponent that differs from
+    # the model's, or a break, is a fitted parameter of the final model): w's in w itself, Δw_L's in
+    # ln Δw_L, made a derivative in Δw_L here.
     own = {"waviness": "road waviness", "longwave_slope": "road long-wave slope"}[name]
-    keep = [i for i, n in enumerate(labels) if n != own]
-    col = (lnS(x0 + LOG_STEP) - lnS(x0 - LOG_STEP)) / (2 * LOG_STEP)
+    k = labels.index(own)
+    keep = [i for i in range(len(labels)) if i != k]
+    col = J[..., k] if name == "waviness" else J[..., k] / x0
     if name == "waviness":
         # ∂ln S/∂w with the road level held at the band's centre n_c (geometric mean of its
         # spatial frequencies) rather than at ISO 8608's n0 = 0.1 cycles/m, below most bands. The
