@@ -149,7 +149,7 @@ def test_final_model_gain_of_the_last_finding_is_its_step_gain():
     """``evidence.final_model_*`` removes one finding's extension from the final model; for
     the last accepted finding that is the state it was accepted on, so both judgements agree
     (an invariant of ``_without_step``), and every finding carries both. Without intervals no
-    calibration is set apart (``diagnose._set_apart_consistent``), so the last finding is the last
+    calibration is set apart (``diagnose.set_apart_consistent``), so the last finding is the last
     step's."""
     sr = hidden_effect_run(2, ("stiffness_mismatch", "periodic_excitation"))
     res = diagnose(sr.run, sr.config, intervals=False).to_dict()

@@ -256,7 +256,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
     refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
     if intervals:
         refitted = refit_waviness(ctx, refitted, findings, extensions)
-    consistent = _set_apart_consistent(findings, extensions, steps) if intervals else []
+    consistent = set_apart_consistent(findings, extensions, steps) if intervals else []
     if refitted is not state:
         state, err = refitted, ctx.error_db(refitted)
     _refresh_calibration_modes(ctx.base_config, state, findings, ctx.spectra.band)
@@ -265,11 +265,11 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
                      getattr(source, "speed_distribution", None), consistent)
 
 
-def _set_apart_consistent(findings, extensions, steps) -> list:
+def set_apart_consistent(findings, extensions, *parallel) -> list:
     """Calibration findings, and the road exponent's (:func:`~freqscoot.diagnosis.causes.road.refit_waviness`),
     whose 95 % interval in the final model holds the model's own value
     (:func:`~freqscoot.diagnosis.causes.calibration.holds_model_value`) set apart: taken out of
-    ``findings``, ``extensions`` and ``steps`` (in place) and returned as the records of
+    ``findings``, ``extensions`` and the ``parallel`` lists (the steps; in place) and returned as the records of
     :func:`~freqscoot.diagnosis.causes.calibration.consistent_record`, in acceptance order. The
     final model keeps them at their fitted values: it is the best fit the accepted extensions give,
     and the road level is estimated on it; what the data do not show is a difference of that
@@ -290,7 +290,7 @@ def _set_apart_consistent(findings, extensions, steps) -> list:
            if (pv := profiled_value(f, e)) is not None and holds_model_value(f["evidence"], pv[1])]
     records = [consistent_record(findings[i], extensions[i]) for i in out]
     for i in reversed(out):
-        for lst in (findings, extensions, steps):
+        for lst in (findings, extensions, *parallel):
             lst.pop(i)
     return records
 

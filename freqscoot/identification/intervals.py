@@ -144,6 +144,39 @@ def sandwich(data, J, S, disc=None) -> tuple[np.ndarray, np.ndarray]:
     return H, V
 
 
+def column_errors(I, V, labels, tested) -> tuple:
+    """Sandwich standard errors of the columns of ``(I, V)`` (q, q) (:func:`sandwich`, or a sum of
+    them over independent records) and why a column is unidentifiable.
+
+    ``labels`` (q,) the columns' names (for the reasons); ``tested`` (q,) bool the columns judged
+    (not the road levels): one with no information (``I_kk`` at most :data:`ZERO_INFORMATION` of
+    the largest) is dropped, and a kept one whose correlation with another column reaches
+    :data:`CONFOUNDED` in magnitude is confounded with it. Returns ``(sd (q,), corr (q, q),
+    Hinv (kept, kept), keep (q,) bool, reasons (q,) str)``: ``sd`` and ``corr`` NaN on dropped
+    columns, ``Hinv`` the pseudo-inverse of ``I`` over the kept ones, ``reasons`` "" where the
+    column is identified."""
+    q = I.shape[0]
+    keep = np.ones(q, bool)
+    reasons = ["" for _ in range(q)]
+    scale = np.max(np.diag(I))
+    for k in np.flatnonzero(tested):
+        if I[k, k] <= ZERO_INFORMATION * scale:
+            keep[k] = False
+            reasons[k] = "no information: the outputs in the band do not depend on it"
+    cov = np.full((q, q), np.nan)
+    sub = np.ix_(keep, keep)
+    Hinv = np.linalg.pinv(I[sub], rcond=1e-14, hermitian=True)
+    cov[sub] = Hinv @ V[sub] @ Hinv
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    corr = cov / np.outer(sd, sd)
+    for k in np.flatnonzero(np.asarray(tested) & keep):
+        r = np.where(np.arange(q) == k, 0.0, np.nan_to_num(corr[k]))
+        m = int(np.argmax(np.abs(r)))
+        if abs(r[m]) >= CONFOUNDED:
+            reasons[k] = f"confounded with {labels[m]} (correlation {r[m]:+.3f})"
+    return sd, corr, Hinv, keep, reasons
+
+
 def uncertainty(data, J, S, u, names, fixed, discrepancy: bool = False) -> Uncertainty:
     """Standard errors and identifiability from the Jacobian ``J`` (nc, nb, p_free + 1).
 
@@ -157,29 +190,14 @@ def uncertainty(data, J, S, u, names, fixed, discrepancy: bool = False) -> Uncer
     disc = fit_discrepancy(data, S) if discrepancy else None
     I, V = sandwich(data, J, S, disc)
     q = I.shape[0]
-    keep = np.ones(q, bool)
-    reasons = ["" for _ in range(p)]
-    scale = np.max(np.diag(I))
-    for k, j in enumerate(free):
-        if I[k, k] <= ZERO_INFORMATION * scale:
-            keep[k] = False
-            reasons[j] = "no information: the outputs in the band do not depend on it"
-    cov = np.full((q, q), np.nan)
-    sub = np.ix_(keep, keep)
-    Hinv = np.linalg.pinv(I[sub], rcond=1e-14, hermitian=True)
-    cov[sub] = Hinv @ V[sub] @ Hinv
-    sd = np.sqrt(np.abs(np.diag(cov)))
-    corr = cov / np.outer(sd, sd)
-    sigma = np.full(p, np.inf)
     label = [names[j] for j in free] + ["road level G_d(n0)"]
+    sd, corr, Hinv, keep, why = column_errors(I, V, label, np.arange(q) < free.size)
+    sigma = np.full(p, np.inf)
+    reasons = ["" for _ in range(p)]
     for k, j in enumerate(free):
-        if not keep[k]:
-            continue
-        sigma[j] = sd[k]
-        r = np.where(np.arange(q) == k, 0.0, np.nan_to_num(corr[k]))
-        m = int(np.argmax(np.abs(r)))
-        if abs(r[m]) >= CONFOUNDED:
-            reasons[j] = f"confounded with {label[m]} (correlation {r[m]:+.3f})"
+        reasons[j] = why[k]
+        if keep[k]:
+            sigma[j] = sd[k]
     for j in np.flatnonzero(np.asarray(fixed, bool)):
         reasons[j] = reasons[j] or "held at the model value (unidentifiable)"
     full = np.full((p + 1, p + 1), np.nan)
@@ -189,7 +207,7 @@ def uncertainty(data, J, S, u, names, fixed, discrepancy: bool = False) -> Uncer
     naive = np.full(p, np.inf)
     naive[free[keep[:-1]]] = np.sqrt(np.diag(Hinv)[:-1] * bin_correlation())
     hinv = np.zeros((q, q))
-    hinv[sub] = Hinv
+    hinv[np.ix_(keep, keep)] = Hinv
     r = None if disc is None else data.psd / S - 1.0 - disc.mean
     return Uncertainty(sigma, ident, tuple(reasons), full, naive, residual_correlation_length(data, S, residual=r),
                        hinv, disc)

@@ -501,6 +501,15 @@ def _jacobian(ctx: Context, state: ModelState, paths) -> tuple:
     return np.where(np.isfinite(J), J, 0.0), S, list(paths) + [n for n, _ in nuis]
 
 
+#: The road level's column name (:func:`_jacobian`'s last column).
+LEVEL_LABEL = "road level G_d(n0)"
+
+
+def single_block(ctx: Context, J, S) -> list:
+    """The :func:`deviance_scale` blocks of one run: its Jacobian's columns are the global ones."""
+    return [(ctx, J, S, list(range(J.shape[-1])))]
+
+
 def _parabola_vertex(x, y, i) -> float:
     """Vertex of the parabola through points ``i − 1, i, i + 1`` of (x, y), within their span
     (``x[i]`` where they do not curve upward)."""
@@ -576,36 +585,72 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     def chi_at(x):
         return ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(x)}))[1]
 
-    x_hat, entries = _profile_refit(ctx, J, S, labels, x0, lo, hi, chi_at, np.exp)
+    x_hat, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, np.exp)
     new = state if x_hat == x0 else ctx.fit_level(
         state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     return new, float(np.exp(x_hat)), entries
 
 
-def _profile_refit(ctx: Context, J, S, labels, x0: float, lo: float, hi: float, chi_at, to_value) -> tuple:
+def deviance_scale(blocks, labels) -> tuple:
+    """``(σ, λ, reason)`` of the parameter profiled by :func:`_profile_refit`, from the Jacobians of
+    one or more independent records (rides diagnosed jointly) that share it.
+
+    ``blocks`` ``[(ctx, J, S, cols)]``: per record its :class:`~freqscoot.diagnosis.road_level.Context`,
+    ``J, S`` as :func:`_jacobian` returns them (the profiled parameter's column first, the
+    record's road level last) and ``cols``, the global column of each of ``J``'s columns
+    (``cols[0]`` = 0, the profiled parameter; a record's level its own column; a shared
+    nuisance one column for all). ``labels`` the global columns' names. The information and
+    the score variance of the records add (:func:`~freqscoot.identification.intervals.sandwich`
+    per record); ``σ`` is the profiled parameter's sandwich standard error with every other
+    column a nuisance, ``σ_cond`` the one the summed χ² implies with only it and the levels free
+    (a χ² of logs has the Whittle curvature times ``ν·ψ'(ν/2)/2``, per record), ``λ = σ²/σ_cond²``.
+    ``reason`` is "" where the parameter is identified, else why not (no information, or
+    confounded with a nuisance: :func:`~freqscoot.identification.intervals.column_errors`), and
+    then ``σ, λ`` are None."""
+    from ...identification import WelchData
+    from ...identification.fit import information
+    from ...identification.intervals import column_errors, sandwich
+
+    n = len(labels)
+    I, V, M = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    levels = []
+    for ctx, J, S, cols in blocks:
+        data = WelchData(ctx.channels, ctx.f, ctx.spectra.psd, ctx.spectra.dof, ctx.weight)
+        H, Vr = sandwich(data, J, S)
+        I[np.ix_(cols, cols)] += H
+        V[np.ix_(cols, cols)] += Vr
+        cond = [cols[0], cols[-1]]
+        M[np.ix_(cond, cond)] += information(data, J[..., [0, -1]]) / (0.5 * ctx.spectra.dof * ctx.var)
+        levels.append(cols[-1])
+    tested = np.ones(n, bool)
+    tested[levels] = False
+    sd, _, _, _, reasons = column_errors(I, V, labels, tested)
+    if reasons[0]:
+        return None, None, reasons[0]
+    cond = [0] + levels
+    var_cond = float(np.linalg.pinv(M[np.ix_(cond, cond)], hermitian=True)[0, 0])
+    sigma = float(sd[0])
+    return sigma, sigma ** 2 / var_cond, ""
+
+
+def _profile_refit(blocks, labels, x0: float, lo: float, hi: float, chi_at, to_value) -> tuple:
     """The profile re-fit and interval of :func:`refit_calibration`, in the profiled coordinate
     ``x`` (ln θ for a configuration path; the road exponent w itself, :func:`refit_waviness`).
 
-    ``J, S, labels`` as :func:`_jacobian` returns them, the profiled parameter's column first
-    (its derivative in ``x``); ``x0`` the value accepted, ``[lo, hi]`` the plausible range in
-    ``x``; ``chi_at(x)`` the misfit χ² (road level re-fitted) at an array of ``x`` in one batch;
-    ``to_value(x)`` the parameter's value [its unit] at ``x``. Returns ``(x_hat, entries)``, the
-    evidence entries of :func:`refit_calibration` with values in the parameter's unit."""
-    from ...identification import WelchData
-    from ...identification.fit import information
-    from ...identification.intervals import CHI2_95, PROFILE_OFFSETS, profile_hull, uncertainty
+    ``blocks, labels`` as :func:`deviance_scale` takes them (one block for a single run: ``J, S,
+    labels`` of :func:`_jacobian` with the profiled parameter's column first and the road level
+    appended to the labels); ``x0`` the value accepted, ``[lo, hi]`` the plausible range in
+    ``x``; ``chi_at(x)`` the misfit χ² (road level re-fitted, summed over the records) at an
+    array of ``x`` in one batch; ``to_value(x)`` the parameter's value [its unit] at ``x``.
+    Returns ``(x_hat, entries)``, the evidence entries of :func:`refit_calibration` with values in
+    the parameter's unit."""
+    from ...identification.intervals import CHI2_95, PROFILE_OFFSETS, profile_hull
 
-    data = WelchData(ctx.channels, ctx.f, ctx.spectra.psd, ctx.spectra.dof, ctx.weight)
-    q = J.shape[-1] - 1
-    unc = uncertainty(data, J, S, np.zeros(q), labels, np.zeros(q, bool))
-    entries = {"interval_method": INTERVAL_METHOD, "interval_nuisance": labels[1:] + ["road level G_d(n0)"]}
-    if not unc.identifiable[0]:
+    entries = {"interval_method": INTERVAL_METHOD, "interval_nuisance": list(labels[1:])}
+    sigma, lam, reason = deviance_scale(blocks, labels)
+    if reason:
         return x0, {**entries, "interval_95": None, "identifiable": False, "interval_scale": None,
-                    "interval_note": unc.reasons[0]}
-    sigma = float(unc.sigma_u[0])
-    I_cond = information(data, J[..., [0, q]])
-    var_cond = float(np.linalg.pinv(I_cond, hermitian=True)[0, 0]) * 0.5 * ctx.spectra.dof * ctx.var
-    lam = sigma ** 2 / var_cond
+                    "interval_note": reason}
     offs = np.array(PROFILE_OFFSETS) * sigma
     # σ-spaced near the value (the ends of a resolved interval), and across the range (the
     # profile of a poorly resolved one, whose σ-grid collapses onto the range's ends).

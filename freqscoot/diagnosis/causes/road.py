@@ -192,9 +192,28 @@ def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, 
     ``longwave_slope`` [-], absolute) on ``[lo, hi]`` (:func:`~.calibration._profile_refit`), the
     calibrated paths of ``findings`` and the final model's other fitted parameters as nuisances.
     Returns ``(state with the re-fitted value, or unchanged without move, evidence entries)``."""
-    from .calibration import CALIBRATION_CAUSES, _jacobian, _profile_refit
+    from .calibration import CALIBRATION_CAUSES, LEVEL_LABEL, _profile_refit, single_block
 
     paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
+    J, S, labels = road_parameter_jacobian(ctx, state, paths, name)
+    x0 = float(getattr(state, name))
+
+    def chi_at(x):
+        roads = [state.with_(**{name: float(v)}) for v in x]
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
+
+    x, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, float)
+    if move and x != x0:
+        state = ctx.fit_level(state.with_(**{name: x}))
+    return state, {**entries, "road_parameter": name, "road_parameter_range": [float(lo), float(hi)]}
+
+
+def road_parameter_jacobian(ctx: Context, state: ModelState, paths, name: str) -> tuple:
+    """``(J, S, labels)`` of :func:`~.calibration._jacobian` with the road-shape field ``name``
+    (``waviness`` or ``longwave_slope`` [-], absolute) first: the calibrated configuration
+    ``paths`` and the final model's other fitted parameters the nuisances, the road level last."""
+    from .calibration import _jacobian
+
     J, S, labels = _jacobian(ctx, state, paths)
     x0 = float(getattr(state, name))
     # The field's own column is among the Jacobian's nuisances (a road exponent that differs from
@@ -215,15 +234,7 @@ def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, 
         col = col + np.log(n_c / N0) * J[..., -1]
     J = np.concatenate([col[..., None], J[..., keep], J[..., -1:]], axis=-1)
     labels = [own] + [labels[i] for i in keep]
-
-    def chi_at(x):
-        roads = [state.with_(**{name: float(v)}) for v in x]
-        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
-
-    x, entries = _profile_refit(ctx, J, S, labels, x0, lo, hi, chi_at, float)
-    if move and x != x0:
-        state = ctx.fit_level(state.with_(**{name: x}))
-    return state, {**entries, "road_parameter": name, "road_parameter_range": [float(lo), float(hi)]}
+    return J, S, labels
 
 
 def waviness_statement(extension: dict, evidence: dict, model_w: float) -> str:
