@@ -61,6 +61,7 @@ import numpy as np  # noqa: E402
 # The sessions' speed is each phone's GNSS trace (a CSV, which the reader cannot tell from a
 # speedometer's log): passed as --speed-tolerance with the diagnosis's figure for a GNSS speed.
 from freqscoot.diagnosis.causes.calibration import GNSS_SPEED_TOLERANCE  # noqa: E402
+from freqscoot.diagnosis.joint import interval_clause  # noqa: E402
 
 #: Accelerometer output noise density [m/s²/√Hz] by the part the file's preamble names.
 #: BMI160: 180 µg/√Hz (Bosch BST-BMI160-DS000, Table 2, normal mode); LSM6DSx class phones:
@@ -371,8 +372,10 @@ def print_joint(res: dict) -> None:
         print(f"  {f['cause']}" + (f" @ {f['frequency_hz']:.2f} Hz" if f.get("frequency_hz") else "")
               + f" ({par}); found alone in {len(f.get('rides_found_alone', []))}/{len(j['rides'])} rides"
               + (f" (+{len(f['rides_found_other_parameter'])} on another parameter)"
-                 if f.get("rides_found_other_parameter") else "") + "; "
+                 if f.get("rides_found_other_parameter") else "") + interval_clause(f) + "; "
               f"BIC gain {ev.get('bic_gain', float('nan')):.1f}")
+    for c in j.get("consistent_with_model", []):
+        print(f"  shared, consistent with the model: {c['statement']}")
     for ns in j.get("not_shared", []):
         print(f"  not shared: {ns['cause']} ({len(ns.get('rides', []))} rides): {ns.get('reason')}")
     for c in j.get("consistency", []):

@@ -190,7 +190,7 @@ def cmd_diagnose_rides(args) -> None:
     from ..config import load_config
     from ..files import write_text
     from ..measured import read_run
-    from .joint import diagnose_rides, other_parameter_clause, write_joint_report
+    from .joint import diagnose_rides, interval_clause, other_parameter_clause, write_joint_report
     from .spectra import BAND_HZ, RESOLUTION_HZ
 
     runs = [Path(r) for r in args.run]
@@ -249,12 +249,14 @@ def cmd_diagnose_rides(args) -> None:
         params = "; ".join(f"{p} = {_value(v)}" for p, v in ex["parameters"].items()
                            if not p.endswith("_per_ride") and v is not None and not isinstance(v, bool))
         gains = ", ".join(f"{g:.2f}" for g in fd["evidence"].get("gain_db_per_ride", []))
-        print(f"shared: {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}; found alone in "
+        print(f"shared: {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}{interval_clause(fd)}; found alone in "
               f"{len(fd['rides_found_alone'])} of {len(result['rides'])} rides"
               f"{other_parameter_clause(fd, lambda r: ', '.join(Path(result['rides'][i]['run']).name for i in r))}; "
               f"mean |dB| error gain per ride {gains} dB (accepted on the chi-square, which it lowers in every "
               "ride; the |dB| error weighs the bins otherwise and can rise a little)",
               file=sys.stderr)
+    for c in result["consistent_with_model"]:
+        print(f"shared, consistent with the model ({c['cause']}, not a finding): {c['statement']}", file=sys.stderr)
     for ns in result["not_shared"]:
         print(f"not shared: {ns['cause']} (rides {', '.join(str(i + 1) for i in ns['rides'])}): {ns['reason']}",
               file=sys.stderr)

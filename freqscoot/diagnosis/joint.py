@@ -69,14 +69,14 @@ from ..errors import FreqscootError
 from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import (CALIBRATION_CAUSES, PARAMETERS, band_frequency, calibrated_mode, scan_parameter,
-                                 speed_against_wheelbase, speed_range, speed_scaled, speed_threshold,
-                                 speed_tolerance_of)
+from .causes.calibration import (CALIBRATION_CAUSES, LEVEL_LABEL, PARAMETERS, _jacobian, _profile_refit,
+                                 band_frequency, calibrated_mode, scan_parameter, speed_against_wheelbase, speed_range,
+                                 speed_scaled, speed_threshold, speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES, cutoff_above_band,
-                          cutoff_chi2, sensor_floors, WAVINESS_GRID_POINTS, WAVINESS_RANGE)
+                          cutoff_chi2, road_parameter_jacobian, sensor_floors, WAVINESS_GRID_POINTS, WAVINESS_RANGE)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
-from .diagnose import Diagnosis, _jsonable, diagnose
+from .diagnose import Diagnosis, _jsonable, diagnose, set_apart_consistent
 from .expected import Lines, ModelState
 from .road_level import road_summary
 from .spectra import BAND_HZ, BIN_CORRELATION, RESOLUTION_HZ
@@ -100,6 +100,7 @@ class JointDiagnosis:
     not_shared: list          #: causes found alone but not accepted as shared
     ride_specific: tuple      #: per ride list of its own extensions (RIDE_SPECIFIC causes)
     consistency: list
+    consistent_with_model: list = ()   #: shared extensions set apart (:func:`refit_shared`)
 
     def ride_errors(self, i: int) -> tuple:
         """Per-channel error [dB] of ride i: (unextended model, joint model)."""
@@ -128,7 +129,7 @@ class JointDiagnosis:
         after = float(np.mean([r["error_db"]["after"] for r in rides]))
         return _jsonable({
             "rides": rides, "findings": self.findings, "extensions": self.extensions, "not_shared": self.not_shared,
-            "consistency": self.consistency, "error_db": {"before": before, "after": after}, "gain_db": before - after,
+            "consistent_with_model": list(self.consistent_with_model), "consistency": self.consistency, "error_db": {"before": before, "after": after}, "gain_db": before - after,
             "independent_bins": float(sum(d.context.n_eff for d in self.alone)),
             "config": str(self.alone[0].state_before.config.source)})
 
@@ -550,8 +551,96 @@ def diagnose_rides(runs, config=None, *, names=None, band=BAND_HZ, resolution_hz
                            "cause": cause, "parameters": params, "gain_db": float(np.mean(gains))})
         states = new
     states = _backfit(ctxs, states, findings, extensions, found)
+    states, consistent = refit_shared(ctxs, states, findings, extensions, short)
     return JointDiagnosis(names, alone, tuple(states), findings, extensions, not_shared,
-                          tuple(_ride_specific(d) for d in alone), consistency_table(alone, names))
+                          tuple(_ride_specific(d) for d in alone), consistency_table(alone, names), consistent)
+
+
+def _pooled_blocks(ctxs, jacobians, short) -> tuple:
+    """``(blocks, labels)`` of :func:`~freqscoot.diagnosis.causes.calibration.deviance_scale` for the
+    rides' Jacobians ``[(J, S, labels)]`` (:func:`~freqscoot.diagnosis.causes.calibration._jacobian`,
+    the profiled parameter first, the road level last and unlabelled): a shared parameter (a
+    shared extension's, the same label in every ride) is one column; a ride's own terms
+    (:data:`RIDE_SPECIFIC`, the low-frequency ones) and its road level are its own columns."""
+    labels, blocks = [], []
+    for ctx, (J, S, lab), name in zip(ctxs, jacobians, short):
+        own = [f"{x} ({name})" if x.startswith("low-frequency") else x for x in lab] + [f"{LEVEL_LABEL} ({name})"]
+        labels += [x for x in own if x not in labels]
+        blocks.append((ctx, J, S, [labels.index(x) for x in own]))
+    return blocks, labels
+
+
+def refit_shared(ctxs, states, findings, extensions, short) -> tuple:
+    """The shared calibrations and road exponent re-fitted in the final joint model with their 95 %
+    intervals pooled over the rides, and those whose interval holds the model's value set apart
+    (the single-run rule: :func:`~freqscoot.diagnosis.causes.calibration.refit_calibration`,
+    :func:`~freqscoot.diagnosis.causes.road.refit_waviness`,
+    :func:`~freqscoot.diagnosis.diagnose.set_apart_consistent`).
+
+    The profile is the pooled misfit Σ_r χ²_r over the shared parameter, each ride's road level
+    re-fitted at each value and the other shared extensions held; the deviance is scaled to the
+    sandwich variance of the rides' summed composite likelihoods (the rides are independent
+    records: their information and score variances add), with the other shared parameters one
+    nuisance each and every ride's own terms and road level its own. A calibration is profiled
+    in ln θ of the absolute value shared by the rides over the cause's plausible factor range
+    about the first ride's model value; the road exponent w on :data:`WAVINESS_RANGE`.
+
+    ``short`` the rides' names (for the nuisance labels). Findings and extensions are updated in
+    place (values, interval entries, ``parameter``/``mode`` or ``road_parameter`` in the evidence);
+    returns ``(states, consistent_with_model records)``.
+    """
+    paths = [next(k for k in e["parameters"] if k != "model_value") for e in extensions
+             if e["cause"] in CALIBRATION_CAUSES]
+    for fd, ex in zip(findings, extensions):
+        cause, ev = fd["cause"], fd["evidence"]
+        if cause in CALIBRATION_CAUSES:
+            path = next(k for k in ex["parameters"] if k != "model_value")
+            v0 = float(ex["parameters"]["model_value"])
+            element, (f_lo, f_hi) = next((e, r) for p, e, r, _ in PARAMETERS[cause] if p == path)
+            jac = [_jacobian(c, s, [path] + [p for p in paths if p != path]) for c, s in zip(ctxs, states)]
+
+            def chi_at(x, path=path):
+                return sum(c.chi2_level_batch(s, c.unit_batch(s, {path: np.exp(x)}))[1] for c, s in zip(ctxs, states))
+
+            x0 = float(np.log(float(states[0].config[path])))
+            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, np.log(v0 * f_lo), np.log(v0 * f_hi),
+                                        chi_at, np.exp)
+            val = float(np.exp(x))
+            if x != x0:
+                states = [c.fit_level(s.with_(config=s.config.replace(**{path: val}))) for c, s in zip(ctxs, states)]
+            _, m0, _ = calibrated_mode(ctxs[0].base_config, states[0].config, element)
+            ev.update({**entries, "parameter": path, "element": element, "mode": m0.label if m0 is not None else None,
+                       "plausible_range": [v0 * f_lo, v0 * f_hi], "estimate_at_acceptance": ex["parameters"][path],
+                       "estimate": val if entries["identifiable"] else None})
+            ex["parameters"] = {**ex["parameters"], path: val}
+        elif cause == "road_waviness":
+            jac = [road_parameter_jacobian(c, s, paths, "waviness") for c, s in zip(ctxs, states)]
+
+            def chi_at(x):
+                return sum(c.chi2_level_batch(s, c.unit_batch(s, roads=[s.with_(waviness=float(v)) for v in x]))[1]
+                           for c, s in zip(ctxs, states))
+
+            x0 = float(states[0].waviness)
+            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, *WAVINESS_RANGE, chi_at, float)
+            if x != x0:
+                states = [c.fit_level(s.with_(waviness=x)) for c, s in zip(ctxs, states)]
+            ev.update({**entries, "road_parameter": "waviness",
+                       "road_parameter_model_value": float(ctxs[0].base_config["road_waviness"]),
+                       "road_parameter_range": list(WAVINESS_RANGE), "estimate_at_acceptance": ex["parameters"]["waviness"],
+                       "estimate": x if entries["identifiable"] else None})
+            ex["parameters"] = {**ex["parameters"], "waviness": x}
+    return states, set_apart_consistent(findings, extensions)
+
+
+def interval_clause(finding: dict) -> str:
+    """A shared finding's pooled 95 % interval in words (:func:`refit_shared`), '' where it has none."""
+    ev = finding["evidence"]
+    if "interval_95" not in ev:
+        return ""
+    if ev["interval_95"] is None:
+        return f"; no 95 % interval over the rides: {ev['interval_note']}"
+    lo, hi = ev["interval_95"]
+    return f"; 95 % interval over the rides {lo:.4g}-{hi:.4g}"
 
 
 def found_alone(cause: str, shared: dict, alone: dict) -> tuple[list, list]:
@@ -739,13 +828,18 @@ def joint_text(result: dict) -> str:
     for fd, ex in zip(result["findings"], result["extensions"]):
         fr = "" if fd["frequency_hz"] is None else f" at {fd['frequency_hz']:.2f} Hz"
         params = ", ".join(f"{p} = {v:.4g}" for p, v in ex["parameters"].items() if isinstance(v, (int, float)))
-        out += textwrap.wrap(f"- {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}; Δχ² = "
+        out += textwrap.wrap(f"- {fd['cause']}{fr} ({', '.join(fd['channels'])}): {params}"
+                             f"{interval_clause(fd)}; Δχ² = "
                              f"{fd['evidence']['delta_chi2']:.0f} over the rides, BIC price "
                              f"{fd['evidence']['bic_price']:.0f}; found alone in rides "
                              f"{', '.join(str(i + 1) for i in fd['rides_found_alone']) or 'none'}"
                              + other_parameter_clause(fd, lambda r: ", ".join(str(i + 1) for i in r)), 95)
     if not result["findings"]:
         out.append("- none")
+    if result.get("consistent_with_model"):
+        out += ["", "Shared, consistent with the model (not findings):"]
+        out += [line for c in result["consistent_with_model"]
+                for line in textwrap.wrap(f"- {c['cause']}: {c['statement']}", 95, subsequent_indent="  ")]
     out += ["", "Found alone, not shared:"]
     out += [line for n in result["not_shared"] for line in textwrap.wrap(
         f"- {n['cause']} (rides {', '.join(str(i + 1) for i in n['rides'])}): {n['reason']}", 95,
