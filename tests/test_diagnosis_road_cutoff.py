@@ -5,8 +5,8 @@ with a smoothly broken power-law roll-off (``causes/road.py``). On the project's
 in the data, the paper's form) the finding's frequency is the data's cut-off whether it lies
 below or above the model's. On the test bench (a smooth 4th-order knee the fit does not
 share, on top of the tires' own contact-patch filter) the cause is named 10/10, its frequency
-is the data's in 7 of 10 and within 5 % of the knee in 1 of 10: the strict xfails below carry
-the measured numbers.
+is the data's in 9 of 10 (7 of 10 until the diagnosis's backfitting pass of 2026-12-25) and
+within 5 % of the knee in 1 of 10: the strict xfail below carries the measured numbers.
 """
 
 import numpy as np
@@ -115,23 +115,22 @@ def test_bench_cutoff_named(bench_rows):
             assert r["params"]["cutoff_slope"]["true"] == 4.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "7/10 (seeds 2-4, 6-9): the knees at 46-48 Hz (seeds 0, 1, 5) are not told from the tires' own contact-patch "
-    "roll-off (from about 40 Hz at 23 km/h): the tires' patches explain the data as well as a cut-off there, so no "
-    "cut-off is accepted in the band and the model's 63.9 Hz is reported"))
 def test_bench_cutoff_reported_at_the_data(bench_rows):
     """The frequency reported is the data's (below the model's cut-off) and nearer the knee
-    than the model's cut-off is, in ≥ 9/10."""
+    than the model's cut-off is, in ≥ 9/10. Measured 9/10 (seed 1 misses: 30.6 Hz for a knee at
+    48.3 Hz, farther from it than the model's 63.9 Hz). Until the backfitting pass (``diagnose._backfit``, 2026-12-25) 7/10: the knees at
+    46-48 Hz (seeds 0, 1, 5) were reported at the model's 63.9 Hz, the cut-off accepted first
+    being fitted before the calibrations that took the tires' own contact-patch roll-off."""
     closer = [r["hit"] and r["found"] < 0.95 * r["model"] and abs(r["found"] - r["knee"]) < abs(r["model"] - r["knee"])
               for r in bench_rows]
     assert sum(closer) >= 9, bench_rows
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured on seeds 0-9: 1/10 within 5 % (seed 4: -1.6 %); the in-band fits at 31.2, 50.5, 38.0, 34.4, 32.4, "
-    "43.6 Hz for knees at 28.7, 47.4, 45.9, 27.3, 25.5, 39.9 Hz (+9, +7, -17, +26, +27, +9 %) and the model's 63.9 Hz "
-    "for the knees at 46-48 Hz: the bench's own high-frequency misfit (contact patch, frame, sensor) shares the band "
-    "with the knee"))
+    "measured on seeds 0-9: 1/10 within 5 % (seed 4: -1.6 %); the fits at 49.9, 30.6, 31.2, 51.2, 32.8, 38.0, 34.4, "
+    "32.4, 43.8 Hz for knees at 47.2, 48.3, 28.7, 47.4, 46.2, 45.9, 27.3, 25.5, 39.9 Hz (+6, -37, +9, +8, -29, -17, "
+    "+26, +27, +10 %): the bench's own high-frequency misfit (contact patch, frame, sensor) shares the band with the "
+    "knee"))
 def test_bench_cutoff_frequency_within_5_percent(bench_rows):
     """The issue's criterion: frequency within 5 % of the bench's knee in ≥ 9/10."""
     assert sum(r["error"] is not None and r["error"] <= 0.05 for r in bench_rows) >= 9, bench_rows

@@ -251,6 +251,7 @@ def diagnose(run, config=None, *, band=BAND_HZ, resolution_hz=RESOLUTION_HZ, cau
         state, err = _drop_superseded(ctx, state, err, findings, extensions, steps, remaining, befores)
         if cand.cause != "sensor_noise":      # a floor just accepted is fitted to this very model
             state, err = _refit_floors(ctx, state, err, findings, extensions, steps, remaining)
+    state, err = _backfit(ctx, state, findings, extensions, steps, befores)
     # The calibrations re-fitted in the final model, with their intervals (accepted earlier,
     # a value may have moved as later extensions came in).
     refitted = refit_calibrations(ctx, state, findings, extensions, intervals)
@@ -293,6 +294,53 @@ def set_apart_consistent(findings, extensions, *parallel) -> list:
         for lst in (findings, extensions, *parallel):
             lst.pop(i)
     return records
+
+
+#: The causes backfitted (:func:`_backfit`): the road's shape. The calibrations are re-fitted in
+#: the final model anyway (:func:`~freqscoot.diagnosis.causes.calibration.refit_calibrations`).
+BACKFIT_CAUSES = ("road_cutoff", "road_waviness", "tire_enveloping")
+
+
+def _backfit(ctx: Context, state: ModelState, findings, extensions, steps, befores):
+    """One backfitting pass over the accepted road-shape extensions (:data:`BACKFIT_CAUSES`): each,
+    in acceptance order, fitted again on the final model without it (:func:`_without_step`), all the
+    other extensions in place; the refit is kept where it is the same extension and lowers the
+    misfit by more than float rounding.
+
+    Why: greedy acceptance fits an early extension without the later ones. A road cut-off accepted
+    while a tire's damping still had the model's wrong value stands in for part of it: on two
+    own-model rides with the front-tire damping twice the truth (``one_scooter_rides`` seeds 41-50,
+    15 and 23 km/h, the data's road beyond the band), the cut-off took a Δw = 2 roll-off at 117 Hz
+    and the damping fitted on it ended at ×1.19 the truth (median of 20), its final-model
+    interval holding the truth in 1 of 20; with this pass ×1.14, 4 of 20, and on the test bench
+    the cut-off is reported at the data's in 9 of 10 runs instead of 7 (tests/test_diagnosis_road_cutoff.py).
+    Backfitting every broad extension (the calibrations too) until no refit moves gave ×1.11 and
+    5 of 20 at +37 % diagnosis time (the road shape alone: +3 %), measured 2026-12-25; the joint
+    diagnosis has the same pass over its shared extensions (:func:`~freqscoot.diagnosis.joint._backfit`).
+
+    A finding's acceptance numbers stay those of its step; its extension's parameters, frequency,
+    channels and its detector's evidence are the refit's, and ``evidence.backfitted`` says whether
+    it moved."""
+    from .acceptance import HOLDOUT_ROUNDING
+
+    for f in findings:
+        f["evidence"]["backfitted"] = False
+    for i, (cand, _) in enumerate(steps):
+        if cand.cause not in BACKFIT_CAUSES:
+            continue
+        chi_now = ctx.chi2(state)
+        wo = ctx.fit_level(_without_step(state, befores[id(cand)], cand.state))
+        new = (cand.refit or CAUSES[cand.cause])(ctx, wo)
+        if new is None or new.extension != cand.extension or not chi_now - ctx.chi2(new.state) > \
+                HOLDOUT_ROUNDING * abs(chi_now):
+            continue
+        befores[id(new)] = wo
+        steps[i] = (new, steps[i][1])
+        state = new.state
+        findings[i]["evidence"].update({**new.evidence, "backfitted": True})
+        findings[i].update({"channels": list(new.channels), "frequency_hz": new.frequency_hz})
+        extensions[i]["parameters"] = new.parameters
+    return state, ctx.error_db(state)
 
 
 def _drop_superseded(ctx: Context, state: ModelState, err: dict, findings, extensions, steps, remaining, befores):
