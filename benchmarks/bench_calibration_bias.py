@@ -50,7 +50,8 @@ def main(argv=None):
     alone, joint = [], []
     t0 = time.perf_counter()
     print(f"model {args.path} = {args.factor:g} × truth; rides at 15 km/h (A) and 23 km/h (B), 40 s, 1 kHz\n")
-    print("| seed | ride 1 alone / truth | holds | ride 2 alone / truth | holds | joint / truth | pooled interval / truth | holds |")
+    print("| seed | ride 1 alone / truth | holds | ride 2 alone / truth | holds | joint / truth "
+          "| pooled interval / truth | holds |")
     print("|---|---|---|---|---|---|---|---|")
     for seed in range(a, b):
         rs = one_scooter_rides(seed, (15.0, 23.0), ("A", "B"))

@@ -126,4 +126,5 @@ def test_joint_text_lists_the_set_apart_and_the_interval(plain):
     d["consistent_with_model"] = apart
     text = joint_text(d)
     assert "Shared, consistent with the model (not findings):" in text and "road_waviness" in text
-    assert plain.to_dict()["consistent_with_model"] == [] and "consistent with the model" not in joint_text(plain.to_dict())
+    d0 = plain.to_dict()
+    assert d0["consistent_with_model"] == [] and "consistent with the model" not in joint_text(d0)

@@ -129,7 +129,8 @@ class JointDiagnosis:
         after = float(np.mean([r["error_db"]["after"] for r in rides]))
         return _jsonable({
             "rides": rides, "findings": self.findings, "extensions": self.extensions, "not_shared": self.not_shared,
-            "consistent_with_model": list(self.consistent_with_model), "consistency": self.consistency, "error_db": {"before": before, "after": after}, "gain_db": before - after,
+            "consistent_with_model": list(self.consistent_with_model), "consistency": self.consistency,
+            "error_db": {"before": before, "after": after}, "gain_db": before - after,
             "independent_bins": float(sum(d.context.n_eff for d in self.alone)),
             "config": str(self.alone[0].state_before.config.source)})
 
