@@ -622,7 +622,8 @@ def refit_shared(ctxs, states, findings, extensions, short) -> tuple:
                            for c, s in zip(ctxs, states))
 
             x0 = float(states[0].waviness)
-            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, *WAVINESS_RANGE, chi_at, float)
+            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, *WAVINESS_RANGE, chi_at, float,
+                                        level_pivot=True)
             if x != x0:
                 states = [c.fit_level(s.with_(waviness=x)) for c, s in zip(ctxs, states)]
             ev.update({**entries, "road_parameter": "waviness",

@@ -144,14 +144,15 @@ def sandwich(data, J, S, disc=None) -> tuple[np.ndarray, np.ndarray]:
     return H, V
 
 
-def column_errors(I, V, labels, tested) -> tuple:
+def column_errors(I, V, labels, tested, partners=None) -> tuple:
     """Sandwich standard errors of the columns of ``(I, V)`` (q, q) (:func:`sandwich`, or a sum of
     them over independent records) and why a column is unidentifiable.
 
     ``labels`` (q,) the columns' names (for the reasons); ``tested`` (q,) bool the columns judged
     (not the road levels): one with no information (``I_kk`` at most :data:`ZERO_INFORMATION` of
     the largest) is dropped, and a kept one whose correlation with another column reaches
-    :data:`CONFOUNDED` in magnitude is confounded with it. Returns ``(sd (q,), corr (q, q),
+    :data:`CONFOUNDED` in magnitude is confounded with it (``partners`` (q,) bool, default all: the
+    columns it is judged against). Returns ``(sd (q,), corr (q, q),
     Hinv (kept, kept), keep (q,) bool, reasons (q,) str)``: ``sd`` and ``corr`` NaN on dropped
     columns, ``Hinv`` the pseudo-inverse of ``I`` over the kept ones, ``reasons`` "" where the
     column is identified."""
@@ -169,8 +170,9 @@ def column_errors(I, V, labels, tested) -> tuple:
     cov[sub] = Hinv @ V[sub] @ Hinv
     sd = np.sqrt(np.abs(np.diag(cov)))
     corr = cov / np.outer(sd, sd)
+    judged = np.ones(q, bool) if partners is None else np.asarray(partners, bool)
     for k in np.flatnonzero(np.asarray(tested) & keep):
-        r = np.where(np.arange(q) == k, 0.0, np.nan_to_num(corr[k]))
+        r = np.where((np.arange(q) == k) | ~judged, 0.0, np.nan_to_num(corr[k]))
         m = int(np.argmax(np.abs(r)))
         if abs(r[m]) >= CONFOUNDED:
             reasons[k] = f"confounded with {labels[m]} (correlation {r[m]:+.3f})"

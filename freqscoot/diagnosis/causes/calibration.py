@@ -591,7 +591,7 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     return new, float(np.exp(x_hat)), entries
 
 
-def deviance_scale(blocks, labels) -> tuple:
+def deviance_scale(blocks, labels, level_pivot: bool = False) -> tuple:
     """``(σ, λ, reason)`` of the parameter profiled by :func:`_profile_refit`, from the Jacobians of
     one or more independent records (rides diagnosed jointly) that share it.
 
@@ -606,7 +606,11 @@ def deviance_scale(blocks, labels) -> tuple:
     (a χ² of logs has the Whittle curvature times ``ν·ψ'(ν/2)/2``, per record), ``λ = σ²/σ_cond²``.
     ``reason`` is "" where the parameter is identified, else why not (no information, or
     confounded with a nuisance: :func:`~freqscoot.identification.intervals.column_errors`), and
-    then ``σ, λ`` are None."""
+    then ``σ, λ`` are None. ``level_pivot``: the parameter's correlation with the road levels
+    depends on where the level is read (the road exponent w: a level held at another spatial
+    frequency is another pivot, ``ℓ' = ℓ − c·w``, and c = cov(w, ℓ)/var(w) makes the two uncorrelated
+    while w's own variance, λ and the profile stay as they are), so it is not judged confounded
+    with them; with the other nuisances it is."""
     from ...identification import WelchData
     from ...identification.fit import information
     from ...identification.intervals import column_errors, sandwich
@@ -624,7 +628,7 @@ def deviance_scale(blocks, labels) -> tuple:
         levels.append(cols[-1])
     tested = np.ones(n, bool)
     tested[levels] = False
-    sd, _, _, _, reasons = column_errors(I, V, labels, tested)
+    sd, _, _, _, reasons = column_errors(I, V, labels, tested, partners=tested if level_pivot else None)
     if reasons[0]:
         return None, None, reasons[0]
     cond = [0] + levels
@@ -633,7 +637,8 @@ def deviance_scale(blocks, labels) -> tuple:
     return sigma, sigma ** 2 / var_cond, ""
 
 
-def _profile_refit(blocks, labels, x0: float, lo: float, hi: float, chi_at, to_value) -> tuple:
+def _profile_refit(blocks, labels, x0: float, lo: float, hi: float, chi_at, to_value,
+                   level_pivot: bool = False) -> tuple:
     """The profile re-fit and interval of :func:`refit_calibration`, in the profiled coordinate
     ``x`` (ln θ for a configuration path; the road exponent w itself, :func:`refit_waviness`).
 
@@ -642,12 +647,12 @@ def _profile_refit(blocks, labels, x0: float, lo: float, hi: float, chi_at, to_v
     appended to the labels); ``x0`` the value accepted, ``[lo, hi]`` the plausible range in
     ``x``; ``chi_at(x)`` the misfit χ² (road level re-fitted, summed over the records) at an
     array of ``x`` in one batch; ``to_value(x)`` the parameter's value [its unit] at ``x``.
-    Returns ``(x_hat, entries)``, the evidence entries of :func:`refit_calibration` with values in
-    the parameter's unit."""
+    ``level_pivot`` as :func:`deviance_scale`. Returns ``(x_hat, entries)``, the evidence entries of
+    :func:`refit_calibration` with values in the parameter's unit."""
     from ...identification.intervals import CHI2_95, PROFILE_OFFSETS, profile_hull
 
     entries = {"interval_method": INTERVAL_METHOD, "interval_nuisance": list(labels[1:])}
-    sigma, lam, reason = deviance_scale(blocks, labels)
+    sigma, lam, reason = deviance_scale(blocks, labels, level_pivot)
     if reason:
         return x0, {**entries, "interval_95": None, "identifiable": False, "interval_scale": None,
                     "interval_note": reason}

@@ -202,7 +202,8 @@ def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, 
         roads = [state.with_(**{name: float(v)}) for v in x]
         return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
 
-    x, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, float)
+    x, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, float,
+                                level_pivot=name == "waviness")
     if move and x != x0:
         state = ctx.fit_level(state.with_(**{name: x}))
     return state, {**entries, "road_parameter": name, "road_parameter_range": [float(lo), float(hi)]}
@@ -228,7 +229,10 @@ def road_parameter_jacobian(ctx: Context, state: ModelState, paths, name: str) -
         # spatial frequencies) rather than at ISO 8608's n0 = 0.1 cycles/m, below most bands. The
         # pivot moves neither w's variance nor the profile (the level is re-fitted at each w); it
         # keeps the level-w correlation a property of the data rather than of where n0 lies (at n0
-        # it read 0.99, "confounded", on test-bench runs whose profile is well curved). The
+        # it read 0.99, "confounded", on test-bench runs whose profile is well curved). Since
+        # session 22 w is not judged confounded with the level at all (``level_pivot``): a
+        # second-scooter session whose cut-off at 25 Hz leaves the level read below it read -0.990
+        # at this pivot, and -0.997 pivoted where the two are orthogonal in the information. The
         # break's Δw_L needs none: its factor is 1 at short wavelengths, where the level is read.
         n_c = float(np.sqrt(ctx.f[0] * ctx.f[-1])) / state.speed_m_s
         col = col + np.log(n_c / N0) * J[..., -1]
