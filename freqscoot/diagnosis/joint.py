@@ -69,12 +69,14 @@ from ..errors import FreqscootError
 from .acceptance import HOLDOUT_ROUNDING
 from .causes import DESCRIPTIONS
 from .causes.base import _scan
-from .causes.calibration import (CALIBRATION_CAUSES, LEVEL_LABEL, PARAMETERS, _jacobian, _profile_refit,
-                                 band_frequency, calibrated_mode, scan_parameter, speed_against_wheelbase, speed_range,
-                                 speed_scaled, speed_threshold, speed_tolerance_of)
+from .causes.calibration import (CALIBRATION_CAUSES, LEVEL_LABEL, LOW_BAND_LABEL, PARAMETERS, _jacobian,
+                                 _profile_refit, band_frequency, calibrated_mode, path_profile, scan_parameter,
+                                 speed_against_wheelbase, speed_range, speed_scaled, speed_threshold,
+                                 speed_tolerance_of)
 from .causes.modes import ZETA_RANGE, ZETA_WIDE, added_mode_of, frequency_on_bound, prefers_wider
 from .causes.road import (CUTOFF_GRID_POINTS, CUTOFF_LAMBDA_MAX_M, CUTOFF_REFINE_POINTS, CUTOFF_SLOPES, cutoff_above_band,
-                          cutoff_chi2, road_parameter_jacobian, sensor_floors, WAVINESS_GRID_POINTS, WAVINESS_RANGE)
+                          cutoff_chi2, road_parameter_jacobian, road_profile, sensor_floors, WAVINESS_GRID_POINTS,
+                          WAVINESS_RANGE)
 from .causes.sensor import MAX_NOISE_DENSITY, noise_floor_minimum
 from .diagnose import Diagnosis, _jsonable, diagnose, set_apart_consistent
 from .expected import Lines, ModelState
@@ -565,10 +567,15 @@ def _pooled_blocks(ctxs, jacobians, short) -> tuple:
     (:data:`RIDE_SPECIFIC`, the low-frequency ones) and its road level are its own columns."""
     labels, blocks = [], []
     for ctx, (J, S, lab), name in zip(ctxs, jacobians, short):
-        own = [f"{x} ({name})" if x.startswith("low-frequency") else x for x in lab] + [f"{LEVEL_LABEL} ({name})"]
+        own = [f"{x} ({name})" if x.startswith(LOW_BAND_LABEL) else x for x in lab] + [f"{LEVEL_LABEL} ({name})"]
         labels += [x for x in own if x not in labels]
         blocks.append((ctx, J, S, [labels.index(x) for x in own]))
     return blocks, labels
+
+
+def _summed(profiles):
+    """The rides' misfit profiles (each ``chi_at(x)``) as one: their χ² summed at each ``x``."""
+    return lambda x: sum(chi_at(x) for chi_at in profiles)
 
 
 def refit_shared(ctxs, states, findings, extensions, short) -> tuple:
@@ -599,13 +606,9 @@ def refit_shared(ctxs, states, findings, extensions, short) -> tuple:
             v0 = float(ex["parameters"]["model_value"])
             element, (f_lo, f_hi) = next((e, r) for p, e, r, _ in PARAMETERS[cause] if p == path)
             jac = [_jacobian(c, s, [path] + [p for p in paths if p != path]) for c, s in zip(ctxs, states)]
-
-            def chi_at(x, path=path):
-                return sum(c.chi2_level_batch(s, c.unit_batch(s, {path: np.exp(x)}))[1] for c, s in zip(ctxs, states))
-
             x0 = float(np.log(float(states[0].config[path])))
             x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, np.log(v0 * f_lo), np.log(v0 * f_hi),
-                                        chi_at, np.exp)
+                                        _summed([path_profile(c, s, path) for c, s in zip(ctxs, states)]), np.exp)
             val = float(np.exp(x))
             if x != x0:
                 states = [c.fit_level(s.with_(config=s.config.replace(**{path: val}))) for c, s in zip(ctxs, states)]
@@ -616,13 +619,9 @@ def refit_shared(ctxs, states, findings, extensions, short) -> tuple:
             ex["parameters"] = {**ex["parameters"], path: val}
         elif cause == "road_waviness":
             jac = [road_parameter_jacobian(c, s, paths, "waviness") for c, s in zip(ctxs, states)]
-
-            def chi_at(x):
-                return sum(c.chi2_level_batch(s, c.unit_batch(s, roads=[s.with_(waviness=float(v)) for v in x]))[1]
-                           for c, s in zip(ctxs, states))
-
             x0 = float(states[0].waviness)
-            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, *WAVINESS_RANGE, chi_at, float,
+            x, entries = _profile_refit(*_pooled_blocks(ctxs, jac, short), x0, *WAVINESS_RANGE,
+                                        _summed([road_profile(c, s, "waviness") for c, s in zip(ctxs, states)]), float,
                                         level_pivot=True)
             if x != x0:
                 states = [c.fit_level(s.with_(waviness=x)) for c, s in zip(ctxs, states)]

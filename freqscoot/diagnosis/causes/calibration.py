@@ -425,6 +425,11 @@ INTERVAL_METHOD = ("profile of the diagnosis's misfit (chi-square of the log Wel
                    "nuisances (Kent 1982; Varin, Reid & Firth 2011)")
 
 
+#: The first word of the low-frequency terms' nuisance labels (:func:`_nuisances`): a ride's own
+#: terms in a joint diagnosis (``joint._pooled_blocks``).
+LOW_BAND_LABEL = "low-frequency"
+
+
 def _nuisances(ctx: Context, state: ModelState) -> list:
     """``[(label, perturb)]``: the final model's fitted parameters other than its configuration
     paths, each with ``perturb(h) -> ModelState`` moving it by ``h`` (in ln of it where it is
@@ -463,9 +468,9 @@ def _nuisances(ctx: Context, state: ModelState) -> list:
             out.append((f"noise floor {c}",
                         lambda h, c=c, N=N: state.with_(noise={**state.noise, c: N * np.exp(h)})))
     for c, (P, fc) in state.low.items():
-        out.append((f"low-frequency power {c}", lambda h, c=c, P=P, fc=fc: state.with_(
+        out.append((f"{LOW_BAND_LABEL} power {c}", lambda h, c=c, P=P, fc=fc: state.with_(
             low={**state.low, c: (P * np.exp(h), fc)})))
-        out.append((f"low-frequency corner {c}", lambda h, c=c, P=P, fc=fc: state.with_(
+        out.append((f"{LOW_BAND_LABEL} corner {c}", lambda h, c=c, P=P, fc=fc: state.with_(
             low={**state.low, c: (P, fc * np.exp(h))})))
     return out
 
@@ -581,11 +586,8 @@ def refit_calibration(ctx: Context, state: ModelState, evidence: dict, paths) ->
     lo, hi = np.log(evidence["plausible_range"])
     x0 = float(np.log(float(state.config[path])))
     J, S, labels = _jacobian(ctx, state, paths)
-
-    def chi_at(x):
-        return ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(x)}))[1]
-
-    x_hat, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, np.exp)
+    x_hat, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi,
+                                    path_profile(ctx, state, path), np.exp)
     new = state if x_hat == x0 else ctx.fit_level(
         state.with_(config=state.config.replace(**{path: float(np.exp(x_hat))})))
     return new, float(np.exp(x_hat)), entries
@@ -635,6 +637,14 @@ def deviance_scale(blocks, labels, level_pivot: bool = False) -> tuple:
     var_cond = float(np.linalg.pinv(M[np.ix_(cond, cond)], hermitian=True)[0, 0])
     sigma = float(sd[0])
     return sigma, sigma ** 2 / var_cond, ""
+
+
+def path_profile(ctx: Context, state: ModelState, path: str):
+    """``chi_at(x)``: the misfit χ² of ``state`` with the configuration ``path`` at ``exp(x)`` (an
+    array of ln θ), the road level re-fitted at each, in one batch."""
+    def chi_at(x):
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, {path: np.exp(x)}))[1]
+    return chi_at
 
 
 def _profile_refit(blocks, labels, x0: float, lo: float, hi: float, chi_at, to_value,

@@ -197,16 +197,19 @@ def _refit_road_parameter(ctx: Context, state: ModelState, findings, name: str, 
     paths = [g["evidence"]["parameter"] for g in findings if g["cause"] in CALIBRATION_CAUSES]
     J, S, labels = road_parameter_jacobian(ctx, state, paths, name)
     x0 = float(getattr(state, name))
-
-    def chi_at(x):
-        roads = [state.with_(**{name: float(v)}) for v in x]
-        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=roads))[1]
-
-    x, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi, chi_at, float,
-                                level_pivot=name == "waviness")
+    x, entries = _profile_refit(single_block(ctx, J, S), labels + [LEVEL_LABEL], x0, lo, hi,
+                                road_profile(ctx, state, name), float, level_pivot=name == "waviness")
     if move and x != x0:
         state = ctx.fit_level(state.with_(**{name: x}))
     return state, {**entries, "road_parameter": name, "road_parameter_range": [float(lo), float(hi)]}
+
+
+def road_profile(ctx: Context, state: ModelState, name: str):
+    """``chi_at(x)``: the misfit χ² of ``state`` with its road-shape field ``name`` at each value of
+    the array ``x`` [-], the road level re-fitted at each, in one batch."""
+    def chi_at(x):
+        return ctx.chi2_level_batch(state, ctx.unit_batch(state, roads=[state.with_(**{name: float(v)}) for v in x]))[1]
+    return chi_at
 
 
 def road_parameter_jacobian(ctx: Context, state: ModelState, paths, name: str) -> tuple:
